@@ -1,0 +1,110 @@
+# invpend-codegen: derive -> emit C -> compile -> simulate -> verify -> report.
+#
+#   make                 the main job (self-installing): generate if inputs changed,
+#                        build, run both paper cases, check against the Python
+#                        reference, write build/report/, print the summary
+#   make test            the test suite (pytest)
+#   make generate        derive and emit only (into generated/)
+#   make check-generated regenerate into a temporary folder and diff with generated/
+#   make bench           instruction counts (callgrind) of the generated functions
+#   make clean           remove build/ (not .venv, not generated/)
+
+SHELL := /bin/bash
+PYTHON3 ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+VENV_STAMP := $(VENV)/.installed-stamp
+BUILD := build
+PRECISIONS := double float
+
+CC ?= gcc
+CSTD := -std=c99
+WARN := -Wall -Wextra -Wpedantic -Wshadow -Wdouble-promotion -Werror
+CFLAGS_HOST := $(CSTD) $(WARN) -O2 -fPIC
+
+DERIVE_SRC := $(sort $(wildcard derive/*.py derive/codegen/*.py))
+TEMPLATES := $(sort $(shell find templates -name '*.jinja'))
+VERIFY_SRC := $(sort $(wildcard verify/*.py))
+
+.PHONY: all test generate check-generated bench clean venv wip-runs report
+.DEFAULT_GOAL := all
+
+# --- Python environment --------------------------------------------------------
+$(VENV_STAMP): pyproject.toml
+	@test -x $(PY) || $(PYTHON3) -m venv $(VENV)
+	@$(PY) -m pip install -q --disable-pip-version-check -e .
+	@touch $@
+venv: $(VENV_STAMP)
+
+# --- Generation ---------------------------------------------------------------
+COMMON_GEN := $(foreach p,$(PRECISIONS),generated/$(p)/ipc_real.h)
+WIP_GEN := $(foreach p,$(PRECISIONS),$(addprefix generated/$(p)/wip/,\
+             wip_params.h wip_dynamics.h wip_dynamics.c wip_trajectory.h wip_trajectory.c))
+
+$(COMMON_GEN) &: derive/generate.py derive/codegen/*.py templates/common/*.jinja | $(VENV_STAMP)
+	@$(PY) -m derive.generate --module common
+$(WIP_GEN) &: params/wip.toml $(DERIVE_SRC) $(TEMPLATES) | $(VENV_STAMP)
+	@$(PY) -m derive.generate --module wip
+
+generate: $(VENV_STAMP)
+	@$(PY) -m derive.generate
+
+check-generated: $(VENV_STAMP)
+	@tmp=$$(mktemp -d) && trap 'rm -rf "$$tmp"' EXIT && \
+	  $(PY) -m derive.generate --out "$$tmp" >/dev/null && \
+	  if diff -r -q generated "$$tmp" && diff -r generated "$$tmp" >/dev/null; then \
+	    echo "check-generated: generated/ is reproduced byte for byte"; \
+	  else echo "check-generated: generated/ differs from a fresh generation (run make generate and commit)"; exit 1; fi
+
+# --- WIP C builds (host) ---------------------------------------------------------
+WIP_RUNTIME := $(addprefix runtime_c/wip/,wip_controller.c wip_plant.c wip_standup.c)
+WIP_HEADERS := $(wildcard runtime_c/wip/*.h)
+wip_inc = -Igenerated/$(1) -Igenerated/$(1)/wip -Iruntime_c/wip
+wip_gen_c = generated/$(1)/wip/wip_dynamics.c generated/$(1)/wip/wip_trajectory.c
+
+define WIP_BUILD
+$(BUILD)/$(1)/sim_wip: $(call wip_gen_c,$(1)) $(WIP_RUNTIME) runtime_c/wip/sim_wip.c $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)
+	@mkdir -p $$(@D)
+	$$(CC) $(CFLAGS_HOST) $(call wip_inc,$(1)) $(call wip_gen_c,$(1)) $(WIP_RUNTIME) runtime_c/wip/sim_wip.c -lm -o $$@
+$(BUILD)/$(1)/libwip.so: $(call wip_gen_c,$(1)) $(WIP_RUNTIME) $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)
+	@mkdir -p $$(@D)
+	$$(CC) $(CFLAGS_HOST) -shared $(call wip_inc,$(1)) $(call wip_gen_c,$(1)) $(WIP_RUNTIME) -lm -o $$@
+endef
+$(foreach p,$(PRECISIONS),$(eval $(call WIP_BUILD,$(p))))
+
+WIP_BINS := $(foreach p,$(PRECISIONS),$(BUILD)/$(p)/sim_wip $(BUILD)/$(p)/libwip.so)
+
+# --- Simulation runs: both paper cases, both trajectory orders, both precisions
+WIP_CASES := simulation experiment
+case_args_simulation := --psi0 -0.349 --tf 0.5 --t-end 1.5
+case_args_experiment := --psi0 -0.253 --tf 1.5 --t-end 3.0
+WIP_RUNS := $(foreach p,$(PRECISIONS),$(foreach c,$(WIP_CASES),$(foreach o,5 6,$(BUILD)/runs/$(p)/$(c)_order$(o).csv)))
+
+define WIP_RUN
+$(BUILD)/runs/$(1)/$(2)_order$(3).csv: $(BUILD)/$(1)/sim_wip
+	@mkdir -p $$(@D)
+	@$(BUILD)/$(1)/sim_wip $(case_args_$(2)) --order $(3) --out $$@
+endef
+$(foreach p,$(PRECISIONS),$(foreach c,$(WIP_CASES),$(foreach o,5 6,$(eval $(call WIP_RUN,$(p),$(c),$(o))))))
+wip-runs: $(WIP_RUNS)
+
+# --- Report: checks against the reference, plots, summary ------------------------
+REPORT_STAMP := $(BUILD)/report/summary.md
+$(REPORT_STAMP): $(WIP_RUNS) $(WIP_BINS) $(VERIFY_SRC) params/wip.toml | $(VENV_STAMP)
+	@$(PY) -m verify.report --runs $(BUILD)/runs --out $(BUILD)/report || { rm -f $@; exit 1; }
+report: $(REPORT_STAMP)
+
+# Modules added by later issues put their rules here (biped, firmware, ...).
+-include $(sort $(wildcard mk/*.mk))
+
+all: $(REPORT_STAMP) $(EXTRA_ALL)
+	@cat $(REPORT_STAMP) | sed -n '/^## Summary/,$$p'
+
+test: $(WIP_BINS) $(EXTRA_TEST_DEPS) | $(VENV_STAMP)
+	@$(PY) -m pytest
+
+bench: $(WIP_BINS) $(EXTRA_BENCH_DEPS) | $(VENV_STAMP)
+	@$(PY) -m verify.bench
+
+clean:
+	rm -rf $(BUILD)

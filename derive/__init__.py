@@ -1,0 +1,1 @@
+"""Symbolic derivations (SymPy/CasADi) and the C emitter of the toolchain."""

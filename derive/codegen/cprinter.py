@@ -1,0 +1,90 @@
+"""A C99 printer that really prints single precision when asked.
+
+CasADi's float option only changes a typedef; here every literal carries the
+scalar type's suffix, every math call its float name (``sinf``) and small
+integer powers become multiplications, so a float build compiles under
+``-Wdouble-promotion -Werror`` and links no double helper.
+"""
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+
+import sympy as sp
+from sympy.codegen.ast import float32, float64, real
+from sympy.printing.c import C99CodePrinter
+
+
+@dataclass(frozen=True)
+class Precision:
+    name: str      # "float" or "double": also the folder name under generated/
+    ctype: str     # C type of the scalar
+    suffix: str    # literal suffix
+    sympy_type: object
+
+    def literal(self, value: float) -> str:
+        """Shortest literal that round-trips to the nearest value of this type."""
+        value = float(value)
+        if self.name == "float":
+            value = struct.unpack("f", struct.pack("f", value))[0]
+            for digits in range(1, 10):
+                text = f"{value:.{digits}g}"
+                if struct.unpack("f", struct.pack("f", float(text)))[0] == value:
+                    break
+        else:
+            text = repr(value)
+        if "e" not in text and "." not in text and "inf" not in text and "nan" not in text:
+            text += ".0"
+        return text + self.suffix
+
+
+PRECISIONS = {
+    "double": Precision("double", "double", "", float64),
+    "float": Precision("float", "float", "f", float32),
+}
+
+
+class CPrinter(C99CodePrinter):
+    """C99 printer bound to one :class:`Precision`."""
+
+    def __init__(self, precision: Precision, symbol_names: dict | None = None):
+        super().__init__(settings={"type_aliases": {real: precision.sympy_type}})
+        self.precision = precision
+        self.symbol_names = symbol_names or {}
+
+    def _print_Symbol(self, expr):
+        if expr in self.symbol_names:
+            return self.symbol_names[expr]
+        return super()._print_Symbol(expr)
+
+    def _print_Float(self, expr):
+        return self.precision.literal(float(expr))
+
+    def _print_Rational(self, expr):
+        return self.precision.literal(float(expr.p) / float(expr.q))
+
+    def _print_Integer(self, expr):
+        return str(int(expr))
+
+    def _print_Pow(self, expr):
+        base, exp = expr.as_base_exp()
+        if exp.is_Integer and 1 <= abs(int(exp)) <= 6:
+            n = abs(int(exp))
+            b = self.parenthesize(base, sp.printing.precedence.PRECEDENCE["Mul"] + 1)
+            prod = "*".join([b] * n)
+            if int(exp) < 0:
+                return f"{self.precision.literal(1.0)}/({prod})"
+            return prod if n == 1 else f"({prod})"
+        if exp == sp.Rational(1, 2):
+            return f"{self._ns}sqrt{self._func_suffix(real)}({self._print(base)})"
+        return super()._print_Pow(expr)
+
+    def _func_suffix(self, type_):
+        return "f" if self.precision.name == "float" else ""
+
+    @property
+    def _ns(self):
+        return ""
+
+    def scalar(self, value: float) -> str:
+        return self.precision.literal(value)

@@ -1,0 +1,76 @@
+"""Command line: derive and emit C into generated/.
+
+    python -m derive.generate [--params DIR] [--out DIR] [--module wip ...]
+
+All texts are rendered in memory first; only if every module succeeds are
+the files written (each atomically), so a bad parameter file leaves
+generated/ untouched.  Exit 2 with a one-line message on bad input.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .codegen import PRECISIONS, EmittedFile, render_template, write_atomic
+from .params import ParamError, file_hash
+
+
+MATH = [("SIN", "sin"), ("COS", "cos"), ("TAN", "tan"), ("FABS", "fabs"), ("SQRT", "sqrt"),
+        ("FLOOR", "floor"), ("EXP", "exp"), ("SINH", "sinh"), ("COSH", "cosh"), ("ATAN2", "atan2"),
+        ("FMIN", "fmin"), ("FMAX", "fmax")]
+
+
+def _common(params_dir: Path):
+    """generated/<precision>/ipc_real.h: the scalar type shared by all modules."""
+    for precision in PRECISIONS.values():
+        yield EmittedFile(f"{precision.name}/ipc_real.h", "common/ipc_real.h.jinja",
+                          {"precision": precision, "source": "derive/codegen/cprinter.py", "math": MATH}), None
+
+
+def _wip(params_dir: Path):
+    from . import wip_emit, wip_params
+    path = params_dir / "wip.toml"
+    params = wip_params.load(path)
+    for precision in PRECISIONS.values():
+        for f in wip_emit.files(params, precision):
+            yield f, path
+
+
+MODULES = {"common": _common, "wip": _wip}
+
+
+def _register_optional():
+    try:
+        from . import biped_emit  # noqa: F401  (issue 3 adds it)
+    except ImportError:
+        return
+    MODULES["biped"] = biped_emit.generate_files
+
+
+def main(argv=None) -> int:
+    _register_optional()
+    ap = argparse.ArgumentParser(prog="python -m derive.generate", description=__doc__.splitlines()[0])
+    ap.add_argument("--params", type=Path, default=Path("params"), help="folder of the parameter files")
+    ap.add_argument("--out", type=Path, default=Path("generated"), help="output folder")
+    ap.add_argument("--module", action="append", choices=sorted(MODULES),
+                    help="module(s) to emit (default: all)")
+    args = ap.parse_args(argv)
+    texts: dict[Path, str] = {}
+    try:
+        for name in args.module or sorted(MODULES):
+            for f, path in MODULES[name](args.params):
+                ctx = {"params_file": path.as_posix() if path else "none",
+                       "params_hash": file_hash(path) if path else "-", **f.context}
+                texts[args.out / f.relpath] = render_template(f.template, **ctx)
+    except ParamError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    for path, text in sorted(texts.items()):
+        write_atomic(path, text)
+    print(f"generated {len(texts)} files into {args.out}/")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,182 @@
+"""Emit the WIP functions (Kimura et al.) as C: generated/<precision>/wip/.
+
+Functions, each carrying its paper equation:
+  wip_forward_dynamics     q'' = M^-1 (Q - P), from (20)
+  wip_inverse_dynamics     tau_w of (21), domain-checked
+  wip_constraint           theta_w'' of (19), domain-checked
+  wip_generalized_forces   (15)/(20): Q = M q'' + P, for identity checks
+  wip_mass_matrix          M(q) of (20)
+  wip_total_energy         T + U of (8)-(10)
+  wip_trajectory_order5/6  psi, psi', psi'' of (22) and (27)
+Physical parameters are folded in as constants (the firmware case).
+"""
+from __future__ import annotations
+
+import math
+
+import sympy as sp
+
+from . import trajectory as traj
+from . import wip_model as m
+from .codegen import Arg, CPrinter, EmittedFile, Precision, build_function
+from .params import ParamError
+from .wip_params import WipParams
+
+STATUS = "int"
+OK = "WIP_OK"
+DENOMINATOR_MARGIN = 0.05   # of its upright value: keep (19)/(21) well conditioned
+
+
+def check_domain(params: WipParams) -> None:
+    """The |psi| limit must keep alpha + beta cos(psi) (Kimura (21)) away from 0."""
+    p = params.plant
+    alpha = (p["M_g"] + p["m_w"]) * p["r_w"] ** 2 + p["I_wa"]
+    beta = p["M_g"] * p["r_w"] * p["l_g"]
+    limit = params.control["psi_domain"]
+    floor = DENOMINATOR_MARGIN * (alpha + beta)
+    if alpha + beta * math.cos(limit) < floor:
+        c = (floor - alpha) / beta
+        allowed = math.acos(c) if -1.0 <= c <= 1.0 else math.pi
+        raise ParamError(
+            f"{params.path}: key 'control.psi_domain': value {limit!r} is out of range; allowed: "
+            f"<= {allowed:.4f} [rad] (alpha + beta cos psi of (21) must stay >= {DENOMINATOR_MARGIN:g} "
+            f"of its upright value)")
+
+
+def _fold(expr, values):
+    return sp.sympify(expr).xreplace(values)
+
+
+def dynamics_functions(params: WipParams, precision: Precision) -> list:
+    ct = "ipc_real_t"
+    values = m.parameter_values(params.plant)
+    pr = CPrinter(precision)
+    domain = params.control["psi_domain"]
+    guard = [(f"!({pr.doprint(sp.Abs(m.psi))} <= WIP_PSI_DOMAIN)", "WIP_ERR_DOMAIN")]
+    st = (STATUS, OK)
+    qa = Arg("q", [m.psi, m.theta_w], "rad", "(psi, theta_w): body inclination, wheel angle", array=True)
+    dqa = Arg("dq", [m.dpsi, m.dtheta_w], "rad/s", "(psi', theta_w')", array=True)
+    Mm = m.mass_matrix()
+    fns = [
+        build_function(
+            "wip_forward_dynamics", "Forward dynamics q'' = M(q)^-1 (Q - P(q, q')), Q = (-tau_w, tau_w).",
+            "Kimura (13)-(14) in the matrix form (20), solved for q''",
+            [qa, dqa, Arg("tau_w", [m.tau_w], "N m", "motor torque on the wheel (body gets -tau_w)")],
+            [Arg("ddq", [_fold(e, values) for e in m.forward_dynamics()], "rad/s^2", "(psi'', theta_w'')",
+                 array=True)],
+            precision, ct, notes=["M(q) is positive definite for every psi: no domain limit."]),
+        build_function(
+            "wip_inverse_dynamics", "Inverse dynamics for computed-torque control: tau_w from psi'' (theta_w'' eliminated).",
+            "Kimura (21)",
+            [Arg("psi", [m.psi], "rad", "body inclination"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
+             Arg("dtheta_w", [m.dtheta_w], "rad/s", "theta_w'"),
+             Arg("ddpsi", [m.ddpsi], "rad/s^2", "desired psi'' (q''* of (18))")],
+            [Arg("tau_w", [_fold(m.inverse_dynamics(), values)], "N m", "wheel torque")],
+            precision, ct, guards=guard, status=st,
+            notes=[f"Valid for |psi| <= WIP_PSI_DOMAIN = {domain:g} rad, where the denominator",
+                   "alpha + beta cos(psi) stays away from zero."]),
+        build_function(
+            "wip_constraint", "Trajectory constraint: theta_w'' that a psi motion forces (tau_w eliminated).",
+            "Kimura (19)",
+            [Arg("psi", [m.psi], "rad", "body inclination"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
+             Arg("ddpsi", [m.ddpsi], "rad/s^2", "psi''")],
+            [Arg("ddtheta_w", [_fold(m.constraint_theta_w_dd(), values)], "rad/s^2", "theta_w''")],
+            precision, ct, guards=guard, status=st,
+            notes=["Same denominator alpha + beta cos(psi) as (21), same domain."]),
+        build_function(
+            "wip_generalized_forces", "Generalized forces Q = M(q) q'' + P(q, q') (left side of (13)-(14)).",
+            "Kimura (15)/(20)",
+            [qa, dqa, Arg("ddq", [m.ddpsi, m.ddtheta_w], "rad/s^2", "(psi'', theta_w'')", array=True)],
+            [Arg("Q", [_fold(e, values) for e in m.euler_lagrange()], "N m", "(Q_psi, Q_theta_w) = (-tau_w, tau_w)",
+                 array=True)],
+            precision, ct),
+        build_function(
+            "wip_mass_matrix", "Mass matrix M(q), row-major [d11 d12; d21 d22].", "Kimura (20)",
+            [qa], [Arg("M", [_fold(Mm[i, j], values) for i in range(2) for j in range(2)], "kg m^2",
+                       "mass matrix, row-major", array=True)],
+            precision, ct),
+        build_function(
+            "wip_total_energy", "Total energy T + U = T_g + T_w + U_g.", "Kimura (8)-(10)",
+            [qa, dqa], [Arg("energy", [_fold(m.total_energy(), values)], "J", "kinetic plus potential energy")],
+            precision, ct),
+    ]
+    return fns
+
+
+def trajectory_functions(precision: Precision) -> list:
+    ct = "ipc_real_t"
+    one, zero = precision.literal(1.0), precision.literal(0.0)
+    tt = sp.Symbol("t", real=True)
+    clamp = f"(t <= {zero}) ? {zero} : ((t >= t_f) ? {one} : t / t_f)"
+    fns = []
+    eqs = {5: "Kimura (22), solved for psi, psi', psi'' given at 0 and t_f",
+           6: "Kimura (23)-(27): (22)'s conditions plus integral_0^tf psi dt = 0 (26)"}
+    for order, make in traj.TRAJECTORIES.items():
+        p = traj.normalized(make())
+        dp, ddp = sp.diff(p, traj.s), sp.diff(p, traj.s, 2)
+        outs = [traj.psi_0 * p, traj.psi_0 * sp.horner(dp) / traj.t_f,
+                traj.psi_0 * sp.horner(ddp) / traj.t_f**2]
+        fns.append(build_function(
+            f"wip_trajectory_order{order}",
+            f"Stand-up reference of order {order}: psi(t), psi'(t), psi''(t), held at the ends.",
+            eqs[order],
+            [Arg("t", [tt], "s", "time since the start of the stand-up"),
+             Arg("psi_0", [traj.psi_0], "rad", "seated angle measured at the start"),
+             Arg("t_f", [traj.t_f], "s", "stand-up time, > 0")],
+            [Arg("psi", outs, "rad, rad/s, rad/s^2", "(psi, psi', psi'')", array=True)],
+            precision, ct, guards=[("!(t_f > " + zero + ") || isnan(t)", "WIP_ERR_ARGUMENT")],
+            status=(STATUS, OK), prelude=[(traj.s, clamp)],
+            notes=[f"s = t / t_f clamped to [0, 1]: psi_0 before the start, upright after t_f."]))
+    return fns
+
+
+def params_defines(params: WipParams, precision: Precision) -> list:
+    L = precision.literal
+    c, s, mo, p = params.control, params.sensors, params.motor, params.plant
+    return [
+        ("WIP_OK", "0", "success"),
+        ("WIP_ERR_DOMAIN", "1", "|psi| beyond WIP_PSI_DOMAIN: (19)/(21) not evaluated"),
+        ("WIP_ERR_ARGUMENT", "2", "bad argument (t_f <= 0, NaN time, unknown order)"),
+        *[(f"WIP_{k.upper()}", L(v), f"plant.{k}, Kimura Table 2") for k, v in p.items()],
+        ("WIP_K_P", L(c["K_p"]), "control.K_p [1/s^2], Kimura (18)"),
+        ("WIP_K_V", L(c["K_v"]), "control.K_v [1/s], Kimura (18)"),
+        ("WIP_PERIOD", L(c["period"]), "control.period [s]"),
+        ("WIP_TAU_MAX", L(c["tau_max"]), "control.tau_max [N m], both wheels"),
+        ("WIP_PSI_DOMAIN", L(c["psi_domain"]), "control.psi_domain [rad], domain of (19)/(21)"),
+        ("WIP_GYRO_LSB", L(s["gyro_lsb"]), "sensors.gyro_lsb [rad/s per LSB]"),
+        ("WIP_ENCODER_COUNTS", f"{s['encoder_counts']}L", "sensors.encoder_counts [counts/rev]"),
+        ("WIP_K_T", L(mo["k_t"]), "motor.k_t [N m/A]"),
+        ("WIP_K_E", L(mo["k_e"]), "motor.k_e [V s/rad]"),
+        ("WIP_R_A", L(mo["R_a"]), "motor.R_a [ohm]"),
+        ("WIP_V_SUPPLY", L(mo["V_supply"]), "motor.V_supply [V]"),
+        ("WIP_V_BIAS", L(mo["V_bias"]), "motor.V_bias [V], alpha of Fig. 8"),
+        ("WIP_DT_PLANT", L(params.simulation["dt_plant"]), "simulation.dt_plant [s]"),
+        ("WIP_PLANT_SUBSTEPS", str(round(c["period"] / params.simulation["dt_plant"])),
+         "plant RK4 steps per control period"),
+    ]
+
+
+def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
+    check_domain(params)
+    common = {"precision": precision, "source": "derive/wip_model.py"}
+    dyn = dynamics_functions(params, precision)
+    trj = trajectory_functions(precision)
+    d = f"{precision.name}/wip"
+    return [
+        EmittedFile(f"{d}/wip_params.h", "wip/module.h.jinja",
+                    {**common, "guard": "WIP_PARAMS_H", "includes": [], "functions": [],
+                     "description": "Parameters of params/wip.toml as constants, and status codes.",
+                     "defines": params_defines(params, precision)}),
+        EmittedFile(f"{d}/wip_dynamics.h", "wip/module.h.jinja",
+                    {**common, "guard": "WIP_DYNAMICS_H", "includes": ["wip_params.h"], "functions": dyn,
+                     "description": "WIP dynamics, Kimura et al. Sec. 2-3 (parameters folded in).",
+                     "defines": []}),
+        EmittedFile(f"{d}/wip_dynamics.c", "wip/module.c.jinja",
+                    {**common, "header": "wip_dynamics.h", "functions": dyn}),
+        EmittedFile(f"{d}/wip_trajectory.h", "wip/module.h.jinja",
+                    {**common, "source": "derive/trajectory.py", "guard": "WIP_TRAJECTORY_H",
+                     "includes": ["wip_params.h"], "functions": trj,
+                     "description": "Stand-up trajectories, Kimura et al. Sec. 3.4-4.2.", "defines": []}),
+        EmittedFile(f"{d}/wip_trajectory.c", "wip/module.c.jinja",
+                    {**common, "source": "derive/trajectory.py", "header": "wip_trajectory.h", "functions": trj}),
+    ]

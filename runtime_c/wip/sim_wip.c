@@ -1,0 +1,101 @@
+/*
+ * sim_wip: compiled closed-loop simulation of the WIP stand-up.
+ *
+ *   sim_wip [--psi0 RAD] [--tf S] [--order 5|6] [--t-end S] [--out FILE.csv]
+ *
+ * Defaults: the paper's simulation case (psi_0 = -0.349 rad, t_f = 0.5 s,
+ * order 6, 1.5 s).  Writes one CSV row per control instant (named columns),
+ * through a temporary file renamed at the end.  Exit 0 on success.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "wip_standup.h"
+
+static const char *const COLUMNS =
+    "t,psi,dpsi,theta_w,dtheta_w,psi_est,dpsi_est,theta_w_est,dtheta_w_est,"
+    "psi_ref,dpsi_ref,ddpsi_ref,theta_w_ref,dtheta_w_ref,tau_w,tau_w_unsat,"
+    "v_left_a,v_left_b,v_right_a,v_right_b,energy,status";
+
+static void write_row(void *user, const wip_standup_sample_t *s)
+{
+    FILE *f = (FILE *)user;
+    const double v[] = {
+        (double)s->t, (double)s->x.q[0], (double)s->x.dq[0], (double)s->x.q[1], (double)s->x.dq[1],
+        (double)s->ctl.psi, (double)s->ctl.dpsi, (double)s->ctl.theta_w, (double)s->ctl.dtheta_w,
+        (double)s->out.psi_ref[0], (double)s->out.psi_ref[1], (double)s->out.psi_ref[2],
+        (double)s->out.theta_w_ref[0], (double)s->out.theta_w_ref[1],
+        (double)s->out.tau_w, (double)s->out.tau_w_unsat,
+        (double)s->out.voltage[0], (double)s->out.voltage[1], (double)s->out.voltage[2], (double)s->out.voltage[3],
+        (double)s->energy,
+    };
+    for (size_t i = 0; i < sizeof v / sizeof v[0]; ++i) {
+        fprintf(f, "%.17g,", v[i]);
+    }
+    fprintf(f, "%d\n", s->out.status);
+}
+
+static int parse_double(const char *text, double *value)
+{
+    char *end = NULL;
+    *value = strtod(text, &end);
+    return end != text && *end == '\0';
+}
+
+static int usage(const char *why)
+{
+    fprintf(stderr, "sim_wip: %s\nusage: sim_wip [--psi0 RAD] [--tf S] [--order 5|6] [--t-end S] [--out FILE.csv]\n", why);
+    return 2;
+}
+
+int main(int argc, char **argv)
+{
+    double psi0 = -0.349, tf = 0.5, t_end = 1.5;
+    int order = 6;
+    const char *out = "sim_wip.csv";
+    for (int i = 1; i < argc; ++i) {
+        const char *a = argv[i];
+        if (i + 1 >= argc) {
+            return usage("missing value after an option");
+        }
+        const char *v = argv[++i];
+        double d;
+        if (strcmp(a, "--psi0") == 0 && parse_double(v, &d)) {
+            psi0 = d;
+        } else if (strcmp(a, "--tf") == 0 && parse_double(v, &d) && d > 0.0) {
+            tf = d;
+        } else if (strcmp(a, "--t-end") == 0 && parse_double(v, &d) && d >= 0.0) {
+            t_end = d;
+        } else if (strcmp(a, "--order") == 0 && (strcmp(v, "5") == 0 || strcmp(v, "6") == 0)) {
+            order = atoi(v);
+        } else if (strcmp(a, "--out") == 0) {
+            out = v;
+        } else {
+            fprintf(stderr, "sim_wip: bad option or value: %s %s\n", a, v);
+            return usage("allowed: --psi0 number, --tf number > 0, --order 5 or 6, --t-end number >= 0, --out path");
+        }
+    }
+    char tmp[4096];
+    if (snprintf(tmp, sizeof tmp, "%s.tmp", out) >= (int)sizeof tmp) {
+        return usage("output path too long");
+    }
+    FILE *f = fopen(tmp, "w");
+    if (f == NULL) {
+        perror(tmp);
+        return 1;
+    }
+    fprintf(f, "%s\n", COLUMNS);
+    const int st = wip_standup_run((ipc_real_t)psi0, (ipc_real_t)tf, order, (ipc_real_t)t_end, write_row, f);
+    if (fclose(f) != 0 || st != WIP_OK) {
+        remove(tmp);
+        fprintf(stderr, "sim_wip: run failed with status %d (%s)\n", st,
+                st == WIP_ERR_DOMAIN ? "|psi| left the inverse-dynamics domain" : "bad arguments or I/O");
+        return 1;
+    }
+    if (rename(tmp, out) != 0) {
+        perror(out);
+        return 1;
+    }
+    return 0;
+}

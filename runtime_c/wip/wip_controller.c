@@ -1,0 +1,135 @@
+/* WIP stand-up controller; see wip_controller.h.  Paper: Kimura et al. */
+#include "wip_controller.h"
+
+#include <stddef.h>
+
+#include "wip_dynamics.h"
+#include "wip_trajectory.h"
+
+#define WIP_TWO_PI IPC_REAL(6.283185307179586)
+
+static ipc_real_t clamp(ipc_real_t x, ipc_real_t limit)
+{
+    return x > limit ? limit : (x < -limit ? -limit : x);
+}
+
+/* Reference psi (22)/(27) and the theta_w'' it forces (19) at time t. */
+static int reference(const wip_controller_t *ctl, ipc_real_t t, ipc_real_t psi_ref[3], ipc_real_t *ddtheta)
+{
+    int st = (ctl->order == 5) ? wip_trajectory_order5(t, ctl->psi_0, ctl->t_f, psi_ref)
+                               : wip_trajectory_order6(t, ctl->psi_0, ctl->t_f, psi_ref);
+    if (st != WIP_OK) {
+        return st;
+    }
+    return wip_constraint(psi_ref[0], psi_ref[1], psi_ref[2], ddtheta);
+}
+
+int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t_f, int order)
+{
+    if (ctl == NULL || !(t_f > IPC_REAL(0.0)) || (order != 5 && order != 6) ||
+        !(IPC_FABS(psi_seat) <= WIP_PSI_DOMAIN)) {
+        return WIP_ERR_ARGUMENT;
+    }
+    ctl->psi_seat = psi_seat;
+    ctl->t_f = t_f;
+    ctl->order = order;
+    ctl->k = 0u;
+    ctl->psi = psi_seat;
+    ctl->dpsi = IPC_REAL(0.0);
+    ctl->theta_w = IPC_REAL(0.0);
+    ctl->dtheta_w = IPC_REAL(0.0);
+    ctl->encoder_0[0] = 0;
+    ctl->encoder_0[1] = 0;
+    ctl->psi_0 = psi_seat;
+    ctl->theta_w_ref = IPC_REAL(0.0);
+    ctl->dtheta_w_ref = IPC_REAL(0.0);
+    ctl->ddtheta_w_ref = IPC_REAL(0.0);
+    ctl->status = WIP_OK;
+    return WIP_OK;
+}
+
+/* Gyro rate integrated to psi (trapezoid) from the seated angle; the
+ * encoders measure gamma (theta_w - psi), so theta_w = phi / gamma + psi,
+ * counted from the first step, where theta_w = 0. */
+static void process_sensors(wip_controller_t *ctl, const wip_sensors_t *in)
+{
+    const ipc_real_t rate = (ipc_real_t)in->gyro * WIP_GYRO_LSB;
+    if (ctl->k == 0u) {
+        ctl->encoder_0[0] = in->encoder[0];
+        ctl->encoder_0[1] = in->encoder[1];
+        ctl->psi = ctl->psi_seat;
+    } else {
+        ctl->psi += IPC_REAL(0.5) * WIP_PERIOD * (rate + ctl->dpsi);
+    }
+    ctl->dpsi = rate;
+    const int32_t counts = (in->encoder[0] - ctl->encoder_0[0]) + (in->encoder[1] - ctl->encoder_0[1]);
+    const ipc_real_t phi = (ipc_real_t)counts * (IPC_REAL(0.5) * WIP_TWO_PI / (ipc_real_t)WIP_ENCODER_COUNTS);
+    const ipc_real_t theta_w = phi / WIP_GAMMA + (ctl->psi - ctl->psi_seat);
+    ctl->dtheta_w = (ctl->k == 0u) ? IPC_REAL(0.0) : (theta_w - ctl->theta_w) / WIP_PERIOD;
+    ctl->theta_w = theta_w;
+}
+
+void wip_double_motor(ipc_real_t tau_w, ipc_real_t motor_speed, ipc_real_t voltage[4])
+{
+    const ipc_real_t tau_motor = tau_w / (IPC_REAL(4.0) * WIP_GAMMA);
+    const ipc_real_t v = WIP_R_A * tau_motor / WIP_K_T + WIP_K_E * motor_speed;
+    voltage[0] = clamp(v + WIP_V_BIAS, WIP_V_SUPPLY);
+    voltage[1] = clamp(v - WIP_V_BIAS, WIP_V_SUPPLY);
+    voltage[2] = voltage[0];
+    voltage[3] = voltage[1];
+}
+
+int wip_controller_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_output_t *out)
+{
+    const ipc_real_t h = WIP_PERIOD;
+    const ipc_real_t t = (ipc_real_t)ctl->k * h;
+    process_sensors(ctl, in);
+    if (ctl->k == 0u) {
+        ctl->psi_0 = ctl->psi;
+    }
+
+    /* Reference at t: psi from (22)/(27), theta_w'' from (19). */
+    ipc_real_t psi_ref[3];
+    ipc_real_t a0 = IPC_REAL(0.0);
+    int st = reference(ctl, t, psi_ref, &a0);
+
+    /* Computed torque (17)-(18): psi''* = psi''_d - K_v e' - K_p e, into (21). */
+    ipc_real_t tau = IPC_REAL(0.0);
+    if (st == WIP_OK) {
+        const ipc_real_t ddpsi_star = psi_ref[2] - WIP_K_V * (ctl->dpsi - psi_ref[1]) - WIP_K_P * (ctl->psi - psi_ref[0]);
+        st = wip_inverse_dynamics(ctl->psi, ctl->dpsi, ctl->dtheta_w, ddpsi_star, &tau);
+    }
+    if (st != WIP_OK && ctl->status == WIP_OK) {
+        ctl->status = st;
+    }
+    if (ctl->status != WIP_OK) {
+        tau = IPC_REAL(0.0);   /* latched fault: motors off */
+    }
+    out->tau_w_unsat = tau;
+    out->tau_w = clamp(tau, WIP_TAU_MAX);
+    if (ctl->status == WIP_OK) {
+        wip_double_motor(out->tau_w, WIP_GAMMA * (ctl->dtheta_w - ctl->dpsi), out->voltage);
+    } else {
+        out->voltage[0] = out->voltage[1] = out->voltage[2] = out->voltage[3] = IPC_REAL(0.0);
+    }
+    out->psi_ref[0] = psi_ref[0];
+    out->psi_ref[1] = psi_ref[1];
+    out->psi_ref[2] = psi_ref[2];
+    out->theta_w_ref[0] = ctl->theta_w_ref;
+    out->theta_w_ref[1] = ctl->dtheta_w_ref;
+    out->status = ctl->status;
+    ctl->ddtheta_w_ref = a0;
+
+    /* Advance the theta_w reference to t + h by Simpson's rule on (19):
+     * exact for theta_w'' quadratic over the step. */
+    if (st == WIP_OK) {
+        ipc_real_t ref_mid[3], ref_end[3], am = IPC_REAL(0.0), a1 = IPC_REAL(0.0);
+        if (reference(ctl, t + IPC_REAL(0.5) * h, ref_mid, &am) == WIP_OK &&
+            reference(ctl, t + h, ref_end, &a1) == WIP_OK) {
+            ctl->theta_w_ref += h * ctl->dtheta_w_ref + h * h * (a0 / IPC_REAL(6.0) + am / IPC_REAL(3.0));
+            ctl->dtheta_w_ref += h / IPC_REAL(6.0) * (a0 + IPC_REAL(4.0) * am + a1);
+        }
+    }
+    ctl->k += 1u;
+    return out->status;
+}

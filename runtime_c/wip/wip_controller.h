@@ -1,0 +1,88 @@
+/*
+ * WIP stand-up controller (Kimura et al.), one call per control period.
+ *
+ * Firmware use (1 ms timer interrupt, see wip_hw.h):
+ *
+ *     static wip_controller_t ctl;            // firmware-owned state
+ *     wip_controller_init(&ctl, psi_seat, t_f, 6);
+ *     ...every WIP_PERIOD seconds:
+ *     wip_sensors_t in = { wip_hw_read_gyro(), { wip_hw_read_encoder(0), wip_hw_read_encoder(1) } };
+ *     wip_output_t out;
+ *     wip_controller_step(&ctl, &in, &out);
+ *     for (int i = 0; i < 4; ++i) wip_hw_set_motor_voltage(i, (float)out.voltage[i]);
+ *
+ * The state lives in a caller-owned struct: no globals, no allocation.
+ */
+#ifndef WIP_CONTROLLER_H
+#define WIP_CONTROLLER_H
+
+#include <stdint.h>
+
+#include "ipc_real.h"
+#include "wip_params.h"
+
+/** Raw sensor readings of one control period. */
+typedef struct {
+    int16_t gyro;          /**< gyro, LSB (WIP_GYRO_LSB rad/s each) */
+    int32_t encoder[2];    /**< motor-shaft encoders, left and right, counts */
+} wip_sensors_t;
+
+/** Controller state (read-only for the caller; diagnostics included). */
+typedef struct {
+    /* configuration */
+    ipc_real_t psi_seat;     /**< seated angle, rad: the gyro integral starts here */
+    ipc_real_t t_f;          /**< stand-up time, s */
+    int order;               /**< trajectory order, 5 (Kimura (22)) or 6 ((27)) */
+    /* sensor processing */
+    uint32_t k;              /**< control steps done */
+    ipc_real_t psi;          /**< body angle from the integrated gyro, rad */
+    ipc_real_t dpsi;         /**< body rate, rad/s */
+    ipc_real_t theta_w;      /**< wheel angle from encoders and psi, rad */
+    ipc_real_t dtheta_w;     /**< wheel rate, backward difference, rad/s */
+    int32_t encoder_0[2];    /**< encoder counts at the first step */
+    /* reference */
+    ipc_real_t psi_0;        /**< psi measured at the start of the stand-up, rad */
+    ipc_real_t theta_w_ref;  /**< theta_w reference, integral of (19), rad */
+    ipc_real_t dtheta_w_ref; /**< its rate, rad/s */
+    ipc_real_t ddtheta_w_ref;/**< (19) at the current time, rad/s^2 */
+    int status;              /**< WIP_OK, or the first error seen */
+} wip_controller_t;
+
+/** Outputs of one step, with the signals a log wants. */
+typedef struct {
+    ipc_real_t tau_w;        /**< wheel torque commanded after saturation, N m (both wheels) */
+    ipc_real_t tau_w_unsat;  /**< computed torque before saturation, N m */
+    ipc_real_t voltage[4];   /**< motor voltages: left A, left B, right A, right B, V */
+    ipc_real_t psi_ref[3];   /**< psi, psi', psi'' reference */
+    ipc_real_t theta_w_ref[2]; /**< theta_w, theta_w' reference */
+    int status;              /**< WIP_OK; else torque and voltages are 0 */
+} wip_output_t;
+
+/**
+ * Reset the controller for a stand-up.
+ * @param psi_seat seated body angle [rad] (a property of the seat)
+ * @param t_f      stand-up time [s], > 0
+ * @param order    5 or 6
+ * @return WIP_OK or WIP_ERR_ARGUMENT
+ */
+int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t_f, int order);
+
+/**
+ * One control period: sensor processing, reference (22)/(27) and (19),
+ * computed torque (17)-(18) with (21), saturation, double-motor output (Fig. 8).
+ * @return out->status
+ */
+int wip_controller_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_output_t *out);
+
+/**
+ * Double-motor drive (Kimura Fig. 8): wheel torque to the four motor voltages.
+ * Each wheel carries tau_w / 2 through two motors on one gear (reduction
+ * WIP_GAMMA), so each motor gives tau_w / (4 gamma); the voltage is
+ * R_a tau / k_t + k_e omega (back-EMF at the motor speed
+ * omega = gamma (theta_w' - psi')), plus +alpha on motor A and -alpha on
+ * motor B, which pull against each other and take up the backlash.
+ * Clamped to +-WIP_V_SUPPLY.
+ */
+void wip_double_motor(ipc_real_t tau_w, ipc_real_t motor_speed, ipc_real_t voltage[4]);
+
+#endif /* WIP_CONTROLLER_H */

@@ -95,7 +95,7 @@ $(REPORT_STAMP): $(WIP_RUNS) $(WIP_BINS) $(VERIFY_SRC) params/wip.toml | $(VENV_
 report: $(REPORT_STAMP)
 
 # Modules added by later issues put their rules here (biped, firmware, ...).
--include $(sort $(wildcard mk/*.mk))
+-include $(filter-out $(MK_EXCLUDE),$(sort $(wildcard mk/*.mk)))
 
 all: $(REPORT_STAMP) $(EXTRA_ALL)
 	@cat $(REPORT_STAMP) | sed -n '/^## Summary/,$$p'

@@ -60,7 +60,7 @@ def main(argv=None) -> int:
     try:
         for name in args.module or sorted(MODULES):
             for f, path in MODULES[name](args.params):
-                ctx = {"params_file": path.as_posix() if path else "none",
+                ctx = {"params_file": f"params/{path.name}" if path else "none",
                        "params_hash": file_hash(path) if path else "-", **f.context}
                 texts[args.out / f.relpath] = render_template(f.template, **ctx)
     except ParamError as e:

@@ -1,0 +1,137 @@
+"""The WIP report: checks the compiled runs against the reference, plots the
+paper's figures from our runs, writes build/report/summary.md.
+
+    python -m verify.report --runs build/runs --out build/report
+
+Exit 1 if any check fails (the summary says which).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from . import wip_reference as R  # noqa: E402
+from .wip_runs import CASES, ORDERS, at, read_run, run_path  # noqa: E402
+
+
+def save(fig, path: Path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_figs_5_6(runs, out: Path):
+    """Kimura Figs. 5 and 6: psi and theta_w in the simulation case, 5th vs 6th order."""
+    t_f = CASES["simulation"]["t_f"]
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    for o, style in zip(ORDERS, ("-", "--")):
+        r = runs[("double", "simulation", o)]
+        ax.plot(r["t"], r["psi"], style, label=f"psi, order {o} ({'(22)' if o == 5 else '(27)'})")
+    ax.axvline(t_f, color="grey", lw=0.8)
+    ax.set(xlabel="t [s]", ylabel="psi [rad]", title="Fig. 5: psi, simulation case (psi_0 = -0.349 rad, t_f = 0.5 s)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    save(fig, out / "fig5_psi.png")
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    for o, style in zip(ORDERS, ("-", "--")):
+        r = runs[("double", "simulation", o)]
+        ax.plot(r["t"], r["theta_w"], style, label=f"theta_w, order {o}")
+    ax.axvline(t_f, color="grey", lw=0.8)
+    ax.set(xlabel="t [s]", ylabel="theta_w [rad]",
+           title="Fig. 6: theta_w: order 5 keeps turning after t_f, order 6 stops")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    save(fig, out / "fig6_theta_w.png")
+
+
+def plot_figs_9_10(runs, out: Path, p):
+    """Kimura Figs. 9 and 10: experiment case, reference vs simulated (order 6)."""
+    r = runs[("double", "experiment", 6)]
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    ax.plot(r["t"], r["psi_ref"], "k--", label="reference (27)")
+    ax.plot(r["t"], r["psi"], label="simulated")
+    ax.set(xlabel="t [s]", ylabel="psi [rad]", title="Fig. 9 style: psi, experiment case (-0.253 rad, 1.5 s)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    save(fig, out / "fig9_psi_experiment.png")
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    ax.plot(r["t"], r["theta_w_ref"] * p.r_w, "k--", label="reference, integral of (19)")
+    ax.plot(r["t"], r["theta_w"] * p.r_w, label="simulated")
+    ax.set(xlabel="t [s]", ylabel="theta_w r_w [m]", title="Fig. 10 style: wheel travel, experiment case")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    save(fig, out / "fig10_theta_w_experiment.png")
+
+
+def write_atomic(path: Path, text: str):
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=Path, default=Path("build/runs"))
+    ap.add_argument("--out", type=Path, default=Path("build/report"))
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    p = R.load_params()
+    runs = {(pr, c, o): read_run(run_path(pr, c, o, args.runs))
+            for pr in ("double", "float") for c in CASES for o in ORDERS}
+    checks: list[tuple[str, bool, str]] = []
+    rows = []
+    for c, v in CASES.items():
+        for o in ORDERS:
+            ref = R.simulate(p, v["psi_0"], v["t_f"], o, v["t_end"])
+            d, f = runs[("double", c, o)], runs[("float", c, o)]
+            k = at(d, v["t_f"])
+            err_d = float(np.max(np.abs(d["psi"] - ref["psi"])))
+            tol_f = 1e-4 + p.gyro_lsb * f["t"]
+            err_f = float(np.max(np.abs(f["psi"] - ref["psi"])))
+            ok_f = bool(np.all(np.abs(f["psi"] - ref["psi"]) < tol_f))
+            checks.append((f"{c} order {o}: C double vs reference, max abs(psi_C - psi_ref) < 1e-6 rad", err_d < 1e-6, f"{err_d:.2e}"))
+            checks.append((f"{c} order {o}: C float vs reference, within 1e-4 + lsb t", ok_f, f"{err_f:.2e}"))
+            up = max(abs(d["psi"][k]), abs(f["psi"][at(f, v["t_f"])]))
+            checks.append((f"{c} order {o}: upright at t_f (abs(psi) < 0.01 rad, both precisions)", up < 0.01, f"{up:.2e}"))
+            rows.append((c, o, v["psi_0"], v["t_f"], d["psi"][k], d["dtheta_w"][k], float(np.max(np.abs(d["tau_w"]))),
+                         float(np.max(np.abs(d["psi"] - d["psi_ref"]))), err_d, err_f))
+        w5 = runs[("double", c, 5)]["dtheta_w"][at(runs[("double", c, 5)], v["t_f"])]
+        w6 = runs[("double", c, 6)]["dtheta_w"][at(runs[("double", c, 6)], v["t_f"])]
+        checks.append((f"{c}: order 6 cuts abs(theta_w'(t_f)) more than 50x", abs(w5) / abs(w6) > 50,
+                       f"{abs(w5) / abs(w6):.0f}x"))
+    plot_figs_5_6(runs, args.out)
+    plot_figs_9_10(runs, args.out, p)
+
+    lines = ["# WIP stand-up report (Kimura et al.)", "",
+             "Plots: fig5_psi.png, fig6_theta_w.png (simulation case), fig9_psi_experiment.png,",
+             "fig10_theta_w_experiment.png (experiment case), from build/runs/ (compiled sim_wip).", "",
+             "## Summary", "",
+             "| case | order | psi_0 [rad] | t_f [s] | psi(t_f) [rad] | theta_w'(t_f) [rad/s] | max abs tau_w [N m] "
+             "| max abs psi - psi_ref [rad] | C double vs ref [rad] | C float vs ref [rad] |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for c, o, p0, tf, ps, w, tau, track, ed, ef in rows:
+        lines.append(f"| {c} | {o} | {p0:g} | {tf:g} | {ps:.2e} | {w:.3f} | {tau:.3f} | {track:.2e} | {ed:.1e} | {ef:.1e} |")
+    lines += ["", "| check | result | figure |", "|---|---|---|"]
+    for name, ok, fig in checks:
+        lines.append(f"| {name} | {'PASS' if ok else 'FAIL'} | {fig} |")
+    failed = [n for n, ok, _ in checks if not ok]
+    lines += ["", f"{len(checks) - len(failed)} passed, {len(failed)} failed", ""]
+    write_atomic(args.out / "summary.md", "\n".join(lines))
+    if failed:
+        print("report: FAILED checks:\n  " + "\n  ".join(failed), file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,67 @@
+"""Bad parameter files: one-line error naming file and key, exit 2, output untouched."""
+import hashlib
+import subprocess
+import sys
+
+import pytest
+
+from verify.tests.conftest import ROOT
+
+GOOD = (ROOT / "params" / "wip.toml").read_text()
+
+BAD = {
+    "missing key": (lambda s: s.replace("M_g   = 3.6", ""), "plant.M_g", "missing"),
+    "unknown key": (lambda s: s.replace("[plant]", "[plant]\nmass_typo = 3.0", 1), "plant.mass_typo", "unknown key"),
+    "negative mass": (lambda s: s.replace("M_g   = 3.6", "M_g   = -3.6"), "plant.M_g", "out of range"),
+    "zero wheel mass": (lambda s: s.replace("m_w   = 0.48", "m_w   = 0.0"), "plant.m_w", "out of range"),
+    "zero length": (lambda s: s.replace("l_g   = 0.12", "l_g   = 0"), "plant.l_g", "out of range"),
+    "NaN": (lambda s: s.replace("r_w   = 0.05", "r_w   = nan"), "plant.r_w", "not finite"),
+    "wrong type": (lambda s: s.replace("I_yy  = 0.03", 'I_yy  = "heavy"'), "plant.I_yy", "wrong type"),
+    "bool as number": (lambda s: s.replace("K_p        = 400.0", "K_p        = true"), "control.K_p", "wrong type"),
+    "domain past the singularity": (lambda s: s.replace("psi_domain = 1.5", "psi_domain = 2.2"),
+                                    "control.psi_domain", "out of range"),
+    "unknown section": (lambda s: s + "\n[extra]\nx = 1\n", "extra", "unknown section"),
+    "not TOML": (lambda s: s.replace("[plant]", "[plant"), None, "not valid TOML"),
+}
+
+
+def tree_hash(folder):
+    h = hashlib.sha256()
+    for f in sorted(folder.rglob("*")):
+        if f.is_file():
+            h.update(str(f.relative_to(folder)).encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+@pytest.mark.parametrize("name", list(BAD))
+def test_bad_parameter_file_is_rejected(tmp_path, name):
+    mutate, key, reason = BAD[name]
+    params = tmp_path / "params"
+    params.mkdir()
+    text = mutate(GOOD)
+    assert text != GOOD
+    (params / "wip.toml").write_text(text)
+    out = tmp_path / "generated"
+    out.mkdir()
+    (out / "sentinel.txt").write_text("untouched\n")
+    before = tree_hash(out)
+    r = subprocess.run([sys.executable, "-m", "derive.generate", "--params", str(params), "--out", str(out)],
+                       cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert str(params / "wip.toml") in lines[0]
+    if key:
+        assert f"key '{key}'" in lines[0]
+    assert reason in lines[0]
+    assert tree_hash(out) == before
+    assert sorted(p.name for p in out.iterdir()) == ["sentinel.txt"]
+
+
+def test_good_file_generates(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "derive.generate", "--params", str(ROOT / "params"),
+                        "--out", str(tmp_path), "--module", "wip"], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "float" / "wip" / "wip_dynamics.c").read_bytes() == \
+        (ROOT / "generated" / "float" / "wip" / "wip_dynamics.c").read_bytes()

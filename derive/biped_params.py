@@ -1,0 +1,88 @@
+"""The BIPED parameter set (params/biped.toml): schema and loader.
+
+Symbols follow Takenaka et al. Sec. 3-4 and Appendix B.  Loading returns
+plain floats (and ints); derive/biped_emit.py folds them into the C.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .params import Key, ParamError, check_table, nonnegative, positive, read_toml
+
+SCHEMA: dict[str, dict[str, Key]] = {
+    "model": {
+        "m_pend": positive("kg", "inverted-pendulum mass, Takenaka (3)"),
+        "h": positive("m", "mean pendulum height, Takenaka (3)"),
+        "I_wheel": positive("kg m^2", "flywheel inertia, Takenaka (6)"),
+        "C_wheel": Key("m/rad", "body shift per body tilt, Takenaka (7)", minimum=-10.0, maximum=10.0),
+        "g": positive("m/s^2", "gravity"),
+    },
+    "control": {
+        "dt": positive("s", "control period", maximum=0.1),
+        "T_conv": positive("s", "convergence time constant, Takenaka (42)"),
+        "T_target": positive("s", "low-pass time constant of x_pend^target, Fig. 18"),
+        "wheel_omega": positive("rad/s", "flywheel PD natural frequency"),
+        "wheel_zeta": positive("-", "flywheel PD damping ratio"),
+        "K_M": nonnegative("1/s", "FB integral gain, Takenaka Sec. 4.5"),
+        "max_steps": Key("samples", "capacity of a planned gait", kind="int", minimum=2, maximum=100000),
+    },
+    "limits": {
+        "w_mu": nonnegative("-", "w * mu of the horizontal force limit, Sec. 4.2", maximum=2.0),
+        "zmp_margin": nonnegative("m", "allowed ZMP margin inside the support polygon"),
+    },
+    "scenario": {
+        "T_stance": positive("s", "stance phase of a running step"),
+        "T_flight": nonnegative("s", "flight phase of a running step"),
+        "steps": Key("-", "running steps simulated", kind="int", minimum=1, maximum=100000),
+        "m_total": positive("kg", "total mass"),
+        "sup_min": Key("m", "heel of the support foot", minimum=-1.0, maximum=1.0),
+        "sup_max": Key("m", "toe of the support foot", minimum=-1.0, maximum=1.0),
+        "M_bias": Key("N m", "constant part of M_full"),
+        "M_periodic": Key("N m", "periodic part of M_full"),
+        "M_step": Key("N m", "step of M_full"),
+        "step_at": Key("-", "running step of the step disturbance", kind="int", minimum=0),
+        "M_pulse": Key("N m", "pulse of M_full"),
+        "pulse_at": Key("-", "running step of the pulse", kind="int", minimum=0),
+        "F_periodic": Key("N", "periodic part of F_full"),
+        "nonlinear": Key("1/m", "nonlinear term of the synthetic full model"),
+    },
+}
+
+
+@dataclass(frozen=True)
+class BipedParams:
+    path: Path
+    model: dict[str, float]
+    control: dict[str, Any]
+    limits: dict[str, float]
+    scenario: dict[str, Any]
+
+
+def load(path: str | Path) -> BipedParams:
+    """Read and check params/biped.toml; raise ParamError with a one-line message."""
+    path = Path(path)
+    data = read_toml(path)
+    for name in data:
+        if name not in SCHEMA:
+            raise ParamError(f"{path}: key '{name}': unknown section; allowed: {', '.join(sorted(SCHEMA))}")
+    sections = {}
+    for sec, schema in SCHEMA.items():
+        if sec not in data:
+            raise ParamError(f"{path}: key '{sec}': missing section")
+        sections[sec] = check_table(path, sec, data[sec], schema)
+    sc, ctl = sections["scenario"], sections["control"]
+    if sc["sup_max"] <= sc["sup_min"]:
+        raise ParamError(f"{path}: key 'scenario.sup_max': value {sc['sup_max']!r} is out of range; "
+                         f"allowed: > scenario.sup_min = {sc['sup_min']:g} [m]")
+    n_step = round((sc["T_stance"] + sc["T_flight"]) / ctl["dt"])
+    for key in ("T_stance", "T_flight"):
+        ratio = sc[key] / ctl["dt"]
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise ParamError(f"{path}: key 'scenario.{key}': value {sc[key]!r} is not allowed; "
+                             f"allowed: a whole multiple of control.dt = {ctl['dt']:g} [s]")
+    if n_step > ctl["max_steps"]:
+        raise ParamError(f"{path}: key 'control.max_steps': value {ctl['max_steps']!r} is out of range; "
+                         f"allowed: >= {n_step} (samples of one scenario step)")
+    return BipedParams(path=path, **sections)

@@ -1,0 +1,145 @@
+/*
+ * BIPED compensation core (Takenaka, Matsumoto, Yoshiike): the per-cycle
+ * loop that corrects an approximate gait's body horizontal position and
+ * inclination with a compensating inverted pendulum (3)-(5) and a flywheel
+ * (6)-(7) so that the ground reaction stays within its allowed ranges.
+ *
+ * Use (one stage; the paper ran an FF stage then an FB stage in series):
+ *
+ *     biped_comp_t st;                                 // caller-owned state
+ *     biped_comp_init(&st, BIPED_MODE_FF);
+ *     biped_comp_plan(&st, ddz_curr, n_curr, ddz_cyc, n_cyc);  // at each gait start
+ *     ...every BIPED_DT seconds:
+ *     biped_comp_input_t in = {...};                   // see the struct
+ *     biped_comp_output_t out;
+ *     biped_comp_step(&st, &in, &out);
+ *
+ * FB stage (Sec. 4.5): before the step, biped_comp_pose() gives this
+ * cycle's modified body pose (it depends only on the state); the caller
+ * evaluates its full model on that pose and passes the result as
+ * in.M_full / in.F_full.
+ *
+ * Per cycle the work is O(1): the gains of (43)-(44) come from tables that
+ * biped_comp_plan() fills once per planned gait by a backward recursion.
+ * No allocation, no globals; every array has a fixed size (BIPED_MAX_STEPS).
+ *
+ * Choices where the paper's block diagrams are missing (Figs. 7, 8, 10, 18)
+ * are listed in docs/biped.md and in biped_comp.c.
+ */
+#ifndef BIPED_COMP_H
+#define BIPED_COMP_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "ipc_real.h"
+#include "biped_params.h"
+#include "biped_kernels.h"
+
+#define BIPED_MODE_FF 0   /**< feed-forward compensation, Sec. 4.1-4.4 */
+#define BIPED_MODE_FB 1   /**< feedback compensation, Sec. 4.5 */
+
+/** Gain tables of one gait, filled by biped_comp_plan (Appendix B). */
+typedef struct {
+    int32_t n;                               /**< samples in the gait, 1..BIPED_MAX_STEPS */
+    ipc_real_t ddz[BIPED_MAX_STEPS];         /**< z_pend''(j) the gains were planned for, m/s^2 */
+    ipc_real_t r[BIPED_MAX_STEPS + 1][2];    /**< r(j) = (0 1) Gamma_cyc^-1 phi(k_E, j), (37) */
+    ipc_real_t alpha_still[BIPED_MAX_STEPS]; /**< (41) */
+    ipc_real_t K_x[BIPED_MAX_STEPS];         /**< (44), N m/m */
+    ipc_real_t K_v[BIPED_MAX_STEPS];         /**< (44), N m s/m */
+} biped_gait_plan_t;
+
+/** State of one compensation stage (read-only for the caller). */
+typedef struct {
+    int32_t mode;             /**< BIPED_MODE_FF or BIPED_MODE_FB */
+    int32_t planned;          /**< 1 once biped_comp_plan succeeded */
+    int32_t k;                /**< sample index in the active gait */
+    int32_t active;           /**< 0: the current gait, 1: the periodic gait (after the current one ended) */
+    biped_gait_plan_t curr;   /**< current gait ("今回歩容") */
+    biped_gait_plan_t cyc;    /**< periodic gait ("定常歩容") that follows it */
+    ipc_real_t lambda_p, lambda_q;  /**< eigenvalues of phi_cyc, (29) */
+    ipc_real_t gamma_p, gamma_q;    /**< Gamma_cyc^-1 = [[1, -gamma_p], [1, gamma_q]], (30) */
+    ipc_real_t x_pend, v_pend;       /**< pendulum state (24), m, m/s */
+    ipc_real_t theta_wheel, omega_wheel; /**< flywheel state (6), rad, rad/s */
+    ipc_real_t lpf;           /**< low-pass state of the target input, N m (Fig. 18) */
+    ipc_real_t integral;      /**< FB: integral of K_M M_err, N m (Sec. 4.5) */
+    ipc_real_t F_bias_prev;   /**< z^-1 F_bias of (14), N */
+    ipc_real_t F_pend_prev;   /**< FB: F_pend of the previous cycle, N */
+    uint32_t steps;           /**< cycles done */
+} biped_comp_t;
+
+/** Inputs of one cycle. */
+typedef struct {
+    ipc_real_t x_zmp;         /**< target ZMP, m (the moment range is about it; passed through) */
+    ipc_real_t F_z;           /**< vertical ground reaction of the target gait, N; <= 0 forces [0,0] ranges */
+    ipc_real_t ddz_pend;      /**< z_pend'', m/s^2 (from (1)) */
+    ipc_real_t x_body;        /**< approximate body horizontal position, m */
+    ipc_real_t theta_body;    /**< approximate body inclination, rad */
+    ipc_real_t M_full;        /**< FF: full-model moment of the approximate gait about the target ZMP; FB: of the modified pose, N m */
+    ipc_real_t F_full;        /**< the same for the horizontal force, N */
+    ipc_real_t F_min, F_max;  /**< allowed horizontal force, N (see biped_allowed_ranges) */
+    ipc_real_t M_min, M_max;  /**< allowed moment about the target ZMP, N m */
+} biped_comp_input_t;
+
+/** Outputs of one cycle, with the internal signals a log wants. */
+typedef struct {
+    ipc_real_t x_body_mdfd;       /**< modified body horizontal position (9)+(7), m */
+    ipc_real_t theta_body_mdfd;   /**< modified body inclination, rad */
+    ipc_real_t x_zmp;             /**< target ZMP (unchanged), m */
+    ipc_real_t F_mdfd;            /**< horizontal ground reaction of the modified gait (12), N */
+    ipc_real_t M_mdfd;            /**< moment about the target ZMP of the modified gait (19), N m */
+    ipc_real_t M_pend;            /**< (8)/(16), N m */
+    ipc_real_t M_wheel;           /**< (17), N m */
+    ipc_real_t F_pend;            /**< (5), N */
+    ipc_real_t M_pend_stab;       /**< pendulum stabilization (App. B), N m */
+    ipc_real_t M_wheel_stab;      /**< flywheel stabilization (Sec. 4.3), N m */
+    ipc_real_t M_pend_stab_ltd;   /**< (15), N m */
+    ipc_real_t M_wheel_stab_ltd;  /**< Sec. 4.3, N m */
+    ipc_real_t F_total_unltd, M_total_unltd; /**< limiter input (14), (19) */
+    ipc_real_t F_total_ltd, M_total_ltd;     /**< limiter output, Sec. 4.4 */
+    ipc_real_t F_bias_pred;       /**< z^-1 F_bias used in (14), N */
+    ipc_real_t x_target;          /**< x_pend^target, m (Fig. 18) */
+    ipc_real_t x_pend, v_pend;    /**< pendulum state at this cycle */
+    ipc_real_t theta_wheel, omega_wheel; /**< flywheel state at this cycle */
+    ipc_real_t K_x, K_v, alpha_still; /**< gains used, (41), (44) */
+    ipc_real_t q_E;               /**< divergent-component prediction q_k^E (37) of this cycle's state */
+    ipc_real_t q_E_next;          /**< q_{k+1}^E of the next state with the same gait's r(k+1) (38) */
+    ipc_real_t M_err;             /**< FB: M_full - M_mdfd (20); FF: 0 */
+    int32_t limited;              /**< 1 if the limiter changed its input */
+    int32_t status;               /**< BIPED_OK, or an error code (outputs then 0) */
+} biped_comp_output_t;
+
+/** Reset a stage: states 0, no plan.  @return BIPED_OK or BIPED_ERR_ARGUMENT */
+int biped_comp_init(biped_comp_t *st, int32_t mode);
+
+/**
+ * Plan the gains for a new gait (Appendix B, O(n_curr + n_cyc), once per gait):
+ * phi_cyc = A(n_cyc-1) ... A(0) (28), its eigen-decomposition (29)-(34), then the
+ * backward recursions r(j) = r(j+1) A(j) from r(k_E) = (1, gamma_q) over the
+ * periodic and the current gait (35)/(37), and alpha_still, K_x, K_v per sample
+ * ((41), (43)-(44)).  Resets the sample index to the start of the current gait;
+ * keeps the states.
+ * @param ddz_curr z_pend''(j) of the current gait, n_curr samples
+ * @param ddz_cyc  z_pend''(j) of one period of the periodic gait, n_cyc samples
+ * @return BIPED_OK, BIPED_ERR_ARGUMENT (n out of 1..BIPED_MAX_STEPS, NaN) or
+ *         BIPED_ERR_PLAN (no real eigenvalues lambda_p < 1 < lambda_q)
+ */
+int biped_comp_plan(biped_comp_t *st, const ipc_real_t *ddz_curr, int32_t n_curr,
+                    const ipc_real_t *ddz_cyc, int32_t n_cyc);
+
+/** This cycle's modified body pose, from the state only (for the FB stage's full model). */
+void biped_comp_pose(const biped_comp_t *st, ipc_real_t x_body, ipc_real_t theta_body,
+                     ipc_real_t *x_body_mdfd, ipc_real_t *theta_body_mdfd);
+
+/**
+ * One cycle of the compensation (FF: Sec. 4.1-4.4, (8)-(19); FB: Sec. 4.5, (20)),
+ * then the state update (24), (6).  When the current gait's samples are used
+ * up, the periodic gait's tables take over (and repeat).
+ * @return out->status
+ */
+int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_output_t *out);
+
+/** sizeof(biped_comp_t), sizeof(biped_comp_input_t), sizeof(biped_comp_output_t): for FFI checks. */
+void biped_comp_sizes(size_t sizes[3]);
+
+#endif /* BIPED_COMP_H */

@@ -92,13 +92,16 @@ wip-runs: $(WIP_RUNS)
 REPORT_STAMP := $(BUILD)/report/summary.md
 $(REPORT_STAMP): $(WIP_RUNS) $(WIP_BINS) $(VERIFY_SRC) params/wip.toml | $(VENV_STAMP)
 	@$(PY) -m verify.report --runs $(BUILD)/runs --out $(BUILD)/report || { rm -f $@; exit 1; }
+	@sed -n '/^## Summary/,$$p' $@
 report: $(REPORT_STAMP)
 
 # Modules added by later issues put their rules here (biped, firmware, ...).
 -include $(filter-out $(MK_EXCLUDE),$(sort $(wildcard mk/*.mk)))
 
+# Each report prints its summary when it is (re)made; a second `make` with
+# nothing changed prints nothing.
 all: $(REPORT_STAMP) $(EXTRA_ALL)
-	@cat $(REPORT_STAMP) | sed -n '/^## Summary/,$$p'
+	@:
 
 test: $(WIP_BINS) $(EXTRA_TEST_DEPS) | $(VENV_STAMP)
 	@$(PY) -m pytest

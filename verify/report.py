@@ -96,11 +96,12 @@ def main(argv=None) -> int:
             d, f = runs[("double", c, o)], runs[("float", c, o)]
             k = at(d, v["t_f"])
             err_d = float(np.max(np.abs(d["psi"] - ref["psi"])))
-            tol_f = 1e-4 + p.gyro_lsb * f["t"]
             err_f = float(np.max(np.abs(f["psi"] - ref["psi"])))
-            ok_f = bool(np.all(np.abs(f["psi"] - ref["psi"]) < tol_f))
-            checks.append((f"{c} order {o}: C double vs reference, max abs(psi_C - psi_ref) < 1e-6 rad", err_d < 1e-6, f"{err_d:.2e}"))
-            checks.append((f"{c} order {o}: C float vs reference, within 1e-4 + lsb t", ok_f, f"{err_f:.2e}"))
+            tol_d = R.quantization_tolerance(p, 1e-6, d["dpsi_est"], ref["dpsi_est"])
+            tol_f = R.quantization_tolerance(p, 1e-4, f["dpsi_est"], ref["dpsi_est"]) + p.gyro_lsb * v["t_end"]
+            checks.append((f"{c} order {o}: C double vs reference, max abs(psi_C - psi_ref) < {tol_d:.2g} rad",
+                           err_d < tol_d, f"{err_d:.2e}"))
+            checks.append((f"{c} order {o}: C float vs reference, < {tol_f:.2g} rad", err_f < tol_f, f"{err_f:.2e}"))
             up = max(abs(d["psi"][k]), abs(f["psi"][at(f, v["t_f"])]))
             checks.append((f"{c} order {o}: upright at t_f (abs(psi) < 0.01 rad, both precisions)", up < 0.01, f"{up:.2e}"))
             rows.append((c, o, v["psi_0"], v["t_f"], d["psi"][k], d["dtheta_w"][k], float(np.max(np.abs(d["tau_w"]))),
@@ -114,7 +115,10 @@ def main(argv=None) -> int:
 
     lines = ["# WIP stand-up report (Kimura et al.)", "",
              "Plots: fig5_psi.png, fig6_theta_w.png (simulation case), fig9_psi_experiment.png,",
-             "fig10_theta_w_experiment.png (experiment case), from build/runs/ (compiled sim_wip).", "",
+             "fig10_theta_w_experiment.png (experiment case), from build/runs/ (compiled sim_wip).",
+             "Tolerances: 1e-6 rad (double) and 1e-4 rad (float, see verify/tests/test_wip_closed_loop.py),",
+             "plus gyro_lsb * period for each control step where the two runs read different gyro LSBs,",
+             "plus (float) gyro_lsb * t for the drift inside the gyro's dead zone.", "",
              "## Summary", "",
              "| case | order | psi_0 [rad] | t_f [s] | psi(t_f) [rad] | theta_w'(t_f) [rad/s] | max abs tau_w [N m] "
              "| max abs psi - psi_ref [rad] | C double vs ref [rad] | C float vs ref [rad] |",

@@ -238,7 +238,7 @@ class Controller:
         tau_sat = float(np.clip(tau, -p.tau_max, p.tau_max))
         th_ref, dth_ref = self._theta_ref(t)
         self.k += 1
-        return {"tau_w": tau_sat, "tau_w_unsat": tau, "psi_ref": ps, "dpsi_ref": dps, "ddpsi_ref": ddps,
+        return {"tau_w": tau_sat, "tau_w_unsat": tau, "dpsi_est": self.dpsi, "psi_est": self.psi, "psi_ref": ps, "dpsi_ref": dps, "ddpsi_ref": ddps,
                 "theta_w_ref": th_ref, "dtheta_w_ref": dth_ref}
 
 
@@ -247,6 +247,19 @@ def sense(p: Params, x):
     gyro = int(np.clip(math.floor(x[2] / p.gyro_lsb + 0.5), -32768, 32767))
     counts = math.floor(p.gamma * (x[1] - x[0]) * (p.encoder_counts / 6.283185307179586))
     return gyro, (counts, counts)
+
+
+def quantization_tolerance(p: Params, base: float, dpsi_est_a, dpsi_est_b) -> float:
+    """Allowed |psi_a - psi_b| between two closed-loop runs with quantized gyros.
+
+    Two runs that agree to ``base`` read the same gyro LSB almost always; where
+    the true rate sits at a rounding boundary they can read different LSBs.
+    Each such reading moves the trapezoidal psi estimate of one run by
+    LSB * h (half in each of two steps) and the loop makes psi follow its
+    estimate, so every disagreeing reading adds LSB * h to the tolerance.
+    """
+    flips = int(np.count_nonzero(np.abs(np.asarray(dpsi_est_a) - np.asarray(dpsi_est_b)) > 0.5 * p.gyro_lsb))
+    return base + flips * p.gyro_lsb * p.period
 
 
 def simulate(p: Params, psi_0: float, t_f: float, order: int, t_end: float):

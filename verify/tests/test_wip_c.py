@@ -207,3 +207,23 @@ def test_forward_and_inverse_dynamics_are_inverse(dlib):
         assert qdd[0] == pytest.approx(ddpsi, rel=1e-10, abs=1e-10)
         st, ddth = dlib.constraint(psi, dpsi, ddpsi)
         assert qdd[1] == pytest.approx(ddth, rel=1e-10, abs=1e-10)
+
+
+@pytest.mark.parametrize("tau, speed", [(1.2, 0.0), (-0.7, 150.0), (0.0, -300.0), (2.0, 40.0)])
+def test_double_motor_output(lib, wip_params, tau, speed):
+    """Kimura Fig. 8: the pair of motors differs by 2 alpha and together gives tau_w / (2 gamma) per wheel."""
+    p = wip_params
+    v = lib.double_motor(tau, speed)
+    tol = 1e-12 if lib.precision == "double" else 1e-5
+    assert v[0] == v[2] and v[1] == v[3]                     # both wheels alike (planar model)
+    assert v[0] - v[1] == pytest.approx(2 * p.V_bias, abs=tol)
+    # Motor currents from the voltages with back-EMF, summed through the gears: the wheel torque.
+    i_a = (v[0] - p.k_e * speed) / p.R_a
+    i_b = (v[1] - p.k_e * speed) / p.R_a
+    assert 2 * p.gamma * p.k_t * (i_a + i_b) == pytest.approx(tau, abs=tol * 100)
+
+
+def test_double_motor_clamps_to_supply(lib, wip_params):
+    v = lib.double_motor(50.0, 2000.0)
+    assert all(abs(x) <= wip_params.V_supply for x in v)
+    assert v[0] == pytest.approx(wip_params.V_supply)

@@ -1,18 +1,24 @@
 """Compiled closed loop (sim_wip) against the Python reference, and the paper's results.
 
-Double: |psi_C - psi_ref| < 1e-6 rad over the whole run (observed ~1e-10:
-RK4 at 0.1 ms vs DOP853 at 1e-12).  Float: 1e-4 rad.  Why 1e-4: the
+Double: |psi_C - psi_ref| < 1e-6 rad over the whole run (RK4 at 0.1 ms vs
+DOP853 at 1e-12 agree to ~1e-10).  Float: 1e-4 rad.  Why 1e-4: the
 controller's gyro integral psi += h (w_k + w_k-1)/2 is an open integrator
 in float; each addition rounds psi (|psi| <= 0.35 rad) by at most
 u |psi| = 2e-8 rad, so N = 3000 steps accumulate at most 6e-5 rad in the
 worst (all-same-sign) case; the closed loop makes the true psi follow that
 estimate (the error dynamics from torque rounding are damped by the poles
-at -20 1/s and contribute ~1e-7): 6e-5 + margin = 1e-4.  On top of that,
-the gyro is quantized (LSB 1e-3 rad/s): where the true rate sits near a
-rounding boundary (e.g. the slow drift of psi while balancing, inside the
-gyro's dead zone) the two runs can read different LSBs, and the
-estimates then part by at most one LSB of rate integrated over time:
-gyro_lsb * t.  The float tolerance is 1e-4 + gyro_lsb * t.
+at -20 1/s and contribute ~1e-7): 6e-5 + margin = 1e-4.
+
+On top of either: the gyro is quantized (LSB 1e-3 rad/s).  Where the true
+rate sits at a rounding boundary (e.g. the slow drift of psi while
+balancing, inside the gyro's dead zone) two runs that agree to 1e-8 can
+read different LSBs; each such reading moves one run's psi estimate by
+LSB * h, exactly.  The tests count those readings (dpsi_est differs by an
+LSB) and add LSB * h for each: R.quantization_tolerance.  And below one LSB
+the gyro reads 0 while psi may drift (the dead zone): the controller cannot
+see that drift, and float rounding is enough to make two runs drift apart
+there, by at most LSB/2 each, times t.  So in float the estimate psi_est is
+held to the tolerance above, the true psi to that plus gyro_lsb * t.
 """
 import numpy as np
 import pytest
@@ -44,10 +50,15 @@ def test_compiled_simulation_matches_reference(reference_runs, precision, case, 
     r = reference_runs[(case, order)]
     assert len(c["t"]) == len(r["t"])
     assert np.allclose(c["t"], r["t"], atol=1e-12)
-    tol = TOL_PSI[precision] + (R.load_params().gyro_lsb * c["t"] if precision == "float" else 0.0)
-    excess = np.abs(c["psi"] - r["psi"]) / tol
-    err = np.max(np.abs(c["psi"] - r["psi"]))
-    assert np.max(excess) < 1.0, f"max |psi_C - psi_ref| = {err:.3g} rad"
+    p = R.load_params()
+    tol = R.quantization_tolerance(p, TOL_PSI[precision], c["dpsi_est"], r["dpsi_est"])
+    err_est = np.max(np.abs(c["psi_est"] - r["psi_est"]))
+    assert err_est < tol, f"max |psi_est C - psi_est ref| = {err_est:.3g} rad, allowed {tol:.3g}"
+    dead_zone = p.gyro_lsb * c["t"] if precision == "float" else 0.0
+    err = np.abs(c["psi"] - r["psi"])
+    assert np.all(err < tol + dead_zone), f"max |psi_C - psi_ref| = {np.max(err):.3g} rad, allowed {tol:.3g} (+ lsb t)"
+    # Disagreeing gyro readings stay rare events, not the rule.
+    assert (tol - TOL_PSI[precision]) / (p.gyro_lsb * p.period) < 0.5 * len(c["t"])
     # The theta_w reference: Simpson in C vs solve_ivp in Python.  In float it
     # is another open integrator: each of its N steps rounds theta_w_ref and
     # its rate once per addition (u |value|), so N u (|theta|max + h |theta'|max)

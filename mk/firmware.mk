@@ -179,3 +179,12 @@ ifneq ($(shell command -v $(QEMU_ARM) 2>/dev/null),)
 EXTRA_BENCH_DEPS += $(FW)/steps.md $(FW)/size.md
 endif
 endif
+
+# --- Host callgrind harness of make bench (verify/bench.py) ----------------------------
+define FW_HOST_BENCH
+$(BUILD)/$(1)/host_bench: firmware/bench/host_bench.c $(call wip_gen_c,$(1)) $(WIP_RUNTIME) $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)
+	@mkdir -p $$(@D)
+	$$(CC) $(CFLAGS_HOST) -g $(call wip_inc,$(1)) firmware/bench/host_bench.c $(call wip_gen_c,$(1)) $(WIP_RUNTIME) -lm -o $$@
+endef
+$(foreach p,$(PRECISIONS),$(eval $(call FW_HOST_BENCH,$(p))))
+EXTRA_BENCH_DEPS += $(foreach p,$(PRECISIONS),$(BUILD)/$(p)/host_bench)

@@ -121,19 +121,31 @@ $(FW)/size.md: $(FW_ALL_OBJS) $(FW_ELFS) $(FW_SH_OBJS) verify/firmware_size.py |
 	@$(PY) -m verify.firmware_size --build $(FW) --out $@
 
 .PHONY: firmware firmware-run firmware-steps firmware-example
-firmware: $(FW)/nm-check-m4f-float.txt $(FW)/size.md $(FIRMWARE_EXAMPLE)
+firmware: $(FW)/nm-check-m4f-float.txt $(FW)/size.md firmware-example
 	@cat $(FW)/size.md
 
 # The integration example (firmware/example), built through firmware/invpend.mk
-# and firmware/invpend.cmake exactly as a firmware project would.
-$(FW)/example/make/invpend_example.elf: firmware/example/Makefile firmware/example/main.c firmware/invpend.mk $(WIP_GEN) $(COMMON_GEN) $(WIP_HEADERS) $(WIP_RUNTIME)
-	@$(MAKE) --no-print-directory -s -C firmware/example OUT=$(abspath $(@D)) INVPEND_ROOT=$(abspath .) CROSS=$(FW_CROSS)
-$(FW)/example/cmake/invpend_example.elf: firmware/example/CMakeLists.txt firmware/example/main.c firmware/invpend.cmake $(WIP_GEN) $(COMMON_GEN) $(WIP_HEADERS) $(WIP_RUNTIME)
-	@if command -v cmake >/dev/null 2>&1; then \
-	  cmake -S firmware/example -B $(FW)/example/cmake -DCMAKE_TOOLCHAIN_FILE=$(abspath firmware/example/arm-none-eabi.cmake) -DINVPEND_PRECISION=float >/dev/null && \
-	  cmake --build $(FW)/example/cmake >/dev/null && echo "firmware: example built with CMake (firmware/invpend.cmake)"; \
-	else echo "firmware: cmake not installed, CMake example skipped"; mkdir -p $(@D); fi
-firmware-example: $(FW)/example/make/invpend_example.elf $(FW)/example/cmake/invpend_example.elf
+# (float) and firmware/invpend.cmake (double) exactly as a firmware project
+# would; firmware-run runs both on mps2-an386 (exit 0 = the robot stood up).
+FW_EXAMPLE_SRC := $(wildcard firmware/example/*.c firmware/example/*.h) firmware/qemu/startup.c $(FW_LD_m4f) firmware/qemu/common.ld
+$(FW)/example/make/invpend_example.elf: firmware/example/Makefile firmware/invpend.mk $(FW_EXAMPLE_SRC) $(WIP_GEN) $(COMMON_GEN) $(WIP_HEADERS) $(WIP_RUNTIME)
+	@rm -rf $(@D)
+	@$(MAKE) --no-print-directory -s -C firmware/example OUT=$(abspath $(@D)) INVPEND_ROOT=$(abspath .) CROSS=$(FW_CROSS) INVPEND_PRECISION=float
+	@echo "firmware: example built with Make (firmware/invpend.mk, float)"
+$(FW)/example/cmake/invpend_example.elf: firmware/example/CMakeLists.txt firmware/example/arm-none-eabi.cmake firmware/invpend.cmake $(FW_EXAMPLE_SRC) $(WIP_GEN) $(COMMON_GEN) $(WIP_HEADERS) $(WIP_RUNTIME)
+	@rm -rf $(@D)
+	@cmake -S firmware/example -B $(@D) -DCMAKE_TOOLCHAIN_FILE=$(abspath firmware/example/arm-none-eabi.cmake) \
+	  -DINVPEND_PRECISION=double > $(@D).log && cmake --build $(@D) >> $(@D).log || { cat $(@D).log; exit 1; }
+	@echo "firmware: example built with CMake (firmware/invpend.cmake, double)"
+FW_EXAMPLES := $(FW)/example/make/invpend_example.elf
+ifneq ($(shell command -v cmake 2>/dev/null),)
+FW_EXAMPLES += $(FW)/example/cmake/invpend_example.elf
+endif
+firmware-example: $(FW_EXAMPLES)
+$(FW)/example/ran.txt: $(FW_EXAMPLES)
+	@for e in $^; do timeout $(FW_TIMEOUT) $(QEMU_ARM) -M $(FW_BOARD_m4f) $(QEMU_FLAGS) -kernel $$e || \
+	  { echo "firmware-run: example $$e did not stand up (exit $$?)"; exit 1; }; done
+	@echo "example stand-up on mps2-an386 through wip_hw.h: ok ($(notdir $(patsubst %/,%,$(dir $^))))" > $@
 
 # --- Emulated runs -------------------------------------------------------------------
 QEMU_FLAGS := -nographic -monitor none -serial none -semihosting-config enable=on,target=native
@@ -170,8 +182,8 @@ firmware-steps: $(FW)/steps.md
 $(FW)/compare.md: $(FW_RUN_OUT) $(WIP_RUNS) verify/firmware_compare.py verify/firmware_io.py | $(VENV_STAMP)
 	@$(PY) -m verify.firmware_compare --runs $(FW)/run --host $(BUILD)/runs --out $@ || { rm -f $@; exit 1; }
 
-firmware-run: $(FW)/compare.md $(FW)/steps.md
-	@cat $(FW)/compare.md $(FW)/steps.md
+firmware-run: $(FW)/compare.md $(FW)/steps.md $(FW)/example/ran.txt
+	@cat $(FW)/compare.md $(FW)/steps.md $(FW)/example/ran.txt
 
 # make bench shows the firmware counts and sizes when the cross tools are here.
 ifneq ($(shell command -v $(FW_CC) 2>/dev/null),)

@@ -46,7 +46,8 @@ def test_bad_parameter_file_is_rejected(tmp_path, name):
     out.mkdir()
     (out / "sentinel.txt").write_text("untouched\n")
     before = tree_hash(out)
-    r = subprocess.run([sys.executable, "-m", "derive.generate", "--params", str(params), "--out", str(out)],
+    r = subprocess.run([sys.executable, "-m", "derive.generate", "--params", str(params), "--out", str(out),
+                        "--module", "wip"],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 2, r.stderr
     lines = r.stderr.strip().splitlines()

@@ -67,6 +67,7 @@ def test_float_m4f_build_has_no_double_precision():
         syms = defined(FW / "m4f" / "float" / elf)
         assert not [s for s in syms if rx.match(s)], f"{elf} links double precision"
     # ... while the double M4F build does need the soft-double helpers: the check can see them.
+    build_target("build/firmware/m4f/double/standup.elf")
     syms = defined(FW / "m4f" / "double" / "standup.elf")
     assert "__aeabi_dmul" in syms and "sin" in syms
 

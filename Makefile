@@ -39,7 +39,8 @@ venv: $(VENV_STAMP)
 # --- Generation ---------------------------------------------------------------
 COMMON_GEN := $(foreach p,$(PRECISIONS),generated/$(p)/ipc_real.h)
 WIP_GEN := $(foreach p,$(PRECISIONS),$(addprefix generated/$(p)/wip/,\
-             wip_params.h wip_dynamics.h wip_dynamics.c wip_trajectory.h wip_trajectory.c))
+             wip_params.h wip_dynamics.h wip_dynamics.c wip_dynamics_params.h wip_dynamics_params.c \
+             wip_trajectory.h wip_trajectory.c))
 
 $(COMMON_GEN) &: derive/generate.py derive/codegen/*.py templates/common/*.jinja | $(VENV_STAMP)
 	@$(PY) -m derive.generate --module common
@@ -61,14 +62,15 @@ WIP_RUNTIME := $(addprefix runtime_c/wip/,wip_controller.c wip_plant.c wip_stand
 WIP_HEADERS := $(wildcard runtime_c/wip/*.h)
 wip_inc = -Igenerated/$(1) -Igenerated/$(1)/wip -Iruntime_c/wip
 wip_gen_c = generated/$(1)/wip/wip_dynamics.c generated/$(1)/wip/wip_trajectory.c
+wip_gen_params_c = generated/$(1)/wip/wip_dynamics_params.c
 
 define WIP_BUILD
 $(BUILD)/$(1)/sim_wip: $(call wip_gen_c,$(1)) $(WIP_RUNTIME) runtime_c/wip/sim_wip.c $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)
 	@mkdir -p $$(@D)
 	$$(CC) $(CFLAGS_HOST) $(call wip_inc,$(1)) $(call wip_gen_c,$(1)) $(WIP_RUNTIME) runtime_c/wip/sim_wip.c -lm -o $$@
-$(BUILD)/$(1)/libwip.so: $(call wip_gen_c,$(1)) $(WIP_RUNTIME) $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)
+$(BUILD)/$(1)/libwip.so: $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) $(WIP_RUNTIME) $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)
 	@mkdir -p $$(@D)
-	$$(CC) $(CFLAGS_HOST) -shared $(call wip_inc,$(1)) $(call wip_gen_c,$(1)) $(WIP_RUNTIME) -lm -o $$@
+	$$(CC) $(CFLAGS_HOST) -shared $(call wip_inc,$(1)) $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) $(WIP_RUNTIME) -lm -o $$@
 endef
 $(foreach p,$(PRECISIONS),$(eval $(call WIP_BUILD,$(p))))
 

@@ -8,7 +8,10 @@ Functions, each carrying its paper equation:
   wip_mass_matrix          M(q) of (20)
   wip_total_energy         T + U of (8)-(10)
   wip_trajectory_order5/6  psi, psi', psi'' of (22) and (27)
-Physical parameters are folded in as constants (the firmware case).
+Physical parameters are folded in as constants (the firmware case).  The
+same dynamics are also emitted with the parameters as a run-time struct
+(wip_dynamics_params.[ch], functions suffixed _params): for parameter
+identification and tuning on the target without regenerating.
 """
 from __future__ import annotations
 
@@ -47,57 +50,85 @@ def _fold(expr, values):
     return sp.sympify(expr).xreplace(values)
 
 
-def dynamics_functions(params: WipParams, precision: Precision) -> list:
+PARAM_DOCS = {
+    "M_g": ("kg", "body mass"), "m_w": ("kg", "mass of both wheels"), "l_g": ("m", "axle to body CoG"),
+    "r_w": ("m", "wheel radius"), "I_yy": ("kg m^2", "body pitch inertia about its CoG"),
+    "I_wa": ("kg m^2", "both wheels about the axle"), "I_ra": ("kg m^2", "all motor rotors"),
+    "gamma": ("-", "gear reduction ratio"), "c_w": ("N m s/rad", "axle viscosity"), "g": ("m/s^2", "gravity"),
+}
+
+
+def params_struct() -> str:
+    fields = "\n".join(f"    ipc_real_t {s}; /**< {PARAM_DOCS[str(s)][1]} [{PARAM_DOCS[str(s)][0]}] */"
+                       for s in m.PARAMETERS)
+    init = ", ".join(f"WIP_{str(s).upper()}" for s in m.PARAMETERS)
+    return ("/** Physical parameters of Kimura Table 2, given at run time. */\n"
+            f"typedef struct {{\n{fields}\n}} wip_model_params_t;\n\n"
+            "/** Initializer with the values of params/wip.toml. */\n"
+            f"#define WIP_MODEL_PARAMS_DEFAULT {{ {init} }}")
+
+
+def dynamics_functions(params: WipParams, precision: Precision, folded: bool = True) -> list:
+    """The dynamics functions; ``folded=False`` keeps the parameters symbolic (a struct input)."""
     ct = "ipc_real_t"
-    values = m.parameter_values(params.plant)
+    values = m.parameter_values(params.plant) if folded else {}
     pr = CPrinter(precision)
     domain = params.control["psi_domain"]
-    guard = [(f"!({pr.doprint(sp.Abs(m.psi))} <= WIP_PSI_DOMAIN)", "WIP_ERR_DOMAIN")]
+    suffix = "" if folded else "_params"
+    extra = [] if folded else [Arg("mp", list(m.PARAMETERS), "SI", "physical parameters (Kimura Table 2)",
+                                   struct="wip_model_params_t")]
+    if folded:
+        guard = [(f"!({pr.doprint(sp.Abs(m.psi))} <= WIP_PSI_DOMAIN)", "WIP_ERR_DOMAIN")]
+        domain_note = [f"Valid for |psi| <= WIP_PSI_DOMAIN = {domain:g} rad, where the denominator",
+                       "alpha + beta cos(psi) stays away from zero."]
+    else:
+        den = m.inverse_dynamics_denominator()
+        guard = [(sp.GreaterThan(den, DENOMINATOR_MARGIN * den.subs(m.psi, 0)), "WIP_ERR_DOMAIN")]
+        domain_note = [f"Valid where alpha + beta cos(psi) >= {DENOMINATOR_MARGIN:g} (alpha + beta), checked",
+                       "at run time for the given parameters."]
     st = (STATUS, OK)
     qa = Arg("q", [m.psi, m.theta_w], "rad", "(psi, theta_w): body inclination, wheel angle", array=True)
     dqa = Arg("dq", [m.dpsi, m.dtheta_w], "rad/s", "(psi', theta_w')", array=True)
     Mm = m.mass_matrix()
     fns = [
         build_function(
-            "wip_forward_dynamics", "Forward dynamics q'' = M(q)^-1 (Q - P(q, q')), Q = (-tau_w, tau_w).",
+            "wip_forward_dynamics" + suffix, "Forward dynamics q'' = M(q)^-1 (Q - P(q, q')), Q = (-tau_w, tau_w).",
             "Kimura (13)-(14) in the matrix form (20), solved for q''",
-            [qa, dqa, Arg("tau_w", [m.tau_w], "N m", "motor torque on the wheel (body gets -tau_w)")],
+            extra + [qa, dqa, Arg("tau_w", [m.tau_w], "N m", "motor torque on the wheel (body gets -tau_w)")],
             [Arg("ddq", [_fold(e, values) for e in m.forward_dynamics()], "rad/s^2", "(psi'', theta_w'')",
                  array=True)],
             precision, ct, notes=["M(q) is positive definite for every psi: no domain limit."]),
         build_function(
-            "wip_inverse_dynamics", "Inverse dynamics for computed-torque control: tau_w from psi'' (theta_w'' eliminated).",
+            "wip_inverse_dynamics" + suffix, "Inverse dynamics for computed-torque control: tau_w from psi'' (theta_w'' eliminated).",
             "Kimura (21)",
-            [Arg("psi", [m.psi], "rad", "body inclination"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
+            extra + [Arg("psi", [m.psi], "rad", "body inclination"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
              Arg("dtheta_w", [m.dtheta_w], "rad/s", "theta_w'"),
              Arg("ddpsi", [m.ddpsi], "rad/s^2", "desired psi'' (q''* of (18))")],
             [Arg("tau_w", [_fold(m.inverse_dynamics(), values)], "N m", "wheel torque")],
-            precision, ct, guards=guard, status=st,
-            notes=[f"Valid for |psi| <= WIP_PSI_DOMAIN = {domain:g} rad, where the denominator",
-                   "alpha + beta cos(psi) stays away from zero."]),
+            precision, ct, guards=guard, status=st, notes=domain_note),
         build_function(
-            "wip_constraint", "Trajectory constraint: theta_w'' that a psi motion forces (tau_w eliminated).",
+            "wip_constraint" + suffix, "Trajectory constraint: theta_w'' that a psi motion forces (tau_w eliminated).",
             "Kimura (19)",
-            [Arg("psi", [m.psi], "rad", "body inclination"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
+            extra + [Arg("psi", [m.psi], "rad", "body inclination"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
              Arg("ddpsi", [m.ddpsi], "rad/s^2", "psi''")],
             [Arg("ddtheta_w", [_fold(m.constraint_theta_w_dd(), values)], "rad/s^2", "theta_w''")],
             precision, ct, guards=guard, status=st,
             notes=["Same denominator alpha + beta cos(psi) as (21), same domain."]),
         build_function(
-            "wip_generalized_forces", "Generalized forces Q = M(q) q'' + P(q, q') (left side of (13)-(14)).",
+            "wip_generalized_forces" + suffix, "Generalized forces Q = M(q) q'' + P(q, q') (left side of (13)-(14)).",
             "Kimura (15)/(20)",
-            [qa, dqa, Arg("ddq", [m.ddpsi, m.ddtheta_w], "rad/s^2", "(psi'', theta_w'')", array=True)],
+            extra + [qa, dqa, Arg("ddq", [m.ddpsi, m.ddtheta_w], "rad/s^2", "(psi'', theta_w'')", array=True)],
             [Arg("Q", [_fold(e, values) for e in m.euler_lagrange()], "N m", "(Q_psi, Q_theta_w) = (-tau_w, tau_w)",
                  array=True)],
             precision, ct),
         build_function(
-            "wip_mass_matrix", "Mass matrix M(q), row-major [d11 d12; d21 d22].", "Kimura (20)",
-            [qa], [Arg("M", [_fold(Mm[i, j], values) for i in range(2) for j in range(2)], "kg m^2",
+            "wip_mass_matrix" + suffix, "Mass matrix M(q), row-major [d11 d12; d21 d22].", "Kimura (20)",
+            extra + [qa], [Arg("M", [_fold(Mm[i, j], values) for i in range(2) for j in range(2)], "kg m^2",
                        "mass matrix, row-major", array=True)],
             precision, ct),
         build_function(
-            "wip_total_energy", "Total energy T + U = T_g + T_w + U_g.", "Kimura (8)-(10)",
-            [qa, dqa], [Arg("energy", [_fold(m.total_energy(), values)], "J", "kinetic plus potential energy")],
+            "wip_total_energy" + suffix, "Total energy T + U = T_g + T_w + U_g.", "Kimura (8)-(10)",
+            extra + [qa, dqa], [Arg("energy", [_fold(m.total_energy(), values)], "J", "kinetic plus potential energy")],
             precision, ct),
     ]
     return fns
@@ -160,6 +191,7 @@ def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
     check_domain(params)
     common = {"precision": precision, "source": "derive/wip_model.py"}
     dyn = dynamics_functions(params, precision)
+    dyn_rt = dynamics_functions(params, precision, folded=False)
     trj = trajectory_functions(precision)
     d = f"{precision.name}/wip"
     return [
@@ -173,6 +205,12 @@ def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
                      "defines": []}),
         EmittedFile(f"{d}/wip_dynamics.c", "wip/module.c.jinja",
                     {**common, "header": "wip_dynamics.h", "functions": dyn}),
+        EmittedFile(f"{d}/wip_dynamics_params.h", "wip/module.h.jinja",
+                    {**common, "guard": "WIP_DYNAMICS_PARAMS_H", "includes": ["wip_params.h"], "functions": dyn_rt,
+                     "description": "WIP dynamics with the physical parameters given at run time (not folded).",
+                     "defines": [], "typedefs": [params_struct()]}),
+        EmittedFile(f"{d}/wip_dynamics_params.c", "wip/module.c.jinja",
+                    {**common, "header": "wip_dynamics_params.h", "functions": dyn_rt}),
         EmittedFile(f"{d}/wip_trajectory.h", "wip/module.h.jinja",
                     {**common, "source": "derive/trajectory.py", "guard": "WIP_TRAJECTORY_H",
                      "includes": ["wip_params.h"], "functions": trj,

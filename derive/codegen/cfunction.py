@@ -21,12 +21,15 @@ class Arg:
 
     A scalar argument has one entry and ``array=False``; it is passed by value
     (input) or by pointer (output).  An array argument is a fixed-size C array.
+    A struct input (``struct="type_t"``) is passed by const pointer and its
+    entries (symbols) are read as ``name->symbol``.
     """
     name: str
     entries: Sequence
     unit: str
     doc: str
     array: bool = False
+    struct: str | None = None
 
     @property
     def size(self) -> int:
@@ -57,7 +60,10 @@ class CFunction:
     def signature(self) -> str:
         parts = []
         for a in self.inputs:
-            parts.append(f"const {self.ctype} {a.name}[{a.size}]" if a.array else f"const {self.ctype} {a.name}")
+            if a.struct:
+                parts.append(f"const {a.struct} *{a.name}")
+            else:
+                parts.append(f"const {self.ctype} {a.name}[{a.size}]" if a.array else f"const {self.ctype} {a.name}")
         for a in self.outputs:
             parts.append(f"{self.ctype} {a.name}[{a.size}]" if a.array else f"{self.ctype} *{a.name}")
         return ", ".join(parts)
@@ -67,7 +73,7 @@ def _symbol_names(inputs: list[Arg]) -> dict:
     names = {}
     for a in inputs:
         for i, s in enumerate(a.entries):
-            names[s] = f"{a.name}[{i}]" if a.array else a.name
+            names[s] = f"{a.name}->{s}" if a.struct else (f"{a.name}[{i}]" if a.array else a.name)
     return names
 
 
@@ -79,7 +85,9 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
 
     ``prelude`` defines local symbols by raw C expressions (e.g. a clamped
     normalized time) before the CSE'd body; ``guards`` are checked before
-    anything is computed and return their status; ``status`` is
+    anything is computed and return their status: each is ``(cond, status)``
+    with ``cond`` a C condition that means an error, or a SymPy relation that
+    must hold (printed as ``!(relation)``, so NaN fails it too); ``status`` is
     ``(C type, OK macro)`` for a function that returns a status.
     """
     exprs = [sp.sympify(e) for a in outputs for e in a.entries]
@@ -105,6 +113,7 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
     ops = sum(sp.count_ops(e) for _, e in replacements) + sum(sp.count_ops(e) for e in reduced)
     if guards and status is None:
         raise ValueError(f"{name}: guards need a status type")
+    guards = [(c if isinstance(c, str) else f"!({printer.doprint(c)})", st) for c, st in guards]
     return CFunction(name, summary, equation, inputs, outputs, body, int(ops), ctype, list(notes),
                      guards=list(guards), status_type=status[0] if status else None,
                      ok_status=status[1] if status else "",

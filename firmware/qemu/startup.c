@@ -12,7 +12,7 @@ extern int main(void);
 extern void initialise_monitor_handles(void);
 
 /* Linker-script symbols (mps2_an386.ld, microbit.ld). */
-extern uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
+extern uint32_t _sidata[], _sdata[], _edata[], _sbss[], _ebss[], _estack[];
 
 void Reset_Handler(void);
 void Fault_Handler(void);
@@ -45,13 +45,15 @@ void Fault_Handler(void)
 
 void Reset_Handler(void)
 {
-    uint32_t *src = &_sidata;
-    uint32_t *dst = &_sdata;
-    while (dst < &_edata) {
-        *dst++ = *src++;
+    /* Sizes from the linker symbols' addresses (integers: to C the symbols
+     * are distinct objects, so their pointers are not compared). */
+    const uintptr_t data_words = ((uintptr_t)_edata - (uintptr_t)_sdata) / sizeof(uint32_t);
+    const uintptr_t bss_words = ((uintptr_t)_ebss - (uintptr_t)_sbss) / sizeof(uint32_t);
+    for (uintptr_t i = 0; i < data_words; ++i) {
+        _sdata[i] = _sidata[i];
     }
-    for (dst = &_sbss; dst < &_ebss; ++dst) {
-        *dst = 0u;
+    for (uintptr_t i = 0; i < bss_words; ++i) {
+        _sbss[i] = 0u;
     }
 #if defined(__ARM_FP)
     /* Full access to CP10 and CP11 (the FPU) in CPACR, else the first
@@ -83,7 +85,7 @@ typedef struct {
 
 __attribute__((section(".isr_vector"), used))
 const vector_table_t vector_table = {
-    &_estack,
+    _estack,
     {
         Reset_Handler,
         Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, /* NMI..UsageFault */

@@ -340,7 +340,7 @@ def scenario_inputs(p: dict):
     return rows, [r[1] for r in prof]
 
 
-def run_two_stage(p: dict, model: Model | None = None) -> list[dict]:
+def run_two_stage(p: dict, model: Model | None = None, make_stage=None) -> list[dict]:
     """FF stage on the approximate gait, FB stage on its output with a synthetic full model.
 
     Synthetic full model of the final gait (Sec. 4.5: backward differences make the
@@ -348,9 +348,10 @@ def run_two_stage(p: dict, model: Model | None = None) -> list[dict]:
     stages](k-1) + nonlinear * m_pend g (x_final - x_body)^2, F likewise with F_pend.
     """
     model = model or Model.from_params(p)
+    make_stage = make_stage or (lambda mode: Stage(model, mode))   # or a C stage (verify/biped_ffi.py)
     s = p["scenario"]
     rows, ddz_step = scenario_inputs(p)
-    ff, fb = Stage(model, FF), Stage(model, FB)
+    ff, fb = make_stage(FF), make_stage(FB)
     prev = dict(M=0.0, F=0.0)
     out = []
     for r in rows:

@@ -1,0 +1,84 @@
+"""params/biped.toml: bad files give a one-line error naming file and key, exit 2,
+and leave the output untouched (also when all modules are generated); the
+committed generated/*/biped/ is reproduced byte for byte."""
+import filecmp
+import hashlib
+import subprocess
+import sys
+
+import pytest
+
+from verify.tests.conftest import ROOT
+
+GOOD = (ROOT / "params" / "biped.toml").read_text()
+
+BAD = {
+    "missing key": (lambda s: s.replace("m_pend  = 40.0", ""), "model.m_pend", "missing"),
+    "unknown key": (lambda s: s.replace("[model]", "[model]\nmass_typo = 3.0", 1), "model.mass_typo", "unknown key"),
+    "zero height": (lambda s: s.replace("h       = 0.80", "h       = 0.0"), "model.h", "out of range"),
+    "negative inertia": (lambda s: s.replace("I_wheel = 3.0", "I_wheel = -3.0"), "model.I_wheel", "out of range"),
+    "NaN": (lambda s: s.replace("T_conv    = 0.2856", "T_conv    = nan"), "control.T_conv", "not finite"),
+    "wrong type": (lambda s: s.replace("w_mu        = 0.3", 'w_mu        = "slippery"'), "limits.w_mu",
+                   "wrong type"),
+    "float steps": (lambda s: s.replace("max_steps = 256", "max_steps = 25.5"), "control.max_steps",
+                    "not an integer"),
+    "too few steps": (lambda s: s.replace("max_steps = 256", "max_steps = 40"), "control.max_steps",
+                      "out of range"),
+    "stance not a multiple of dt": (lambda s: s.replace("T_stance   = 0.24", "T_stance   = 0.2413"),
+                                    "scenario.T_stance", "not allowed"),
+    "polygon reversed": (lambda s: s.replace("sup_max    = 0.14", "sup_max    = -0.10"), "scenario.sup_max",
+                         "out of range"),
+    "unknown section": (lambda s: s + "\n[extra]\nx = 1\n", "extra", "unknown section"),
+    "not TOML": (lambda s: s.replace("[model]", "[model"), None, "not valid TOML"),
+}
+
+
+def tree_hash(folder):
+    h = hashlib.sha256()
+    for f in sorted(folder.rglob("*")):
+        if f.is_file():
+            h.update(str(f.relative_to(folder)).encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+@pytest.mark.parametrize("all_modules", [False, True])
+@pytest.mark.parametrize("name", list(BAD))
+def test_bad_parameter_file_is_rejected(tmp_path, name, all_modules):
+    mutate, key, reason = BAD[name]
+    params = tmp_path / "params"
+    params.mkdir()
+    text = mutate(GOOD)
+    assert text != GOOD
+    (params / "biped.toml").write_text(text)
+    (params / "wip.toml").write_text((ROOT / "params" / "wip.toml").read_text())
+    out = tmp_path / "generated"
+    out.mkdir()
+    (out / "sentinel.txt").write_text("untouched\n")
+    before = tree_hash(out)
+    cmd = [sys.executable, "-m", "derive.generate", "--params", str(params), "--out", str(out)]
+    if not all_modules:
+        cmd += ["--module", "biped"]
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert str(params / "biped.toml") in lines[0]
+    if key:
+        assert f"key '{key}'" in lines[0]
+    assert reason in lines[0]
+    assert tree_hash(out) == before
+    assert sorted(p.name for p in out.iterdir()) == ["sentinel.txt"]
+
+
+def test_generated_biped_is_reproduced(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "derive.generate", "--out", str(tmp_path), "--module", "biped"],
+                       cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    for precision in ("double", "float"):
+        ours = ROOT / "generated" / precision / "biped"
+        fresh = tmp_path / precision / "biped"
+        names = sorted(p.name for p in fresh.iterdir())
+        assert names == sorted(p.name for p in ours.iterdir())
+        match, mismatch, errors = filecmp.cmpfiles(ours, fresh, names, shallow=False)
+        assert not mismatch and not errors, f"stale generated/{precision}/biped: {mismatch} (run make generate)"

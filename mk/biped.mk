@@ -26,7 +26,7 @@ BIPED_LIBS := $(foreach p,$(PRECISIONS),$(BUILD)/$(p)/libbiped.so)
 BIPED_RUNS := $(foreach p,$(PRECISIONS),$(BUILD)/runs/$(p)/biped_scenario.csv)
 BIPED_REPORT := $(BUILD)/report/biped_summary.md
 
-$(BIPED_REPORT): $(BIPED_RUNS) $(wildcard verify/biped_*.py) params/biped.toml | $(VENV_STAMP)
+$(BIPED_REPORT): $(BIPED_RUNS) $(BIPED_LIBS) $(wildcard verify/biped_*.py) params/biped.toml | $(VENV_STAMP)
 	@$(PY) -m verify.biped_report --runs $(BUILD)/runs --out $(BUILD)/report || { rm -f $@; exit 1; }
 
 .PHONY: biped biped-report

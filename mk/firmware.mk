@@ -36,8 +36,14 @@ INVPEND_ROOT := .
 include firmware/invpend.mk
 FW_CTRL_SRC = $(INVPEND_CONTROL_SRC)
 FW_SIM_SRC = $(INVPEND_SIM_SRC)
-FW_PROG_SRC := firmware/qemu/startup.c firmware/qemu/fw_out.c
+FW_PROG_SRC := firmware/qemu/startup.c firmware/qemu/fw_out.c firmware/qemu/fw_markers.c
 FW_MAIN_SRC := firmware/qemu/standup_main.c firmware/qemu/step_bench_main.c
+# Also built and checked: the run-time-parameter variant of the WIP dynamics,
+# and the BIPED compensation (generated kernels + runtime_c/biped).
+FW_EXTRA_SRC := generated/float/wip/wip_dynamics_params.c
+FW_BIPED_SRC := generated/float/biped/biped_kernels.c runtime_c/biped/biped_comp.c
+BIPED_HEADERS ?= $(wildcard runtime_c/biped/*.h)
+BIPED_GEN ?= $(foreach p,$(PRECISIONS),$(addprefix generated/$(p)/biped/,biped_params.h biped_scenario.h biped_kernels.h biped_kernels.c))
 FW_QEMU_HDR := $(wildcard firmware/qemu/*.h)
 
 fw_obj = $(FW)/$(1)/$(2)/obj/$(notdir $(3:.c=.o))
@@ -61,10 +67,15 @@ $(FW)/$(1)/$(2)/obj/%.o: runtime_c/wip/%.c $(WIP_GEN) $(COMMON_GEN) $(WIP_HEADER
 	$$(FW_CC) $(FW_ARCH_$(1)) $(FW_CFLAGS) $(call wip_inc,$(2)) -c $$< -o $$@
 $(FW)/$(1)/$(2)/obj/%.o: firmware/qemu/%.c $(FW_QEMU_HDR) $(FW)/fw_cases.h $(WIP_GEN) $(COMMON_GEN) $(WIP_HEADERS) | $(FW)/$(1)/$(2)/obj/.dir
 	$$(FW_CC) $(FW_ARCH_$(1)) $(FW_CFLAGS) $(call wip_inc,$(2)) -Ifirmware/qemu -I$(FW) -c $$< -o $$@
+$(FW)/$(1)/$(2)/obj/%.o: generated/$(2)/biped/%.c $(BIPED_GEN) $(COMMON_GEN) $(BIPED_HEADERS) | $(FW)/$(1)/$(2)/obj/.dir
+	$$(FW_CC) $(FW_ARCH_$(1)) $(FW_CFLAGS) $(call biped_inc,$(2)) -c $$< -o $$@
+$(FW)/$(1)/$(2)/obj/%.o: runtime_c/biped/%.c $(BIPED_GEN) $(COMMON_GEN) $(BIPED_HEADERS) | $(FW)/$(1)/$(2)/obj/.dir
+	$$(FW_CC) $(FW_ARCH_$(1)) $(FW_CFLAGS) $(call biped_inc,$(2)) -c $$< -o $$@
 $(FW)/$(1)/$(2)/obj/.dir:
 	@mkdir -p $$(@D) && touch $$@
 
 FW_OBJS_$(1)_$(2) := $(foreach s,$(FW_CTRL_SRC) $(FW_SIM_SRC) $(FW_PROG_SRC),$(call fw_obj,$(1),$(2),$(s)))
+FW_CHECK_OBJS_$(1)_$(2) := $(foreach s,$(FW_EXTRA_SRC) $(FW_BIPED_SRC),$(call fw_obj,$(1),$(2),$(s)))
 FW_CTRL_OBJS_$(1)_$(2) := $(foreach s,$(FW_CTRL_SRC),$(call fw_obj,$(1),$(2),$(s)))
 
 $(FW)/$(1)/$(2)/%.elf: $(FW)/$(1)/$(2)/obj/%_main.o $$(FW_OBJS_$(1)_$(2)) $(FW_LD_$(1)) firmware/qemu/common.ld
@@ -73,6 +84,19 @@ $(FW)/$(1)/$(2)/%.elf: $(FW)/$(1)/$(2)/obj/%_main.o $$(FW_OBJS_$(1)_$(2)) $(FW_L
 
 FW_ELFS += $(FW)/$(1)/$(2)/standup.elf $(FW)/$(1)/$(2)/step_bench.elf
 endef
+
+# The BIPED scenario program (Cortex-M4F only: its two biped_comp_t need
+# 25 KB (float) / 49 KB (double) of RAM, the micro:bit has 16 KB).
+define FW_BIPED_PROG
+$(FW)/m4f/$(1)/obj/sim_biped.o: runtime_c/biped/sim_biped.c $(BIPED_GEN) $(COMMON_GEN) $(BIPED_HEADERS) | $(FW)/m4f/$(1)/obj/.dir
+	$$(FW_CC) $(FW_ARCH_m4f) $(FW_CFLAGS) -Dmain=sim_biped_main $(call biped_inc,$(1)) -c $$< -o $$@
+$(FW)/m4f/$(1)/obj/biped_main.o: firmware/qemu/biped_main.c $(FW_QEMU_HDR) $(BIPED_GEN) $(COMMON_GEN) $(BIPED_HEADERS) | $(FW)/m4f/$(1)/obj/.dir
+	$$(FW_CC) $(FW_ARCH_m4f) $(FW_CFLAGS) '-DFW_BIPED_OUT="$(FW)/biped/m4f_$(1).csv"' $(call biped_inc,$(1)) -Ifirmware/qemu -c $$< -o $$@
+$(FW)/m4f/$(1)/biped.elf: $(FW)/m4f/$(1)/obj/biped_main.o $(FW)/m4f/$(1)/obj/sim_biped.o $(foreach s,$(FW_BIPED_SRC),$(call fw_obj,m4f,$(1),$(s))) $(FW)/m4f/$(1)/obj/startup.o $(FW)/m4f/$(1)/obj/fw_markers.o $(FW_LD_m4f) firmware/qemu/common.ld
+	$$(FW_CC) $(FW_ARCH_m4f) --specs=rdimon.specs -nostartfiles -Lfirmware/qemu -T$(FW_LD_m4f) \
+	  -Wl,--gc-sections -Wl,--wrap=biped_comp_step -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -lm -o $$@
+endef
+$(foreach p,$(PRECISIONS),$(eval $(call FW_BIPED_PROG,$(p))))
 FW_ELFS :=
 $(foreach t,$(FW_TARGETS),$(foreach p,$(PRECISIONS),$(eval $(call FW_BUILD_RULES,$(t),$(p)))))
 .SECONDARY: $(foreach t,$(FW_TARGETS),$(foreach p,$(PRECISIONS),$(FW_OBJS_$(t)_$(p)) $(FW)/$(t)/$(p)/obj/standup_main.o $(FW)/$(t)/$(p)/obj/step_bench_main.o))
@@ -83,7 +107,7 @@ $(foreach t,$(FW_TARGETS),$(foreach p,$(PRECISIONS),$(eval $(call FW_BUILD_RULES
 # (__aeabi_d*, __aeabi_f2d, __aeabi_[u]l2d, __aeabi_[u]i2d, libgcc's __*df*),
 # no double libm function.
 FW_DOUBLE_RE := ^(__aeabi_d[a-z0-9]*|__aeabi_f2d|__aeabi_u?[il]2d|__[a-z]+df[0-9a-z]*|sin|cos|tan|asin|acos|atan|atan2|sinh|cosh|tanh|exp|expm1|log|log1p|log10|pow|sqrt|cbrt|hypot|floor|ceil|round|lround|trunc|fabs|fmod|fmin|fmax|fma|ldexp|frexp|modf|scalbn|copysign|nearbyint|rint|lrint|(__ieee754_|__kernel_)(sin|cos|tan|rem_pio2|sqrt|exp|log|log10|pow|atan2|asin|acos|sinh|cosh|fmod|hypot))$$
-$(FW)/nm-check-m4f-float.txt: $(FW_OBJS_m4f_float) $(FW)/m4f/float/obj/standup_main.o $(FW)/m4f/float/obj/step_bench_main.o $(FW)/m4f/float/standup.elf $(FW)/m4f/float/step_bench.elf
+$(FW)/nm-check-m4f-float.txt: $(FW_OBJS_m4f_float) $(FW_CHECK_OBJS_m4f_float) $(FW)/m4f/float/obj/standup_main.o $(FW)/m4f/float/obj/step_bench_main.o $(FW)/m4f/float/standup.elf $(FW)/m4f/float/step_bench.elf
 	@set -e; rm -f $@; bad=0; \
 	{ echo "# arm-none-eabi-nm -u of the float Cortex-M4F objects"; \
 	  for o in $(filter %.o,$^); do echo "## $$o"; $(FW_NM) -u $$o | awk '{print $$NF}'; done; } > $@.tmp; \
@@ -109,15 +133,21 @@ $(FW)/sh2/$(1)/%.s: generated/$(1)/wip/%.c $(WIP_GEN) $(COMMON_GEN) $(WIP_HEADER
 $(FW)/sh2/$(1)/%.s: runtime_c/wip/%.c $(WIP_GEN) $(COMMON_GEN) $(WIP_HEADERS)
 	@mkdir -p $$(@D)
 	$(SH_CROSS)gcc -m4-nofpu -mb $(CSTD) $(WARN) $(FW_OPT) -fno-math-errno $(call wip_inc,$(1)) -S $$< -o $$@
-FW_SH_OBJS += $(foreach s,$(FW_CTRL_SRC) $(FW_SIM_SRC),$(FW)/sh2/$(1)/$(notdir $(s:.c=.o)))
+$(FW)/sh2/$(1)/%.s: generated/$(1)/biped/%.c $(BIPED_GEN) $(COMMON_GEN) $(BIPED_HEADERS)
+	@mkdir -p $$(@D)
+	$(SH_CROSS)gcc -m4-nofpu -mb $(CSTD) $(WARN) $(FW_OPT) -fno-math-errno $(call biped_inc,$(1)) -S $$< -o $$@
+$(FW)/sh2/$(1)/%.s: runtime_c/biped/%.c $(BIPED_GEN) $(COMMON_GEN) $(BIPED_HEADERS)
+	@mkdir -p $$(@D)
+	$(SH_CROSS)gcc -m4-nofpu -mb $(CSTD) $(WARN) $(FW_OPT) -fno-math-errno $(call biped_inc,$(1)) -S $$< -o $$@
+FW_SH_OBJS += $(foreach s,$(FW_CTRL_SRC) $(FW_SIM_SRC) $(FW_EXTRA_SRC) $(FW_BIPED_SRC),$(FW)/sh2/$(1)/$(notdir $(s:.c=.o)))
 endef
 FW_SH_OBJS :=
 $(foreach p,$(PRECISIONS),$(eval $(call FW_SH_RULES,$(p))))
 .SECONDARY: $(FW_SH_OBJS:.o=.s)
 
 # --- Size table ------------------------------------------------------------------
-FW_ALL_OBJS := $(foreach t,$(FW_TARGETS),$(foreach p,$(PRECISIONS),$(FW_OBJS_$(t)_$(p))))
-$(FW)/size.md: $(FW_ALL_OBJS) $(FW_ELFS) $(FW_SH_OBJS) verify/firmware_size.py | $(VENV_STAMP)
+FW_ALL_OBJS := $(foreach t,$(FW_TARGETS),$(foreach p,$(PRECISIONS),$(FW_OBJS_$(t)_$(p)) $(FW_CHECK_OBJS_$(t)_$(p))))
+$(FW)/size.md: $(FW_ALL_OBJS) $(FW_ELFS) $(foreach p,$(PRECISIONS),$(FW)/m4f/$(p)/biped.elf) $(FW_SH_OBJS) verify/firmware_size.py | $(VENV_STAMP)
 	@$(PY) -m verify.firmware_size --build $(FW) --out $@
 
 .PHONY: firmware firmware-run firmware-steps firmware-example
@@ -188,7 +218,7 @@ firmware-run: $(FW)/compare.md $(FW)/steps.md $(FW)/example/ran.txt
 # make bench shows the firmware counts and sizes when the cross tools are here.
 ifneq ($(shell command -v $(FW_CC) 2>/dev/null),)
 ifneq ($(shell command -v $(QEMU_ARM) 2>/dev/null),)
-EXTRA_BENCH_DEPS += $(FW)/steps.md $(FW)/size.md
+EXTRA_BENCH_DEPS += $(FW)/steps.md $(FW)/size.md $(FW)/biped.md
 endif
 endif
 
@@ -200,3 +230,26 @@ $(BUILD)/$(1)/host_bench: firmware/bench/host_bench.c $(call wip_gen_c,$(1)) $(W
 endef
 $(foreach p,$(PRECISIONS),$(eval $(call FW_HOST_BENCH,$(p))))
 EXTRA_BENCH_DEPS += $(foreach p,$(PRECISIONS),$(BUILD)/$(p)/host_bench)
+
+# --- BIPED compensation loop on the emulated Cortex-M4F --------------------------------
+# sim_biped itself on the target (CSV over semihosting), with the per-step
+# instruction counts of biped_comp_step (FF and FB stages) from the plugin.
+define FW_BIPED_RUN
+$(FW)/biped/m4f_$(1).counts: $(FW)/m4f/$(1)/biped.elf $(FW)/insn_count.so
+	@mkdir -p $$(@D)
+	@rm -f $(FW)/biped/m4f_$(1).csv
+	@b=$$$$($(FW_NM) $$< | awk '$$$$3=="fw_marker_begin"{print "0x"$$$$1}'); \
+	 e=$$$$($(FW_NM) $$< | awk '$$$$3=="fw_marker_end"{print "0x"$$$$1}'); \
+	 timeout $(FW_TIMEOUT) $(QEMU_ARM) -M $(FW_BOARD_m4f) $(QEMU_FLAGS) \
+	   -plugin $(FW)/insn_count.so,begin=$$$$b,end=$$$$e,out=$$@.tmp -kernel $$<; rc=$$$$?; \
+	  if [ $$$$rc -ne 0 ] || [ ! -s $(FW)/biped/m4f_$(1).csv ]; then echo "firmware-run: BIPED m4f $(1) failed (exit $$$$rc)"; exit 1; fi; \
+	  mv $$@.tmp $$@
+FW_BIPED_OUT += $(FW)/biped/m4f_$(1).counts
+endef
+FW_BIPED_OUT :=
+$(foreach p,$(PRECISIONS),$(eval $(call FW_BIPED_RUN,$(p))))
+
+$(FW)/biped.md: $(FW_BIPED_OUT) $(foreach p,$(PRECISIONS),$(BUILD)/runs/$(p)/biped_scenario.csv) verify/firmware_biped.py | $(VENV_STAMP)
+	@$(PY) -m verify.firmware_biped --fw $(FW)/biped --host $(BUILD)/runs --out $@ || { rm -f $@; exit 1; }
+firmware-run: $(FW)/biped.md
+	@cat $<

@@ -103,6 +103,9 @@ def firmware_tables() -> str:
     else:
         parts.append("## Instructions per controller step on the MCUs\n\nnot measured: "
                      "build/firmware/steps.json is missing (make firmware-run needs arm-none-eabi-gcc and qemu-system-arm)\n")
+    biped = fw / "biped.md"
+    if biped.exists():
+        parts.append(biped.read_text())
     size = fw / "size.md"
     parts.append(size.read_text() if size.exists() else
                  "## Firmware size\n\nnot built (make firmware needs the cross compilers)\n")

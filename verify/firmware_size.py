@@ -15,6 +15,7 @@ from pathlib import Path
 
 CONTROL = ("wip_controller.o", "wip_dynamics.o", "wip_trajectory.o")
 PLANT = ("wip_plant.o", "wip_standup.o")
+BIPED = ("biped_kernels.o", "biped_comp.o")
 TARGETS = (("m4f", "Cortex-M4F", "arm-none-eabi-size"),
            ("m0p", "Cortex-M0+", "arm-none-eabi-size"),
            ("sh2", "SH-2 (big endian, no FPU)", "sh4-linux-gnu-size"))
@@ -48,6 +49,7 @@ def table(build: Path) -> list[dict]:
             row = {"target": target, "name": name, "precision": p,
                    "control": size_of(tool, ctrl),
                    "plant": size_of(tool, [d / o for o in PLANT]) if all((d / o).exists() for o in PLANT) else None,
+                   "biped": size_of(tool, [d / o for o in BIPED]) if all((d / o).exists() for o in BIPED) else None,
                    "program": None}
             elf = build / target / p / "standup.elf"
             if elf.exists():
@@ -60,12 +62,15 @@ def markdown(rows: list[dict]) -> str:
     def cell(v):
         return "-" if v is None else f"{v[0]:,} / {v[1]:,} / {v[2]:,}"
     lines = ["## Firmware size (.text / .data / .bss, bytes)", "",
-             "Compiled with `-O2 -fno-math-errno -ffunction-sections` (object sizes; "
-             "the program column is the linked stand-up ELF with libm, libgcc and newlib semihosting).", "",
-             "| target | precision | control code | plant + stand-up loop | whole program |",
-             "| --- | --- | --- | --- | --- |"]
+             "Compiled with `-O2 -fno-math-errno -ffunction-sections`.  Object sizes: WIP control code = "
+             "wip_controller + wip_dynamics + wip_trajectory (what firmware links), plant = wip_plant + "
+             "wip_standup, BIPED = biped_kernels + biped_comp (its state, two biped_comp_t of about "
+             "12 KB (float) / 25 KB (double) each in sim_biped, is the caller's).  The program column is "
+             "the linked stand-up ELF of the QEMU board with libm, libgcc and newlib semihosting.", "",
+             "| target | precision | WIP control code | WIP plant + stand-up loop | WIP stand-up program | BIPED compensation |",
+             "| --- | --- | --- | --- | --- | --- |"]
     for r in rows:
-        lines.append(f"| {r['name']} | {r['precision']} | {cell(r['control'])} | {cell(r['plant'])} | {cell(r['program'])} |")
+        lines.append(f"| {r['name']} | {r['precision']} | {cell(r['control'])} | {cell(r['plant'])} | {cell(r['program'])} | {cell(r['biped'])} |")
     return "\n".join(lines) + "\n"
 
 

@@ -4,5 +4,5 @@ MEMORY
     FLASH (rx)  : ORIGIN = 0x00000000, LENGTH = 4M
     RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 4M
 }
-STACK_SIZE = 0x10000;
+STACK_SIZE = 0x100000;   /* 1 MiB: the BIPED program keeps two biped_comp_t on the stack */
 INCLUDE common.ld

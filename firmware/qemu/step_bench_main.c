@@ -12,20 +12,11 @@
 #include <stdint.h>
 
 #include "fw_cases.h"
+#include "fw_markers.h"
 #include "fw_out.h"
 #include "wip_controller.h"
 #include "wip_dynamics.h"
 #include "wip_plant.h"
-
-#define FW_CAL_PAIRS 16u
-
-volatile uint32_t fw_marker_sink;
-
-/* Distinct bodies so that no identical-code folding merges them. */
-__attribute__((noinline)) void fw_marker_begin(void);
-__attribute__((noinline)) void fw_marker_end(void);
-void fw_marker_begin(void) { fw_marker_sink = 1u; }
-void fw_marker_end(void) { fw_marker_sink = 2u; }
 
 static int run(const fw_case_t *c, int order, uint32_t *steps_done)
 {
@@ -60,10 +51,7 @@ int main(void)
     static const fw_case_t cases[] = FW_CASES;
     fw_line_t l;
     l.len = 0;
-    for (uint32_t i = 0; i < FW_CAL_PAIRS; ++i) {
-        fw_marker_begin();
-        fw_marker_end();
-    }
+    fw_marker_calibrate();
     fw_line_str(&l, "BENCH " IPC_PRECISION_NAME " cal=");
     fw_line_u32(&l, FW_CAL_PAIRS);
     fw_line_str(&l, " case=");

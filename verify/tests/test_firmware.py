@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from verify import firmware_biped as FB
 from verify import firmware_compare as FC
 from verify.firmware_io import COLUMNS, read_standup, read_steps
 from verify.firmware_steps import BUDGET_M4F_FLOAT, summarize
@@ -58,7 +59,8 @@ def test_float_m4f_build_has_no_double_precision():
     rx = double_regex()
     objs = sorted((FW / "m4f" / "float" / "obj").glob("*.o"))
     assert {o.name for o in objs} >= {"wip_controller.o", "wip_dynamics.o", "wip_trajectory.o", "wip_plant.o",
-                                      "wip_standup.o", "startup.o", "standup_main.o", "step_bench_main.o"}
+                                      "wip_standup.o", "startup.o", "standup_main.o", "step_bench_main.o",
+                                      "wip_dynamics_params.o", "biped_kernels.o", "biped_comp.o"}
     for o in objs:
         und = undefined(o)
         assert not [s for s in und if rx.match(s)], f"{o.name} needs double precision: {und}"
@@ -216,3 +218,18 @@ def test_step_counts_repeat_exactly(tmp_path):
 def test_integration_example_stands_up():
     build_target("build/firmware/example/ran.txt")
     assert "ok" in (FW / "example" / "ran.txt").read_text()
+
+
+@needs("arm", "qemu")
+def test_biped_loop_on_emulated_m4f_matches_host():
+    build_target("build/firmware/biped.md")
+    rows = {r["precision"]: r for r in FB.compare(FW / "biped", ROOT / "build" / "runs")}
+    for p in ("float", "double"):
+        r = rows[p]
+        assert not r["problems"], (p, r["problems"])
+        assert r["cycles"] > 1000 and r["max_rel"] <= 2 * FB.REL[p]
+        assert r["ff"]["min"] > 0 and r["fb"]["min"] > 0
+    assert rows["double"]["ff"]["mean"] > rows["float"]["ff"]["mean"]
+    # the bound used is the one of the host tests
+    from verify.tests import test_biped_loop as T
+    assert FB.REL == {"float": T.REL_FLOAT, "double": T.REL_DOUBLE}

@@ -68,6 +68,10 @@ void biped_cyc_eigen(const ipc_real_t phi[4], ipc_real_t lambda_pq[2], ipc_real_
 void biped_gains(const ipc_real_t r_k[2], const ipc_real_t r_k1[2], const ipc_real_t B[2],
                  ipc_real_t *alpha_still, ipc_real_t *K_x, ipc_real_t *K_v);
 void biped_limiter_2d(const ipc_real_t F_unltd, const ipc_real_t M_unltd, const ipc_real_t range[4], ipc_real_t out[4]);
+void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, ipc_real_t *y_next);
+void biped_wheel_shift(const ipc_real_t theta_wheel, ipc_real_t *x_wheel);
+void biped_matmul2(const ipc_real_t P[4], const ipc_real_t A[4], ipc_real_t PA[4]);
+void biped_row_step(const ipc_real_t r_next[2], const ipc_real_t A[4], ipc_real_t r[2]);
 void biped_allowed_ranges(const ipc_real_t F_z, const ipc_real_t x_zmp, const ipc_real_t sup_min,
                           const ipc_real_t sup_max, ipc_real_t range[4]);
 """

@@ -212,8 +212,8 @@ firmware-steps: $(FW)/steps.md
 $(FW)/compare.md: $(FW_RUN_OUT) $(WIP_RUNS) verify/firmware_compare.py verify/firmware_io.py | $(VENV_STAMP)
 	@$(PY) -m verify.firmware_compare --runs $(FW)/run --host $(BUILD)/runs --out $@ || { rm -f $@; exit 1; }
 
-firmware-run: $(FW)/compare.md $(FW)/steps.md $(FW)/example/ran.txt
-	@cat $(FW)/compare.md $(FW)/steps.md $(FW)/example/ran.txt
+firmware-run: $(FW)/compare.md $(FW)/steps.md $(FW)/biped.md $(FW)/example/ran.txt
+	@cat $(FW)/compare.md $(FW)/steps.md $(FW)/biped.md $(FW)/example/ran.txt
 
 # make bench shows the firmware counts and sizes when the cross tools are here.
 ifneq ($(shell command -v $(FW_CC) 2>/dev/null),)
@@ -251,5 +251,3 @@ $(foreach p,$(PRECISIONS),$(eval $(call FW_BIPED_RUN,$(p))))
 
 $(FW)/biped.md: $(FW_BIPED_OUT) $(foreach p,$(PRECISIONS),$(BUILD)/runs/$(p)/biped_scenario.csv) verify/firmware_biped.py | $(VENV_STAMP)
 	@$(PY) -m verify.firmware_biped --fw $(FW)/biped --host $(BUILD)/runs --out $@ || { rm -f $@; exit 1; }
-firmware-run: $(FW)/biped.md
-	@cat $<

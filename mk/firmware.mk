@@ -4,9 +4,13 @@
 #                       strict warnings; nm -u check of the float M4F objects
 #                       and ELFs (no double helper, no double libm call);
 #                       SH-2 compile + ISA check; size table
+#                       (WIP controller, plant, run-time-parameter variant, and
+#                       the BIPED compensation)
 #   make firmware-run   the whole stand-up on QEMU mps2-an386 (M4F) and
 #                       microbit (M0) with semihosting, compared with the host
-#                       build; instructions per controller step (TCG plugin)
+#                       build; instructions per controller step (TCG plugin);
+#                       the BIPED scenario on the M4F vs host, with its counts;
+#                       the integration example run
 #
 # Everything lands in $(BUILD)/firmware/.  The firmware-integration fragment
 # that a firmware project includes is firmware/invpend.mk (used below too).

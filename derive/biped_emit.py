@@ -13,8 +13,9 @@ Files per precision:
     biped_gains (41), (43)-(44)
     biped_limiter_2d (Sec. 4.4, Fig. 9), biped_allowed_ranges (Sec. 4.2/4.4)
     biped_target_lpf (App. B, Fig. 18)
-The model constants are folded in (the firmware case); dt of (24) stays an
-argument so the discretization can be checked for any step.
+The model constants and gains are arguments (the loop takes them from its
+configuration, biped_comp_init); params/biped.toml gives the defaults as the
+BIPED_* constants of biped_params.h.
 """
 from __future__ import annotations
 
@@ -41,22 +42,17 @@ def constants(p: BipedParams) -> dict[str, float]:
     }
 
 
-def _values(p: BipedParams) -> dict:
-    mo = p.model
-    return {m.m_pend: mo["m_pend"], m.h: mo["h"], m.g: mo["g"], m.I_wheel: mo["I_wheel"],
-            m.C_wheel: mo["C_wheel"]}
-
-
-def _fold(e, values):
-    return sp.sympify(e).xreplace({k: sp.Float(v, 17) for k, v in values.items()})
-
-
 def kernel_functions(p: BipedParams, precision: Precision) -> list:
-    vals = _values(p)
+    """The kernels, with the model constants and gains as arguments (runtime configuration;
+    params/biped.toml supplies the defaults through biped_params.h)."""
     k = constants(p)
-    fold = lambda e: _fold(e, vals)  # noqa: E731
+    inv_hm = sp.Symbol("inv_hm", positive=True)
     w2a = Arg("w2", [m.w2], "1/s^2", "(g + z_pend'')/h")
     dta = Arg("dt", [m.dt], "s", "sampling period, > 0")
+    ihma = Arg("inv_hm", [inv_hm], "1/(kg m)", "1/(h m_pend)")
+    mpa = Arg("m_pend", [m.m_pend], "kg", "pendulum mass")
+    ha = Arg("h", [m.h], "m", "pendulum height")
+    ga = Arg("g", [m.g], "m/s^2", "gravity")
     fns = []
     for kind, eq, note in (
             ("series", "Takenaka (24), Taylor series in z = w2 dt^2",
@@ -66,38 +62,41 @@ def kernel_functions(p: BipedParams, precision: Precision) -> list:
              "cosh - 1 written as 2 sinh^2(x/2): no cancellation.  Needs w2 > 0."),
             ("trigonometric", "Takenaka (24), exact form for w2 < 0",
              "1 - cos written as 2 sin^2(x/2): no cancellation.  Needs w2 < 0.")):
-        A, B = m.zoh_pendulum_exprs(kind)
+        A, B = m.zoh_pendulum_exprs(kind, inv_hm)
         fns.append(build_function(
             f"biped_zoh_{kind}", "Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.", eq,
-            [w2a, dta],
-            [Arg("A", [fold(e) for e in A], "-, s, 1/s, -", "state transition, row-major", array=True),
-             Arg("B", [fold(e) for e in B], "m/(N m), 1/(N m s)", "input matrix for M_pend", array=True)],
+            [w2a, dta, ihma],
+            [Arg("A", A, "-, s, 1/s, -", "state transition, row-major", array=True),
+             Arg("B", B, "m/(N m), 1/(N m s)", "input matrix for M_pend", array=True)],
             precision, CT, notes=[note]))
     xa = Arg("x_pend", [m.x_pend], "m", "pendulum position")
     zda = Arg("ddz_pend", [m.ddz_pend], "m/s^2", "pendulum vertical acceleration z_pend''")
     Ma = Arg("M_pend", [m.M_pend], "N m", "pendulum moment")
     fns.append(build_function("biped_pend_accel", "Horizontal acceleration of the compensating pendulum.",
-                              "Takenaka (3)", [xa, zda, Ma],
-                              [Arg("ddx_pend", [fold(m.pendulum_accel())], "m/s^2", "x_pend''")], precision, CT))
+                              "Takenaka (3)", [xa, zda, Ma, mpa, ha, ga],
+                              [Arg("ddx_pend", [m.pendulum_accel()], "m/s^2", "x_pend''")], precision, CT))
     fns.append(build_function("biped_pend_force", "Horizontal ground reaction of the compensating pendulum.",
-                              "Takenaka (5), from (3)-(4)", [xa, zda, Ma],
-                              [Arg("F_pend", [fold(m.pendulum_force())], "N", "F_pend")], precision, CT))
+                              "Takenaka (5), from (3)-(4)", [xa, zda, Ma, mpa, ha, ga],
+                              [Arg("F_pend", [m.pendulum_force()], "N", "F_pend")], precision, CT))
     tha = Arg("wheel", [m.theta_w, m.omega_w], "rad, rad/s", "(theta_wheel, theta_wheel')", array=True)
     fns.append(build_function(
         "biped_wheel_step", "One period of the flywheel under a held moment.",
-        "Takenaka (6), zero-order hold", [tha, Arg("M_wheel", [m.M_wheel], "N m", "flywheel moment")],
-        [Arg("wheel_next", [fold(e).subs(m.dt, p.control["dt"]) for e in m.wheel_zoh()], "rad, rad/s",
-             "state one period later", array=True)], precision, CT))
+        "Takenaka (6), zero-order hold",
+        [tha, Arg("M_wheel", [m.M_wheel], "N m", "flywheel moment"),
+         Arg("I_wheel", [m.I_wheel], "kg m^2", "flywheel inertia"), dta],
+        [Arg("wheel_next", m.wheel_zoh(), "rad, rad/s", "state one period later", array=True)], precision, CT))
+    kp, kd = sp.symbols("kp_wheel kd_wheel", real=True)
     fns.append(build_function(
         "biped_wheel_stab", "Flywheel stabilization moment M_wheel_stab: PD driving theta_wheel to 0.",
-        "Takenaka Sec. 4.3", [tha],
-        [Arg("M_wheel_stab", [-k["kp_wheel"] * m.theta_w - k["kd_wheel"] * m.omega_w], "N m", "M_wheel_stab")],
-        precision, CT, notes=[f"K_p = I_wheel omega^2 = {k['kp_wheel']:g} N m/rad, "
-                              f"K_d = 2 zeta I_wheel omega = {k['kd_wheel']:g} N m s/rad."]))
+        "Takenaka Sec. 4.3",
+        [tha, Arg("kp_wheel", [kp], "N m/rad", "PD position gain (default I_wheel omega^2)"),
+         Arg("kd_wheel", [kd], "N m s/rad", "PD rate gain (default 2 zeta I_wheel omega)")],
+        [Arg("M_wheel_stab", [-kp * m.theta_w - kd * m.omega_w], "N m", "M_wheel_stab")], precision, CT))
     fns.append(build_function(
         "biped_wheel_shift", "Body shift that keeps the CoG when the body tilts by theta_wheel.", "Takenaka (7)",
-        [Arg("theta_wheel", [m.theta_w], "rad", "flywheel angle")],
-        [Arg("x_wheel", [fold(m.wheel_shift())], "m", "x_wheel")], precision, CT))
+        [Arg("theta_wheel", [m.theta_w], "rad", "flywheel angle"),
+         Arg("C_wheel", [m.C_wheel], "m/rad", "shift per tilt")],
+        [Arg("x_wheel", [m.wheel_shift()], "m", "x_wheel")], precision, CT))
     P = sp.symbols("P0:4", real=True)
     Am = sp.symbols("A0:4", real=True)
     Pa = Arg("P", list(P), "-", "left factor, row-major", array=True)
@@ -124,52 +123,56 @@ def kernel_functions(p: BipedParams, precision: Precision) -> list:
     rk = sp.symbols("rk0:2", real=True)
     rk1 = sp.symbols("rl0:2", real=True)
     Bs = sp.symbols("B0:2", real=True)
-    alpha, Kx, Kv = m.gains(rk, rk1, Bs, sp.Float(k["decay"], 17))
+    decay = sp.Symbol("decay", positive=True)
+    alpha, Kx, Kv = m.gains(rk, rk1, Bs, decay)
     fns.append(build_function(
-        "biped_gains", "Pendulum stabilization gains of one sample.", "Takenaka (41), (43)-(44) (derived; printed (44) garbled)",
+        "biped_gains", "Pendulum stabilization gains of one sample.",
+        "Takenaka (41), (43)-(44) (derived; printed (44) garbled)",
         [Arg("r_k", list(rk), "-, s", "r(k) = (0 1) Gamma^-1 phi_curr(k_E, k)", array=True),
          Arg("r_k1", list(rk1), "-, s", "r(k+1)", array=True),
-         Arg("B", list(Bs), "m/(N m), 1/(N m s)", "B_curr(k)", array=True)],
+         Arg("B", list(Bs), "m/(N m), 1/(N m s)", "B_curr(k)", array=True),
+         Arg("decay", [decay], "-", "e^(-dT/T_conv) of (42)")],
         [Arg("alpha_still", [alpha], "-", "alpha_still(k) (41)"),
          Arg("K_x", [Kx], "N m/m", "position gain of (44)"),
          Arg("K_v", [Kv], "N m s/m", "velocity gain of (44)")],
-        precision, CT, notes=[f"e^(-dT/T_conv) = {k['decay']:.17g} folded in (dT = {p.control['dt']:g} s).",
-                              "M_pend_stab = -K_x (x_pend - x_target) - K_v x_pend' makes",
+        precision, CT, notes=["M_pend_stab = -K_x (x_pend - x_target) - K_v x_pend' makes",
                               "q_{k+1}^E = alpha_still(k) e^(-dT/T_conv) q_k^E (42)."]))
     Fu, Mu = sp.symbols("F_unltd M_unltd", real=True)
     rg = sp.symbols("rg0:4", real=True)
-    outs = m.limiter_2d(Fu, Mu, *rg, sp.Float(p.model["h"], 17))
+    outs = m.limiter_2d(Fu, Mu, *rg, m.h)
     rga = Arg("range", list(rg), "N, N, N m, N m", "(F_min, F_max, M_min, M_max), min <= max", array=True)
     fns.append(build_function(
         "biped_limiter_2d", "Two-dimensional limiter with priorities: inside, then min |dM_wheel|, then min |dM_pend|.",
         "Takenaka Sec. 4.4, Fig. 9", [Arg("F_unltd", [Fu], "N", "F_total^unltd (14)"),
-                                      Arg("M_unltd", [Mu], "N m", "M_total^unltd (19)"), rga],
+                                      Arg("M_unltd", [Mu], "N m", "M_total^unltd (19)"), rga, ha],
         [Arg("out", list(outs), "N, N m, N m, N m",
              "(F_total^ltd, M_total^ltd, dM_pend, dM_wheel): moment changes of pendulum and flywheel", array=True)],
         precision, CT, notes=["Moves along the line of slope h (pendulum moment only) to the nearest point",
                               "of the rectangle; if that line misses it, changes the flywheel moment as",
                               "little as possible.  Closed form: see derive/biped_model.py limiter_2d."]))
     Fz, xz, smin, smax = sp.symbols("F_z x_zmp sup_min sup_max", real=True)
-    ranges = m.allowed_ranges(Fz, xz, smin, smax, sp.Float(p.limits["w_mu"], 17), sp.Float(p.limits["zmp_margin"], 17))
+    wmu, marg = sp.symbols("w_mu margin", nonnegative=True)
+    ranges = m.allowed_ranges(Fz, xz, smin, smax, wmu, marg)
     fns.append(build_function(
         "biped_allowed_ranges", "Allowed ranges of the horizontal force and of the moment about the target ZMP.",
         "Takenaka Sec. 4.2 and 4.4",
         [Arg("F_z", [Fz], "N", "vertical ground reaction of the target gait"),
          Arg("x_zmp", [xz], "m", "target ZMP"),
          Arg("sup_min", [smin], "m", "rear end of the support polygon"),
-         Arg("sup_max", [smax], "m", "front end of the support polygon")],
+         Arg("sup_max", [smax], "m", "front end of the support polygon"),
+         Arg("w_mu", [wmu], "-", "w mu of the force limit (default BIPED_W_MU)"),
+         Arg("margin", [marg], "m", "ZMP margin inside the polygon (default BIPED_ZMP_MARGIN)")],
         [Arg("range", list(ranges), "N, N, N m, N m", "(F_min, F_max, M_min, M_max)", array=True)],
-        precision, CT, notes=[f"Force: +-w mu F_z, w mu = {p.limits['w_mu']:g}; moment: ZMP kept "
-                              f"{p.limits['zmp_margin']:g} m inside the polygon (M = -F_z dZMP, from (3));",
+        precision, CT, notes=["Force: +-w mu F_z; moment: ZMP kept `margin` inside the polygon (M = -F_z dZMP, from (3));",
                               "F_z <= 0 (flight) gives exactly [0, 0] x [0, 0]."]))
-    y, u = sp.symbols("y u", real=True)
-    a = sp.Float(k["lpf_a"], 17)
+    y, u, a = sp.symbols("y u a", real=True)
     fns.append(build_function(
         "biped_target_lpf", "First-order low-pass (exact discretization) of the target-position input.",
-        "Takenaka Appendix B, Fig. 18", [Arg("y", [y], "N m", "filter state"), Arg("u", [u], "N m", "input")],
+        "Takenaka Appendix B, Fig. 18",
+        [Arg("y", [y], "N m", "filter state"), Arg("u", [u], "N m", "input"),
+         Arg("a", [a], "-", "exp(-dt/T_target)")],
         [Arg("y_next", [y + (1 - a) * (u - y)], "N m", "new state")], precision, CT,
-        notes=[f"y <- y + (1 - a)(u - y), a = exp(-dt/T_target) = {k['lpf_a']:.17g};",
-               "x_pend^target = y / (m_pend g)."]))
+        notes=["y <- y + (1 - a)(u - y); x_pend^target = y / (m_pend g)."]))
     return fns
 
 
@@ -199,6 +202,7 @@ def params_defines(p: BipedParams, precision: Precision) -> list:
         *[(f"BIPED_{n.upper()}", L(mo[n]), f"model.{n}, Takenaka Sec. 3") for n in mo],
         ("BIPED_DT", L(c["dt"]), "control.dt [s]"),
         ("BIPED_T_CONV", L(c["T_conv"]), "control.T_conv [s], (42)"),
+        ("BIPED_T_TARGET", L(c["T_target"]), "control.T_target [s], Fig. 18 low-pass"),
         ("BIPED_DECAY", L(k["decay"]), "exp(-dt/T_conv) of (42)"),
         ("BIPED_LPF_A", L(k["lpf_a"]), "exp(-dt/T_target), Fig. 18 low-pass"),
         ("BIPED_K_M", L(c["K_M"]), "control.K_M [1/s], Sec. 4.5"),

@@ -111,8 +111,8 @@ def zoh_unit_series(order: int = SERIES_ORDER):
     return C, dt * S1, dt ** 2 * B1
 
 
-def zoh_pendulum_exprs(kind: str):
-    """A (row-major, 4) and B (2) of (24) for the pendulum input M_pend: b / (h m_pend).
+def zoh_pendulum_exprs(kind: str, gain=None):
+    """A (row-major, 4) and B (2) of (24) for the pendulum input M_pend: b * gain, gain = 1/(h m_pend).
 
     kind: "series" (in w2 and dt), "hyperbolic" or "trigonometric" (in w2 and dt,
     w = sqrt(|w2|) written out).
@@ -131,7 +131,8 @@ def zoh_pendulum_exprs(kind: str):
         b = [e.subs(w, root) for e in b_]
         A[2] = w2 * b[1]   # sign w^2 = w2: use the input itself, not sqrt(|w2|)^2
         b[0] = 2 * (sp.sinh(root * dt / 2) if sign > 0 else sp.sin(root * dt / 2)) ** 2 / (sign * w2)
-    return A, [e / (h * m_pend) for e in b]
+    gain = 1 / (h * m_pend) if gain is None else gain
+    return A, [e * gain for e in b]
 
 
 def wheel_zoh():

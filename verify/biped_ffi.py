@@ -22,8 +22,13 @@ OUTPUT_REAL = ["x_body_mdfd", "theta_body_mdfd", "x_zmp", "F_mdfd", "M_mdfd", "M
                "x_pend", "v_pend", "theta_wheel", "omega_wheel", "K_x", "K_v", "alpha_still",
                "q_E", "q_E_next", "M_err"]
 
+CONFIG_FIELDS = ["m_pend", "h", "g", "I_wheel", "C_wheel", "dt", "T_conv", "T_target", "kp_wheel", "kd_wheel", "K_M"]
+
 CDEF = """
 typedef {ctype} ipc_real_t;
+typedef struct {{
+    ipc_real_t {config};
+}} biped_comp_config_t;
 typedef struct {{
     int32_t n;
     ipc_real_t ddz[{N}];
@@ -33,6 +38,8 @@ typedef struct {{
     ipc_real_t K_v[{N}];
 }} biped_gait_plan_t;
 typedef struct {{
+    biped_comp_config_t cfg;
+    ipc_real_t inv_hm, decay, lpf_a;
     int32_t mode, planned, k, active;
     biped_gait_plan_t curr;
     biped_gait_plan_t cyc;
@@ -49,31 +56,38 @@ typedef struct {{
     int32_t limited;
     int32_t status;
 }} biped_comp_output_t;
-int biped_comp_init(biped_comp_t *st, int32_t mode);
+void biped_comp_default_config(biped_comp_config_t *cfg);
+int biped_comp_init(biped_comp_t *st, int32_t mode, const biped_comp_config_t *cfg);
 int biped_comp_plan(biped_comp_t *st, const ipc_real_t *ddz_curr, int32_t n_curr,
                     const ipc_real_t *ddz_cyc, int32_t n_cyc);
 void biped_comp_pose(const biped_comp_t *st, ipc_real_t x_body, ipc_real_t theta_body,
                      ipc_real_t *x_body_mdfd, ipc_real_t *theta_body_mdfd);
 int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_output_t *out);
-void biped_comp_sizes(size_t sizes[3]);
-void biped_zoh(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A[4], ipc_real_t B[2]);
-void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A[4], ipc_real_t B[2]);
-void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A[4], ipc_real_t B[2]);
-void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A[4], ipc_real_t B[2]);
-void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, ipc_real_t *ddx_pend);
-void biped_pend_force(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, ipc_real_t *F_pend);
-void biped_wheel_step(const ipc_real_t wheel[2], const ipc_real_t M_wheel, ipc_real_t wheel_next[2]);
-void biped_wheel_stab(const ipc_real_t wheel[2], ipc_real_t *M_wheel_stab);
+void biped_comp_sizes(size_t sizes[4]);
+void biped_zoh(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
+void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
+void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
+void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
+void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend,
+                      const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *ddx_pend);
+void biped_pend_force(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend,
+                      const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *F_pend);
+void biped_wheel_step(const ipc_real_t wheel[2], const ipc_real_t M_wheel, const ipc_real_t I_wheel,
+                      const ipc_real_t dt, ipc_real_t wheel_next[2]);
+void biped_wheel_stab(const ipc_real_t wheel[2], const ipc_real_t kp_wheel, const ipc_real_t kd_wheel,
+                      ipc_real_t *M_wheel_stab);
 void biped_cyc_eigen(const ipc_real_t phi[4], ipc_real_t lambda_pq[2], ipc_real_t gamma_pq[2], ipc_real_t *disc);
-void biped_gains(const ipc_real_t r_k[2], const ipc_real_t r_k1[2], const ipc_real_t B[2],
+void biped_gains(const ipc_real_t r_k[2], const ipc_real_t r_k1[2], const ipc_real_t B[2], const ipc_real_t decay,
                  ipc_real_t *alpha_still, ipc_real_t *K_x, ipc_real_t *K_v);
-void biped_limiter_2d(const ipc_real_t F_unltd, const ipc_real_t M_unltd, const ipc_real_t range[4], ipc_real_t out[4]);
-void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, ipc_real_t *y_next);
-void biped_wheel_shift(const ipc_real_t theta_wheel, ipc_real_t *x_wheel);
+void biped_limiter_2d(const ipc_real_t F_unltd, const ipc_real_t M_unltd, const ipc_real_t range[4],
+                      const ipc_real_t h, ipc_real_t out[4]);
+void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, const ipc_real_t a, ipc_real_t *y_next);
+void biped_wheel_shift(const ipc_real_t theta_wheel, const ipc_real_t C_wheel, ipc_real_t *x_wheel);
 void biped_matmul2(const ipc_real_t P[4], const ipc_real_t A[4], ipc_real_t PA[4]);
 void biped_row_step(const ipc_real_t r_next[2], const ipc_real_t A[4], ipc_real_t r[2]);
 void biped_allowed_ranges(const ipc_real_t F_z, const ipc_real_t x_zmp, const ipc_real_t sup_min,
-                          const ipc_real_t sup_max, ipc_real_t range[4]);
+                          const ipc_real_t sup_max, const ipc_real_t w_mu, const ipc_real_t margin,
+                          ipc_real_t range[4]);
 """
 
 
@@ -88,11 +102,13 @@ def load(precision: str = "double"):
     ffi = cffi.FFI()
     n = max_steps(precision)
     ffi.cdef(CDEF.format(ctype="double" if precision == "double" else "float", N=n, N1=n + 1,
-                         inputs=", ".join(INPUT_FIELDS), outputs=", ".join(OUTPUT_REAL)))
+                         inputs=", ".join(INPUT_FIELDS), outputs=", ".join(OUTPUT_REAL),
+                         config=", ".join(CONFIG_FIELDS)))
     lib = ffi.dlopen(str(ROOT / "build" / precision / "libbiped.so"))
-    sizes = ffi.new("size_t[3]")
+    sizes = ffi.new("size_t[4]")
     lib.biped_comp_sizes(sizes)
-    mine = [ffi.sizeof("biped_comp_t"), ffi.sizeof("biped_comp_input_t"), ffi.sizeof("biped_comp_output_t")]
+    mine = [ffi.sizeof("biped_comp_t"), ffi.sizeof("biped_comp_input_t"), ffi.sizeof("biped_comp_output_t"),
+            ffi.sizeof("biped_comp_config_t")]
     if list(sizes) != mine:
         raise RuntimeError(f"cdef out of date: library sizes {list(sizes)}, cdef {mine}")
     return ffi, lib
@@ -101,13 +117,18 @@ def load(precision: str = "double"):
 class CStage:
     """One compensation stage in C (mirror of verify.biped_reference.Stage)."""
 
-    def __init__(self, precision: str = "double", mode: int = 0):
+    def __init__(self, precision: str = "double", mode: int = 0, **config):
+        """config: fields of biped_comp_config_t overriding biped_comp_default_config()."""
         self.ffi, self.lib = load(precision)
         self.st = self.ffi.new("biped_comp_t *")
         self.inp = self.ffi.new("biped_comp_input_t *")
         self.out = self.ffi.new("biped_comp_output_t *")
-        if self.lib.biped_comp_init(self.st, mode) != 0:
-            raise RuntimeError("biped_comp_init failed")
+        self.cfg = self.ffi.new("biped_comp_config_t *")
+        self.lib.biped_comp_default_config(self.cfg)
+        for name, value in config.items():
+            setattr(self.cfg, name, value)
+        if self.lib.biped_comp_init(self.st, mode, self.cfg) != 0:
+            raise ValueError(f"biped_comp_init rejected the configuration {config}")
 
     def plan(self, ddz_curr, ddz_cyc) -> int:
         a = self.ffi.new("ipc_real_t[]", list(map(float, ddz_curr)))
@@ -131,17 +152,36 @@ class CStage:
         return o
 
 
-def zoh(precision: str, w2: float, dt: float):
+def default_config(precision: str = "double") -> dict:
     ffi, lib = load(precision)
+    cfg = ffi.new("biped_comp_config_t *")
+    lib.biped_comp_default_config(cfg)
+    return {name: getattr(cfg, name) for name in CONFIG_FIELDS}
+
+
+def zoh(precision: str, w2: float, dt: float, inv_hm: float | None = None):
+    """biped_zoh with the default 1/(h m_pend) unless given."""
+    ffi, lib = load(precision)
+    if inv_hm is None:
+        c = default_config(precision)
+        inv_hm = 1.0 / (c["h"] * c["m_pend"])
     A = ffi.new("ipc_real_t[4]")
     B = ffi.new("ipc_real_t[2]")
-    lib.biped_zoh(w2, dt, A, B)
+    lib.biped_zoh(w2, dt, inv_hm, A, B)
     return list(A), list(B)
 
 
-def limiter(precision: str, F_u: float, M_u: float, rg):
+def limiter(precision: str, F_u: float, M_u: float, rg, h: float | None = None):
     ffi, lib = load(precision)
+    h = default_config(precision)["h"] if h is None else h
     r = ffi.new("ipc_real_t[4]", list(rg))
     o = ffi.new("ipc_real_t[4]")
-    lib.biped_limiter_2d(F_u, M_u, r, o)
+    lib.biped_limiter_2d(F_u, M_u, r, h, o)
     return tuple(o)
+
+
+def allowed_ranges(precision: str, F_z, x_zmp, sup_min, sup_max, w_mu, margin):
+    ffi, lib = load(precision)
+    r = ffi.new("ipc_real_t[4]")
+    lib.biped_allowed_ranges(F_z, x_zmp, sup_min, sup_max, w_mu, margin, r)
+    return list(r)

@@ -193,17 +193,16 @@ def limiter_2d(F_u: float, M_u: float, rg, h: float):
         t = min(max(0.0, lo), hi)
         F, M = F_u + t, M_u + h * t
         return min(max(F, F_min), F_max), min(max(M, M_min), M_max), h * t, min(max(M, M_min), M_max) - M
-    # The line misses: vertical distance of a rectangle point (F, M) to the line
-    # is |M - M_u - h (F - F_u)|; over the rectangle it is least at a corner
-    # (on the side F = F_max if the rectangle lies above-left, F_min if below-right).
+    # The line misses: the rectangle lies wholly above or below it on [F_min, F_max], and
+    # the vertical distance |M - M_u - h (F - F_u)| of a rectangle point to the line is least
+    # at a corner: (F_max, M_min) if the line passes below the rectangle (it reaches M_min
+    # only after F_max, i.e. F_max - F_u < (M_min - M_u)/h), else (F_min, M_max).
     t_a, t_b = F_min - F_u, F_max - F_u
-    # the line is below the rectangle on the whole F range <=> the gap is positive everywhere
-    if M_u + h * t_b < M_min:       # line below the rectangle: nearest at F_max, M_min
-        t, M = t_b, M_min
-    else:                           # line above: nearest at F_min, M_max
-        t, M = t_a, M_max
+    t = t_b if t_b < (M_min - M_u) / h else t_a
+    M_line = M_u + h * t
+    M = min(max(M_line, M_min), M_max)
     F = min(max(F_u + t, F_min), F_max)
-    return F, M, h * t, M - (M_u + h * t)
+    return F, M, h * t, M - M_line
 
 
 def allowed_ranges(model: Model, F_z: float, x_zmp: float, sup_min: float, sup_max: float):

@@ -47,11 +47,47 @@ static int finite_all(const ipc_real_t *v, int32_t n)
     return 1;
 }
 
-int biped_comp_init(biped_comp_t *st, int32_t mode)
+void biped_comp_default_config(biped_comp_config_t *cfg)
 {
-    if (st == NULL || (mode != BIPED_MODE_FF && mode != BIPED_MODE_FB)) {
+    cfg->m_pend = BIPED_M_PEND;
+    cfg->h = BIPED_H;
+    cfg->g = BIPED_G;
+    cfg->I_wheel = BIPED_I_WHEEL;
+    cfg->C_wheel = BIPED_C_WHEEL;
+    cfg->dt = BIPED_DT;
+    cfg->T_conv = BIPED_T_CONV;
+    cfg->T_target = BIPED_T_TARGET;
+    cfg->kp_wheel = BIPED_KP_WHEEL;
+    cfg->kd_wheel = BIPED_KD_WHEEL;
+    cfg->K_M = BIPED_K_M;
+}
+
+int biped_comp_init(biped_comp_t *st, int32_t mode, const biped_comp_config_t *cfg)
+{
+    if (st == NULL || cfg == NULL || (mode != BIPED_MODE_FF && mode != BIPED_MODE_FB)) {
         return BIPED_ERR_ARGUMENT;
     }
+    {
+        const ipc_real_t pos[] = {cfg->m_pend, cfg->h, cfg->g, cfg->I_wheel, cfg->dt, cfg->T_conv, cfg->T_target};
+        const ipc_real_t nonneg[] = {cfg->kp_wheel, cfg->kd_wheel, cfg->K_M};
+        if (!finite_all(pos, 7) || !finite_all(nonneg, 3) || !isfinite(cfg->C_wheel)) {
+            return BIPED_ERR_ARGUMENT;
+        }
+        for (int i = 0; i < 7; ++i) {
+            if (!(pos[i] > IPC_REAL(0.0))) {
+                return BIPED_ERR_ARGUMENT;
+            }
+        }
+        for (int i = 0; i < 3; ++i) {
+            if (!(nonneg[i] >= IPC_REAL(0.0))) {
+                return BIPED_ERR_ARGUMENT;
+            }
+        }
+    }
+    st->cfg = *cfg;
+    st->inv_hm = IPC_REAL(1.0) / (cfg->h * cfg->m_pend);
+    st->decay = IPC_EXP(-cfg->dt / cfg->T_conv);
+    st->lpf_a = IPC_EXP(-cfg->dt / cfg->T_target);
     st->mode = mode;
     st->planned = 0;
     st->k = 0;
@@ -76,17 +112,19 @@ int biped_comp_init(biped_comp_t *st, int32_t mode)
 
 /* Backward recursion over one gait: r(n) = r_end, r(j) = r(j+1) A(j)
  * (Takenaka (35)/(37)), gains of (41), (43)-(44) per sample. */
-static int plan_table(biped_gait_plan_t *p, const ipc_real_t *ddz, int32_t n, const ipc_real_t r_end[2])
+static int plan_table(const biped_comp_t *st, biped_gait_plan_t *p, const ipc_real_t *ddz, int32_t n,
+                      const ipc_real_t r_end[2])
 {
+    const biped_comp_config_t *c = &st->cfg;
     ipc_real_t A[4], B[2];
     p->n = n;
     p->r[n][0] = r_end[0];
     p->r[n][1] = r_end[1];
     for (int32_t j = n - 1; j >= 0; --j) {
         p->ddz[j] = ddz[j];
-        biped_zoh((BIPED_G + ddz[j]) / BIPED_H, BIPED_DT, A, B);
+        biped_zoh((c->g + ddz[j]) / c->h, c->dt, st->inv_hm, A, B);
         biped_row_step(p->r[j + 1], A, p->r[j]);
-        biped_gains(p->r[j], p->r[j + 1], B, &p->alpha_still[j], &p->K_x[j], &p->K_v[j]);
+        biped_gains(p->r[j], p->r[j + 1], B, st->decay, &p->alpha_still[j], &p->K_x[j], &p->K_v[j]);
         if (!isfinite(p->alpha_still[j]) || !isfinite(p->K_x[j]) || !isfinite(p->K_v[j])) {
             return BIPED_ERR_PLAN;
         }
@@ -106,7 +144,7 @@ int biped_comp_plan(biped_comp_t *st, const ipc_real_t *ddz_curr, int32_t n_curr
     st->planned = 0;
     /* phi_cyc(k_E, 0) = A(k_E - 1) ... A(0), Takenaka (27)-(28) */
     for (int32_t j = 0; j < n_cyc; ++j) {
-        biped_zoh((BIPED_G + ddz_cyc[j]) / BIPED_H, BIPED_DT, A, B);
+        biped_zoh((st->cfg.g + ddz_cyc[j]) / st->cfg.h, st->cfg.dt, st->inv_hm, A, B);
         biped_matmul2(A, phi, next);
         for (int i = 0; i < 4; ++i) {
             phi[i] = next[i];
@@ -123,9 +161,9 @@ int biped_comp_plan(biped_comp_t *st, const ipc_real_t *ddz_curr, int32_t n_curr
     st->gamma_q = gam[1];
     {
         const ipc_real_t r_end[2] = {IPC_REAL(1.0), gam[1]};   /* (0 1) Gamma_cyc^-1, (30) */
-        int rc = plan_table(&st->cyc, ddz_cyc, n_cyc, r_end);
+        int rc = plan_table(st, &st->cyc, ddz_cyc, n_cyc, r_end);
         if (rc == BIPED_OK) {
-            rc = plan_table(&st->curr, ddz_curr, n_curr, r_end);
+            rc = plan_table(st, &st->curr, ddz_curr, n_curr, r_end);
         }
         if (rc != BIPED_OK) {
             return rc;
@@ -141,7 +179,7 @@ void biped_comp_pose(const biped_comp_t *st, ipc_real_t x_body, ipc_real_t theta
                      ipc_real_t *x_body_mdfd, ipc_real_t *theta_body_mdfd)
 {
     ipc_real_t x_wheel;
-    biped_wheel_shift(st->theta_wheel, &x_wheel);             /* (7) */
+    biped_wheel_shift(st->theta_wheel, st->cfg.C_wheel, &x_wheel);   /* (7) */
     *x_body_mdfd = x_body + st->x_pend + x_wheel;             /* (9) with (7) */
     *theta_body_mdfd = theta_body + st->theta_wheel;
 }
@@ -149,6 +187,7 @@ void biped_comp_pose(const biped_comp_t *st, ipc_real_t x_body, ipc_real_t theta
 int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_output_t *out)
 {
     const biped_comp_output_t zero = {0};
+    const biped_comp_config_t *c;
     const biped_gait_plan_t *plan;
     ipc_real_t A[4], B[2], range[4], lim[4], wheel[2], wheel_next[2];
     ipc_real_t M_pend_stab, M_wheel_stab, M_pend_stab_ltd, M_wheel_stab_ltd, M_pend, F_pend, x_next, v_next;
@@ -168,19 +207,20 @@ int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_o
             return out->status;
         }
     }
+    c = &st->cfg;
     plan = st->active ? &st->cyc : &st->curr;
     k = st->k;
 
     /* 1. discretization (24) */
-    biped_zoh((BIPED_G + in->ddz_pend) / BIPED_H, BIPED_DT, A, B);
+    biped_zoh((c->g + in->ddz_pend) / c->h, c->dt, st->inv_hm, A, B);
 
     /* 2. modified pose, (9) and (7) */
     biped_comp_pose(st, in->x_body, in->theta_body, &out->x_body_mdfd, &out->theta_body_mdfd);
     out->x_zmp = in->x_zmp;
 
     /* 3. target position, Fig. 18 */
-    biped_target_lpf(st->lpf, st->mode == BIPED_MODE_FF ? in->M_full : st->integral, &st->lpf);
-    out->x_target = st->lpf / (BIPED_M_PEND * BIPED_G);
+    biped_target_lpf(st->lpf, st->mode == BIPED_MODE_FF ? in->M_full : st->integral, st->lpf_a, &st->lpf);
+    out->x_target = st->lpf / (c->m_pend * c->g);
 
     /* 4. stabilization moments, App. B (43)-(44) and Sec. 4.3 */
     out->K_x = plan->K_x[k];
@@ -189,7 +229,7 @@ int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_o
     M_pend_stab = -out->K_x * (st->x_pend - out->x_target) - out->K_v * st->v_pend;
     wheel[0] = st->theta_wheel;
     wheel[1] = st->omega_wheel;
-    biped_wheel_stab(wheel, &M_wheel_stab);
+    biped_wheel_stab(wheel, c->kp_wheel, c->kd_wheel, &M_wheel_stab);
 
     /* 5. limiter-distributor, Fig. 8, (14), (19), Sec. 4.4 */
     if (in->F_z > IPC_REAL(0.0)) {
@@ -201,9 +241,9 @@ int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_o
         range[0] = range[1] = range[2] = range[3] = IPC_REAL(0.0);
     }
     out->F_bias_pred = st->F_bias_prev;
-    out->F_total_unltd = M_pend_stab / BIPED_H + st->F_bias_prev;
+    out->F_total_unltd = M_pend_stab / c->h + st->F_bias_prev;
     out->M_total_unltd = M_pend_stab + M_wheel_stab;
-    biped_limiter_2d(out->F_total_unltd, out->M_total_unltd, range, lim);
+    biped_limiter_2d(out->F_total_unltd, out->M_total_unltd, range, c->h, lim);
     out->F_total_ltd = lim[0];
     out->M_total_ltd = lim[1];
     out->limited = (lim[2] != IPC_REAL(0.0) || lim[3] != IPC_REAL(0.0)) ? 1 : 0;
@@ -217,17 +257,17 @@ int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_o
         out->M_err = IPC_REAL(0.0);
     } else {
         out->M_err = in->M_full - out->M_mdfd;
-        st->integral += BIPED_K_M * BIPED_DT * out->M_err;
+        st->integral += c->K_M * c->dt * out->M_err;
         M_pend = -st->integral + M_pend_stab_ltd;
     }
 
     /* 7. forces, (5), (12)-(13) */
-    biped_pend_force(st->x_pend, in->ddz_pend, M_pend, &F_pend);
+    biped_pend_force(st->x_pend, in->ddz_pend, M_pend, c->m_pend, c->h, c->g, &F_pend);
     out->F_mdfd = in->F_full + F_pend;
     if (st->mode == BIPED_MODE_FB) {
         out->F_mdfd -= st->F_pend_prev;
     }
-    st->F_bias_prev = out->F_mdfd - M_pend_stab_ltd / BIPED_H;
+    st->F_bias_prev = out->F_mdfd - M_pend_stab_ltd / c->h;
     st->F_pend_prev = F_pend;
 
     out->M_pend = M_pend;
@@ -248,7 +288,7 @@ int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_o
     v_next = A[2] * st->x_pend + A[3] * st->v_pend + B[1] * M_pend;
     st->x_pend = x_next;
     st->v_pend = v_next;
-    biped_wheel_step(wheel, M_wheel_stab_ltd, wheel_next);
+    biped_wheel_step(wheel, M_wheel_stab_ltd, c->I_wheel, c->dt, wheel_next);
     st->theta_wheel = wheel_next[0];
     st->omega_wheel = wheel_next[1];
     out->q_E_next = plan->r[k + 1][0] * x_next + plan->r[k + 1][1] * v_next;   /* (38) */
@@ -263,8 +303,9 @@ int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_o
     return out->status;
 }
 
-void biped_comp_sizes(size_t sizes[3])
+void biped_comp_sizes(size_t sizes[4])
 {
+    sizes[3] = sizeof(biped_comp_config_t);
     sizes[0] = sizeof(biped_comp_t);
     sizes[1] = sizeof(biped_comp_input_t);
     sizes[2] = sizeof(biped_comp_output_t);

@@ -6,8 +6,10 @@
  *
  * Use (one stage; the paper ran an FF stage then an FB stage in series):
  *
+ *     biped_comp_config_t cfg;
+ *     biped_comp_default_config(&cfg);                 // params/biped.toml; change fields as needed
  *     biped_comp_t st;                                 // caller-owned state
- *     biped_comp_init(&st, BIPED_MODE_FF);
+ *     biped_comp_init(&st, BIPED_MODE_FF, &cfg);
  *     biped_comp_plan(&st, ddz_curr, n_curr, ddz_cyc, n_cyc);  // at each gait start
  *     ...every BIPED_DT seconds:
  *     biped_comp_input_t in = {...};                   // see the struct
@@ -39,6 +41,21 @@
 #define BIPED_MODE_FF 0   /**< feed-forward compensation, Sec. 4.1-4.4 */
 #define BIPED_MODE_FB 1   /**< feedback compensation, Sec. 4.5 */
 
+/** Model constants and gains of one stage (Takenaka Sec. 3, 4.3, 4.5, App. B). */
+typedef struct {
+    ipc_real_t m_pend;     /**< pendulum mass, kg (3) */
+    ipc_real_t h;          /**< pendulum height, m (3) */
+    ipc_real_t g;          /**< gravity, m/s^2 */
+    ipc_real_t I_wheel;    /**< flywheel inertia, kg m^2 (6) */
+    ipc_real_t C_wheel;    /**< body shift per tilt, m/rad (7) */
+    ipc_real_t dt;         /**< control period, s */
+    ipc_real_t T_conv;     /**< convergence time constant of (42), s */
+    ipc_real_t T_target;   /**< low-pass time constant of x_pend^target (Fig. 18), s */
+    ipc_real_t kp_wheel;   /**< flywheel PD position gain, N m/rad (Sec. 4.3) */
+    ipc_real_t kd_wheel;   /**< flywheel PD rate gain, N m s/rad */
+    ipc_real_t K_M;        /**< FB integral gain, 1/s (Sec. 4.5) */
+} biped_comp_config_t;
+
 /** Gain tables of one gait, filled by biped_comp_plan (Appendix B). */
 typedef struct {
     int32_t n;                               /**< samples in the gait, 1..BIPED_MAX_STEPS */
@@ -51,6 +68,10 @@ typedef struct {
 
 /** State of one compensation stage (read-only for the caller). */
 typedef struct {
+    biped_comp_config_t cfg;  /**< configuration given to biped_comp_init */
+    ipc_real_t inv_hm;        /**< 1/(h m_pend), input gain of (24) */
+    ipc_real_t decay;         /**< e^{-dT/T_conv} of (42) */
+    ipc_real_t lpf_a;         /**< e^{-dT/T_target}, Fig. 18 low-pass */
     int32_t mode;             /**< BIPED_MODE_FF or BIPED_MODE_FB */
     int32_t planned;          /**< 1 once biped_comp_plan succeeded */
     int32_t k;                /**< sample index in the active gait */
@@ -109,8 +130,16 @@ typedef struct {
     int32_t status;               /**< BIPED_OK, or an error code (outputs then 0) */
 } biped_comp_output_t;
 
-/** Reset a stage: states 0, no plan.  @return BIPED_OK or BIPED_ERR_ARGUMENT */
-int biped_comp_init(biped_comp_t *st, int32_t mode);
+/** The defaults of params/biped.toml (the BIPED_* constants of biped_params.h). */
+void biped_comp_default_config(biped_comp_config_t *cfg);
+
+/**
+ * Reset a stage with its model constants and gains: states 0, no plan.
+ * @param cfg model and gains; m_pend, h, g, I_wheel, dt, T_conv, T_target > 0,
+ *            kp_wheel, kd_wheel, K_M >= 0, all finite
+ * @return BIPED_OK or BIPED_ERR_ARGUMENT
+ */
+int biped_comp_init(biped_comp_t *st, int32_t mode, const biped_comp_config_t *cfg);
 
 /**
  * Plan the gains for a new gait (Appendix B, O(n_curr + n_cyc), once per gait):
@@ -139,7 +168,7 @@ void biped_comp_pose(const biped_comp_t *st, ipc_real_t x_body, ipc_real_t theta
  */
 int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_output_t *out);
 
-/** sizeof(biped_comp_t), sizeof(biped_comp_input_t), sizeof(biped_comp_output_t): for FFI checks. */
-void biped_comp_sizes(size_t sizes[3]);
+/** sizeof biped_comp_t, _input_t, _output_t, _config_t: for FFI checks. */
+void biped_comp_sizes(size_t sizes[4]);
 
 #endif /* BIPED_COMP_H */

@@ -89,8 +89,16 @@ int main(int argc, char **argv)
     for (int i = 0; i < N_STEP; ++i) {
         ddz[i] = prof[i].ddz;
     }
-    biped_comp_init(&ff, BIPED_MODE_FF);
-    biped_comp_init(&fb, BIPED_MODE_FB);
+    {
+        biped_comp_config_t cfg;
+        biped_comp_default_config(&cfg);
+        if (biped_comp_init(&ff, BIPED_MODE_FF, &cfg) != BIPED_OK || biped_comp_init(&fb, BIPED_MODE_FB, &cfg) != BIPED_OK) {
+            fprintf(stderr, "sim_biped: bad configuration\n");
+            fclose(f);
+            remove(tmp);
+            return 1;
+        }
+    }
     fprintf(f, "%s\n", COLUMNS);
     for (int st = 0; st < BIPED_SCN_STEPS; ++st) {
         if (biped_comp_plan(&ff, ddz, N_STEP, ddz, N_STEP) != BIPED_OK
@@ -113,7 +121,7 @@ int main(int argc, char **argv)
                     M += BIPED_SCN_M_PULSE;
                 }
             }
-            biped_allowed_ranges(s->F_z, s->x_zmp, BIPED_SCN_SUP_MIN, BIPED_SCN_SUP_MAX, rg);
+            biped_allowed_ranges(s->F_z, s->x_zmp, BIPED_SCN_SUP_MIN, BIPED_SCN_SUP_MAX, BIPED_W_MU, BIPED_ZMP_MARGIN, rg);
             in.x_zmp = s->x_zmp;
             in.F_z = s->F_z;
             in.ddz_pend = s->ddz;

@@ -33,8 +33,8 @@ def test_pendulum_force_is_mass_times_acceleration():
     a, f = out1(ffi), out1(ffi)
     rng = np.random.default_rng(0)
     for x, dz, Mp in rng.normal(size=(200, 3)) * [0.1, 10.0, 50.0]:
-        lib.biped_pend_accel(x, dz, Mp, a)
-        lib.biped_pend_force(x, dz, Mp, f)
+        lib.biped_pend_accel(x, dz, Mp, M.m_pend, M.h, M.g, a)
+        lib.biped_pend_force(x, dz, Mp, M.m_pend, M.h, M.g, f)
         assert a[0] == pytest.approx((M.g + dz) / M.h * x + Mp / (M.h * M.m_pend), rel=1e-14, abs=1e-14)
         assert f[0] == pytest.approx(M.m_pend * a[0], rel=1e-13, abs=1e-12)
 
@@ -47,11 +47,11 @@ def test_flywheel_step_is_exact_and_pd_gains():
     w, nxt, Mw, xw = ffi.new("ipc_real_t[2]"), ffi.new("ipc_real_t[2]"), out1(ffi), out1(ffi)
     for th, om, mom in ((0.1, -0.3, 5.0), (-0.02, 1.0, -40.0)):
         w[0], w[1] = th, om
-        lib.biped_wheel_step(w, mom, nxt)
+        lib.biped_wheel_step(w, mom, M.I_wheel, M.dt, nxt)
         assert list(nxt) == pytest.approx(list(A @ [th, om] + B * mom), rel=1e-14)
-        lib.biped_wheel_stab(w, Mw)
         kp = M.I_wheel * p["wheel_omega"] ** 2
         kd = 2 * p["wheel_zeta"] * M.I_wheel * p["wheel_omega"]
+        lib.biped_wheel_stab(w, kp, kd, Mw)
         assert Mw[0] == pytest.approx(-kp * th - kd * om, rel=1e-14)
     # the closed flywheel loop is stable in discrete time
     Acl = A - np.outer(B, [M.kp_wheel, M.kd_wheel])
@@ -89,7 +89,7 @@ def test_gains_give_the_designed_decay():
         rk, rk1 = rng.uniform(0.5, 3, 2), rng.uniform(0.5, 3, 2)
         B = rng.uniform(1e-7, 1e-4, 2)
         lib.biped_gains(ffi.new("ipc_real_t[2]", list(rk)), ffi.new("ipc_real_t[2]", list(rk1)),
-                        ffi.new("ipc_real_t[2]", list(B)), a, kx, kv)
+                        ffi.new("ipc_real_t[2]", list(B)), M.decay, a, kx, kv)
         assert a[0] == pytest.approx(rk1[0] / rk[0], rel=1e-15)
         x = rng.normal(size=2)
         q0 = rk @ x
@@ -103,7 +103,7 @@ def test_target_lowpass_step_response():
     y[0] = 0.0
     n = round(M.T_target / M.dt)
     for _ in range(n):
-        lib.biped_target_lpf(y[0], 1.0, y)
+        lib.biped_target_lpf(y[0], 1.0, M.lpf_a, y)
     assert y[0] == pytest.approx(1 - math.exp(-1.0), rel=1e-12)
 
 

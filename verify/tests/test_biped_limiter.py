@@ -89,7 +89,7 @@ def test_flight_gives_exact_zero(F_u, M_u, x_zmp, dummy):
     ffi, lib = load("double")
     rg = ffi.new("ipc_real_t[4]")
     for F_z in (0.0, -0.0, -5.0):
-        lib.biped_allowed_ranges(F_z, x_zmp * 1e-3, -0.08, 0.14, rg)
+        lib.biped_allowed_ranges(F_z, x_zmp * 1e-3, -0.08, 0.14, 0.3, 0.02, rg)
         assert list(rg) == [0.0, 0.0, 0.0, 0.0]
         for precision in ("double", "float"):
             F, M, _, _ = limiter(precision, F_u, M_u, list(rg))
@@ -118,7 +118,7 @@ def test_allowed_ranges_formula():
     ffi, lib = load("double")
     rg = ffi.new("ipc_real_t[4]")
     F_z, x_zmp = 800.0, 0.03
-    lib.biped_allowed_ranges(F_z, x_zmp, -0.08, 0.14, rg)
+    lib.biped_allowed_ranges(F_z, x_zmp, -0.08, 0.14, m.w_mu, m.zmp_margin, rg)
     assert list(rg) == pytest.approx(list(R.allowed_ranges(m, F_z, x_zmp, -0.08, 0.14)), rel=1e-15)
     assert rg[1] == pytest.approx(m.w_mu * F_z) and rg[0] == -rg[1]
     # ZMP = x_zmp - M/F_z at the moment bounds lands on the shrunk polygon

@@ -223,3 +223,28 @@ def test_bad_inputs_are_rejected():
     assert s.step(0.0, 100.0, 0.0, 0.0, 0.0, float("nan"), 0.0, -1, 1, -1, 1)["status"] != 0
     assert s.step(0.0, 100.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1, -1, -1, 1)["status"] != 0   # F_min > F_max
     assert s.plan([-2 * 9.81 - 30.0] * 10, [-2 * 9.81 - 30.0] * 10) != 0   # w2 < 0 all along: no lambda_q > 1
+
+
+@pytest.mark.parametrize("mode", [R.FF, R.FB])
+def test_runtime_configuration(mode):
+    """Model constants and gains given at init (not the params/biped.toml defaults) are used:
+    the C stage equals the reference built with the same values."""
+    import dataclasses
+    over = dict(m_pend=32.0, h=0.9, I_wheel=2.2, C_wheel=-0.2, T_conv=0.35, T_target=0.8,
+                kp_wheel=150.0, kd_wheel=40.0, K_M=150.0)
+    model = dataclasses.replace(R.Model.from_params(), **over)
+    p = R.load_params()
+    cyc = [x[1] for x in R.step_profile(p)]
+    rng, gaits = random_run(7, n_gaits=20)
+    outs_c, outs_r = drive(CStage("double", mode, **over), R.Stage(model, mode), rng, gaits, cyc, model)
+    worst, key = compare(outs_c, outs_r)
+    assert worst <= REL_DOUBLE, (key, worst)
+    default_c, _ = drive(CStage("double", mode), R.Stage(model, mode), *random_run(7, n_gaits=20), cyc, model)
+    assert compare(default_c, outs_r)[0] > 1e-3          # the configuration does change the result
+
+
+@pytest.mark.parametrize("field,value", [("m_pend", 0.0), ("h", -1.0), ("dt", float("nan")),
+                                         ("T_conv", 0.0), ("K_M", -1.0), ("C_wheel", float("inf"))])
+def test_bad_configuration_is_rejected(field, value):
+    with pytest.raises(ValueError):
+        CStage("double", R.FF, **{field: value})

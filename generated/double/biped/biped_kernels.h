@@ -19,12 +19,13 @@
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
+ * @param[in]  inv_hm 1/(h m_pend) [1/(kg m)]
  * @param[out] A[4] state transition, row-major [-, s, 1/s, -]
  * @param[out] B[2] input matrix for M_pend [m/(N m), 1/(N m s)]
  *
  * Total ops: 95
  */
-void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A[4], ipc_real_t B[2]);
+void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
 
 /**
  * Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.
@@ -33,12 +34,13 @@ void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A[4],
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
+ * @param[in]  inv_hm 1/(h m_pend) [1/(kg m)]
  * @param[out] A[4] state transition, row-major [-, s, 1/s, -]
  * @param[out] B[2] input matrix for M_pend [m/(N m), 1/(N m s)]
  *
- * Total ops: 13
+ * Total ops: 14
  */
-void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A[4], ipc_real_t B[2]);
+void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
 
 /**
  * Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.
@@ -47,12 +49,13 @@ void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
+ * @param[in]  inv_hm 1/(h m_pend) [1/(kg m)]
  * @param[out] A[4] state transition, row-major [-, s, 1/s, -]
  * @param[out] B[2] input matrix for M_pend [m/(N m), 1/(N m s)]
  *
- * Total ops: 15
+ * Total ops: 16
  */
-void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A[4], ipc_real_t B[2]);
+void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
 
 /**
  * Horizontal acceleration of the compensating pendulum.
@@ -61,11 +64,14 @@ void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, ipc_real_
  * @param[in]  x_pend pendulum position [m]
  * @param[in]  ddz_pend pendulum vertical acceleration z_pend'' [m/s^2]
  * @param[in]  M_pend pendulum moment [N m]
+ * @param[in]  m_pend pendulum mass [kg]
+ * @param[in]  h pendulum height [m]
+ * @param[in]  g gravity [m/s^2]
  * @param[out] ddx_pend x_pend'' [m/s^2]
  *
- * Total ops: 5
+ * Total ops: 7
  */
-void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, ipc_real_t *ddx_pend);
+void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *ddx_pend);
 
 /**
  * Horizontal ground reaction of the compensating pendulum.
@@ -74,11 +80,14 @@ void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const 
  * @param[in]  x_pend pendulum position [m]
  * @param[in]  ddz_pend pendulum vertical acceleration z_pend'' [m/s^2]
  * @param[in]  M_pend pendulum moment [N m]
+ * @param[in]  m_pend pendulum mass [kg]
+ * @param[in]  h pendulum height [m]
+ * @param[in]  g gravity [m/s^2]
  * @param[out] F_pend F_pend [N]
  *
- * Total ops: 5
+ * Total ops: 7
  */
-void biped_pend_force(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, ipc_real_t *F_pend);
+void biped_pend_force(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *F_pend);
 
 /**
  * One period of the flywheel under a held moment.
@@ -86,34 +95,38 @@ void biped_pend_force(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const 
  *
  * @param[in]  wheel[2] (theta_wheel, theta_wheel') [rad, rad/s]
  * @param[in]  M_wheel flywheel moment [N m]
+ * @param[in]  I_wheel flywheel inertia [kg m^2]
+ * @param[in]  dt sampling period, > 0 [s]
  * @param[out] wheel_next[2] state one period later [rad, rad/s]
  *
- * Total ops: 6
+ * Total ops: 9
  */
-void biped_wheel_step(const ipc_real_t wheel[2], const ipc_real_t M_wheel, ipc_real_t wheel_next[2]);
+void biped_wheel_step(const ipc_real_t wheel[2], const ipc_real_t M_wheel, const ipc_real_t I_wheel, const ipc_real_t dt, ipc_real_t wheel_next[2]);
 
 /**
  * Flywheel stabilization moment M_wheel_stab: PD driving theta_wheel to 0.
  * Paper: Takenaka Sec. 4.3.
- * K_p = I_wheel omega^2 = 192 N m/rad, K_d = 2 zeta I_wheel omega = 48 N m s/rad.
  *
  * @param[in]  wheel[2] (theta_wheel, theta_wheel') [rad, rad/s]
+ * @param[in]  kp_wheel PD position gain (default I_wheel omega^2) [N m/rad]
+ * @param[in]  kd_wheel PD rate gain (default 2 zeta I_wheel omega) [N m s/rad]
  * @param[out] M_wheel_stab M_wheel_stab [N m]
  *
  * Total ops: 4
  */
-void biped_wheel_stab(const ipc_real_t wheel[2], ipc_real_t *M_wheel_stab);
+void biped_wheel_stab(const ipc_real_t wheel[2], const ipc_real_t kp_wheel, const ipc_real_t kd_wheel, ipc_real_t *M_wheel_stab);
 
 /**
  * Body shift that keeps the CoG when the body tilts by theta_wheel.
  * Paper: Takenaka (7).
  *
  * @param[in]  theta_wheel flywheel angle [rad]
+ * @param[in]  C_wheel shift per tilt [m/rad]
  * @param[out] x_wheel x_wheel [m]
  *
- * Total ops: 2
+ * Total ops: 1
  */
-void biped_wheel_shift(const ipc_real_t theta_wheel, ipc_real_t *x_wheel);
+void biped_wheel_shift(const ipc_real_t theta_wheel, const ipc_real_t C_wheel, ipc_real_t *x_wheel);
 
 /**
  * 2x2 product P A (one factor of a transition product).
@@ -157,20 +170,20 @@ void biped_cyc_eigen(const ipc_real_t phi[4], ipc_real_t lambda_pq[2], ipc_real_
 /**
  * Pendulum stabilization gains of one sample.
  * Paper: Takenaka (41), (43)-(44) (derived; printed (44) garbled).
- * e^(-dT/T_conv) = 0.98264535437099043 folded in (dT = 0.005 s).
  * M_pend_stab = -K_x (x_pend - x_target) - K_v x_pend' makes
  * q_{k+1}^E = alpha_still(k) e^(-dT/T_conv) q_k^E (42).
  *
  * @param[in]  r_k[2] r(k) = (0 1) Gamma^-1 phi_curr(k_E, k) [-, s]
  * @param[in]  r_k1[2] r(k+1) [-, s]
  * @param[in]  B[2] B_curr(k) [m/(N m), 1/(N m s)]
+ * @param[in]  decay e^(-dT/T_conv) of (42) [-]
  * @param[out] alpha_still alpha_still(k) (41) [-]
  * @param[out] K_x position gain of (44) [N m/m]
  * @param[out] K_v velocity gain of (44) [N m s/m]
  *
  * Total ops: 9
  */
-void biped_gains(const ipc_real_t r_k[2], const ipc_real_t r_k1[2], const ipc_real_t B[2], ipc_real_t *alpha_still, ipc_real_t *K_x, ipc_real_t *K_v);
+void biped_gains(const ipc_real_t r_k[2], const ipc_real_t r_k1[2], const ipc_real_t B[2], const ipc_real_t decay, ipc_real_t *alpha_still, ipc_real_t *K_x, ipc_real_t *K_v);
 
 /**
  * Two-dimensional limiter with priorities: inside, then min |dM_wheel|, then min |dM_pend|.
@@ -182,41 +195,44 @@ void biped_gains(const ipc_real_t r_k[2], const ipc_real_t r_k1[2], const ipc_re
  * @param[in]  F_unltd F_total^unltd (14) [N]
  * @param[in]  M_unltd M_total^unltd (19) [N m]
  * @param[in]  range[4] (F_min, F_max, M_min, M_max), min <= max [N, N, N m, N m]
+ * @param[in]  h pendulum height [m]
  * @param[out] out[4] (F_total^ltd, M_total^ltd, dM_pend, dM_wheel): moment changes of pendulum and flywheel [N, N m, N m, N m]
  *
  * Total ops: 21
  */
-void biped_limiter_2d(const ipc_real_t F_unltd, const ipc_real_t M_unltd, const ipc_real_t range[4], ipc_real_t out[4]);
+void biped_limiter_2d(const ipc_real_t F_unltd, const ipc_real_t M_unltd, const ipc_real_t range[4], const ipc_real_t h, ipc_real_t out[4]);
 
 /**
  * Allowed ranges of the horizontal force and of the moment about the target ZMP.
  * Paper: Takenaka Sec. 4.2 and 4.4.
- * Force: +-w mu F_z, w mu = 0.3; moment: ZMP kept 0.02 m inside the polygon (M = -F_z dZMP, from (3));
+ * Force: +-w mu F_z; moment: ZMP kept `margin` inside the polygon (M = -F_z dZMP, from (3));
  * F_z <= 0 (flight) gives exactly [0, 0] x [0, 0].
  *
  * @param[in]  F_z vertical ground reaction of the target gait [N]
  * @param[in]  x_zmp target ZMP [m]
  * @param[in]  sup_min rear end of the support polygon [m]
  * @param[in]  sup_max front end of the support polygon [m]
+ * @param[in]  w_mu w mu of the force limit (default BIPED_W_MU) [-]
+ * @param[in]  margin ZMP margin inside the polygon (default BIPED_ZMP_MARGIN) [m]
  * @param[out] range[4] (F_min, F_max, M_min, M_max) [N, N, N m, N m]
  *
  * Total ops: 14
  */
-void biped_allowed_ranges(const ipc_real_t F_z, const ipc_real_t x_zmp, const ipc_real_t sup_min, const ipc_real_t sup_max, ipc_real_t range[4]);
+void biped_allowed_ranges(const ipc_real_t F_z, const ipc_real_t x_zmp, const ipc_real_t sup_min, const ipc_real_t sup_max, const ipc_real_t w_mu, const ipc_real_t margin, ipc_real_t range[4]);
 
 /**
  * First-order low-pass (exact discretization) of the target-position input.
  * Paper: Takenaka Appendix B, Fig. 18.
- * y <- y + (1 - a)(u - y), a = exp(-dt/T_target) = 0.99004983374916811;
- * x_pend^target = y / (m_pend g).
+ * y <- y + (1 - a)(u - y); x_pend^target = y / (m_pend g).
  *
  * @param[in]  y filter state [N m]
  * @param[in]  u input [N m]
+ * @param[in]  a exp(-dt/T_target) [-]
  * @param[out] y_next new state [N m]
  *
- * Total ops: 3
+ * Total ops: 4
  */
-void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, ipc_real_t *y_next);
+void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, const ipc_real_t a, ipc_real_t *y_next);
 
 /**
  * Zero-order-hold A(k), B(k) of the pendulum (3) for any w2: dispatches on
@@ -227,9 +243,10 @@ void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, ipc_real_t *y_next
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
+ * @param[in]  inv_hm 1/(h m_pend) [1/(kg m)]
  * @param[out] A[4] state transition, row-major [-, s, 1/s, -]
  * @param[out] B[2] input matrix for M_pend [m/(N m), 1/(N m s)]
  */
-void biped_zoh(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A[4], ipc_real_t B[2]);
+void biped_zoh(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
 
 #endif /* BIPED_KERNELS_H */

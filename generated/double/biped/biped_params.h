@@ -21,6 +21,7 @@
 #define BIPED_G 9.81 /* model.g, Takenaka Sec. 3 */
 #define BIPED_DT 0.005 /* control.dt [s] */
 #define BIPED_T_CONV 0.2856 /* control.T_conv [s], (42) */
+#define BIPED_T_TARGET 0.5 /* control.T_target [s], Fig. 18 low-pass */
 #define BIPED_DECAY 0.9826453543709904 /* exp(-dt/T_conv) of (42) */
 #define BIPED_LPF_A 0.9900498337491681 /* exp(-dt/T_target), Fig. 18 low-pass */
 #define BIPED_K_M 200.0 /* control.K_M [1/s], Sec. 4.5 */

@@ -8,7 +8,7 @@
 
 #include "biped_kernels.h"
 
-void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A[4], ipc_real_t B[2])
+void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t _tmp0 = (dt*dt);
     const ipc_real_t _tmp1 = _tmp0*w2;
@@ -18,11 +18,11 @@ void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A[4],
     A[1] = _tmp3;
     A[2] = _tmp3*w2;
     A[3] = _tmp2;
-    B[0] = 0.03125f*_tmp0*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*((8.896791e-22f)*_tmp1 + 4.1103176e-19f) + 1.5619207e-16f) + 4.7794773e-14f) + 1.1470745e-11f) + 2.0876756e-09f) + 2.755732e-07f) + 2.4801588e-05f) + 0.0013888889f) + 0.041666668f) + 0.5f);
-    B[1] = 0.03125f*_tmp3;
+    B[0] = _tmp0*inv_hm*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*((8.896791e-22f)*_tmp1 + 4.1103176e-19f) + 1.5619207e-16f) + 4.7794773e-14f) + 1.1470745e-11f) + 2.0876756e-09f) + 2.755732e-07f) + 2.4801588e-05f) + 0.0013888889f) + 0.041666668f) + 0.5f);
+    B[1] = _tmp3*inv_hm;
 }
 
-void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A[4], ipc_real_t B[2])
+void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t _tmp0 = sqrtf(w2);
     const ipc_real_t _tmp1 = _tmp0*dt;
@@ -33,11 +33,11 @@ void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A
     A[1] = _tmp4;
     A[2] = _tmp0*_tmp3;
     A[3] = _tmp2;
-    B[0] = 0.0625f*(sinhf((0.5f)*_tmp1)*sinhf((0.5f)*_tmp1))/w2;
-    B[1] = 0.03125f*_tmp4;
+    B[0] = 2*inv_hm*(sinhf((0.5f)*_tmp1)*sinhf((0.5f)*_tmp1))/w2;
+    B[1] = _tmp4*inv_hm;
 }
 
-void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A[4], ipc_real_t B[2])
+void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t _tmp0 = sqrtf(-w2);
     const ipc_real_t _tmp1 = _tmp0*dt;
@@ -47,34 +47,37 @@ void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, ipc_real_
     A[1] = _tmp3;
     A[2] = _tmp3*w2;
     A[3] = _tmp2;
-    B[0] = -0.0625f*(sinf((0.5f)*_tmp1)*sinf((0.5f)*_tmp1))/w2;
-    B[1] = 0.03125f*_tmp3;
+    B[0] = -2*inv_hm*(sinf((0.5f)*_tmp1)*sinf((0.5f)*_tmp1))/w2;
+    B[1] = _tmp3*inv_hm;
 }
 
-void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, ipc_real_t *ddx_pend)
+void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *ddx_pend)
 {
-    *ddx_pend = 0.03125f*M_pend + 1.25f*x_pend*(ddz_pend + 9.81f);
+    const ipc_real_t _tmp0 = 1.0f/(h);
+    *ddx_pend = M_pend*_tmp0/m_pend + _tmp0*x_pend*(ddz_pend + g);
 }
 
-void biped_pend_force(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, ipc_real_t *F_pend)
+void biped_pend_force(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *F_pend)
 {
-    *F_pend = 1.25f*M_pend + 5e+01f*x_pend*(ddz_pend + 9.81f);
+    const ipc_real_t _tmp0 = 1.0f/(h);
+    *F_pend = M_pend*_tmp0 + _tmp0*m_pend*x_pend*(ddz_pend + g);
 }
 
-void biped_wheel_step(const ipc_real_t wheel[2], const ipc_real_t M_wheel, ipc_real_t wheel_next[2])
+void biped_wheel_step(const ipc_real_t wheel[2], const ipc_real_t M_wheel, const ipc_real_t I_wheel, const ipc_real_t dt, ipc_real_t wheel_next[2])
 {
-    wheel_next[0] = 4.1666667e-06f*M_wheel + 0.005f*wheel[1] + wheel[0];
-    wheel_next[1] = 0.0016666667f*M_wheel + wheel[1];
+    const ipc_real_t _tmp0 = M_wheel/I_wheel;
+    wheel_next[0] = (0.5f)*_tmp0*(dt*dt) + dt*wheel[1] + wheel[0];
+    wheel_next[1] = _tmp0*dt + wheel[1];
 }
 
-void biped_wheel_stab(const ipc_real_t wheel[2], ipc_real_t *M_wheel_stab)
+void biped_wheel_stab(const ipc_real_t wheel[2], const ipc_real_t kp_wheel, const ipc_real_t kd_wheel, ipc_real_t *M_wheel_stab)
 {
-    *M_wheel_stab = -48.0f*wheel[1] - 192.0f*wheel[0];
+    *M_wheel_stab = -kd_wheel*wheel[1] - kp_wheel*wheel[0];
 }
 
-void biped_wheel_shift(const ipc_real_t theta_wheel, ipc_real_t *x_wheel)
+void biped_wheel_shift(const ipc_real_t theta_wheel, const ipc_real_t C_wheel, ipc_real_t *x_wheel)
 {
-    *x_wheel = -0.12f*theta_wheel;
+    *x_wheel = C_wheel*theta_wheel;
 }
 
 void biped_matmul2(const ipc_real_t P[4], const ipc_real_t A[4], ipc_real_t PA[4])
@@ -109,22 +112,22 @@ void biped_cyc_eigen(const ipc_real_t phi[4], ipc_real_t lambda_pq[2], ipc_real_
     *disc = _tmp1;
 }
 
-void biped_gains(const ipc_real_t r_k[2], const ipc_real_t r_k1[2], const ipc_real_t B[2], ipc_real_t *alpha_still, ipc_real_t *K_x, ipc_real_t *K_v)
+void biped_gains(const ipc_real_t r_k[2], const ipc_real_t r_k1[2], const ipc_real_t B[2], const ipc_real_t decay, ipc_real_t *alpha_still, ipc_real_t *K_x, ipc_real_t *K_v)
 {
     const ipc_real_t _tmp0 = r_k1[0]/r_k[0];
-    const ipc_real_t _tmp1 = (1 - 0.98264533f*_tmp0)/(B[0]*r_k1[0] + B[1]*r_k1[1]);
+    const ipc_real_t _tmp1 = (-_tmp0*decay + 1)/(B[0]*r_k1[0] + B[1]*r_k1[1]);
     *alpha_still = _tmp0;
     *K_x = _tmp1*r_k[0];
     *K_v = _tmp1*r_k[1];
 }
 
-void biped_limiter_2d(const ipc_real_t F_unltd, const ipc_real_t M_unltd, const ipc_real_t range[4], ipc_real_t out[4])
+void biped_limiter_2d(const ipc_real_t F_unltd, const ipc_real_t M_unltd, const ipc_real_t range[4], const ipc_real_t h, ipc_real_t out[4])
 {
     const ipc_real_t _tmp0 = -F_unltd + range[1];
     const ipc_real_t _tmp1 = -F_unltd + range[0];
-    const ipc_real_t _tmp2 = 1.25f*M_unltd;
-    const ipc_real_t _tmp3 = fmaxf(fminf(_tmp0, fmaxf(_tmp1, -_tmp2 + 1.25f*range[2])), fminf(0, fmaxf(_tmp1, fminf(_tmp0, -_tmp2 + 1.25f*range[3]))));
-    const ipc_real_t _tmp4 = 0.8f*_tmp3;
+    const ipc_real_t _tmp2 = 1.0f/(h);
+    const ipc_real_t _tmp3 = fmaxf(fminf(_tmp0, fmaxf(_tmp1, _tmp2*(-M_unltd + range[2]))), fminf(0, fmaxf(_tmp1, fminf(_tmp0, _tmp2*(-M_unltd + range[3])))));
+    const ipc_real_t _tmp4 = _tmp3*h;
     const ipc_real_t _tmp5 = M_unltd + _tmp4;
     const ipc_real_t _tmp6 = fmaxf(range[2], fminf(_tmp5, range[3]));
     out[0] = fmaxf(range[0], fminf(range[1], F_unltd + _tmp3));
@@ -133,30 +136,30 @@ void biped_limiter_2d(const ipc_real_t F_unltd, const ipc_real_t M_unltd, const 
     out[3] = -_tmp5 + _tmp6;
 }
 
-void biped_allowed_ranges(const ipc_real_t F_z, const ipc_real_t x_zmp, const ipc_real_t sup_min, const ipc_real_t sup_max, ipc_real_t range[4])
+void biped_allowed_ranges(const ipc_real_t F_z, const ipc_real_t x_zmp, const ipc_real_t sup_min, const ipc_real_t sup_max, const ipc_real_t w_mu, const ipc_real_t margin, ipc_real_t range[4])
 {
     const ipc_real_t _tmp0 = fmaxf(0, F_z);
-    const ipc_real_t _tmp1 = 0.3f*_tmp0;
+    const ipc_real_t _tmp1 = _tmp0*w_mu;
     const ipc_real_t _tmp2 = (0.5f)*sup_max + (0.5f)*sup_min;
     range[0] = -_tmp1;
     range[1] = _tmp1;
-    range[2] = _tmp0*(x_zmp - fmaxf(_tmp2, sup_max - 0.02f));
-    range[3] = _tmp0*(x_zmp - fminf(_tmp2, sup_min + 0.02f));
+    range[2] = _tmp0*(x_zmp - fmaxf(_tmp2, -margin + sup_max));
+    range[3] = _tmp0*(x_zmp - fminf(_tmp2, margin + sup_min));
 }
 
-void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, ipc_real_t *y_next)
+void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, const ipc_real_t a, ipc_real_t *y_next)
 {
-    *y_next = 0.009950167f*u + 0.99004984f*y;
+    *y_next = y + (1 - a)*(u - y);
 }
 
-void biped_zoh(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t A[4], ipc_real_t B[2])
+void biped_zoh(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t z = w2 * dt * dt;
     if (IPC_FABS(z) <= BIPED_Z_SERIES) {
-        biped_zoh_series(w2, dt, A, B);
+        biped_zoh_series(w2, dt, inv_hm, A, B);
     } else if (z > 0.0f) {
-        biped_zoh_hyperbolic(w2, dt, A, B);
+        biped_zoh_hyperbolic(w2, dt, inv_hm, A, B);
     } else {
-        biped_zoh_trigonometric(w2, dt, A, B);
+        biped_zoh_trigonometric(w2, dt, inv_hm, A, B);
     }
 }

@@ -21,6 +21,7 @@
 #define BIPED_G 9.81f /* model.g, Takenaka Sec. 3 */
 #define BIPED_DT 0.005f /* control.dt [s] */
 #define BIPED_T_CONV 0.2856f /* control.T_conv [s], (42) */
+#define BIPED_T_TARGET 0.5f /* control.T_target [s], Fig. 18 low-pass */
 #define BIPED_DECAY 0.98264533f /* exp(-dt/T_conv) of (42) */
 #define BIPED_LPF_A 0.99004984f /* exp(-dt/T_target), Fig. 18 low-pass */
 #define BIPED_K_M 2e+02f /* control.K_M [1/s], Sec. 4.5 */

@@ -44,6 +44,7 @@ int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t
     ctl->theta_w_ref = IPC_REAL(0.0);
     ctl->dtheta_w_ref = IPC_REAL(0.0);
     ctl->ddtheta_w_ref = IPC_REAL(0.0);
+    ctl->have_next = 0;
     ctl->status = WIP_OK;
     return WIP_OK;
 }
@@ -88,10 +89,19 @@ int wip_controller_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_outp
         ctl->psi_0 = ctl->psi;
     }
 
-    /* Reference at t: psi from (22)/(27), theta_w'' from (19). */
+    /* Reference at t: psi from (22)/(27), theta_w'' from (19); the previous
+     * step already evaluated it at this very t (k h), so reuse that. */
     ipc_real_t psi_ref[3];
     ipc_real_t a0 = IPC_REAL(0.0);
-    int st = reference(ctl, t, psi_ref, &a0);
+    int st = WIP_OK;
+    if (ctl->have_next) {
+        psi_ref[0] = ctl->psi_ref_next[0];
+        psi_ref[1] = ctl->psi_ref_next[1];
+        psi_ref[2] = ctl->psi_ref_next[2];
+        a0 = ctl->ddtheta_w_ref_next;
+    } else {
+        st = reference(ctl, t, psi_ref, &a0);
+    }
 
     /* Computed torque (17)-(18): psi''* = psi''_d - K_v e' - K_p e, into (21). */
     ipc_real_t tau = IPC_REAL(0.0);
@@ -121,13 +131,18 @@ int wip_controller_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_outp
     ctl->ddtheta_w_ref = a0;
 
     /* Advance the theta_w reference to t + h by Simpson's rule on (19):
-     * exact for theta_w'' quadratic over the step. */
+     * exact for theta_w'' quadratic over the step.  The end point is the
+     * next step's time (k + 1) h exactly, so its values are kept for it. */
+    ctl->have_next = 0;
     if (st == WIP_OK) {
-        ipc_real_t ref_mid[3], ref_end[3], am = IPC_REAL(0.0), a1 = IPC_REAL(0.0);
+        ipc_real_t ref_mid[3], am = IPC_REAL(0.0), a1 = IPC_REAL(0.0);
+        const ipc_real_t t_next = (ipc_real_t)(ctl->k + 1u) * h;
         if (reference(ctl, t + IPC_REAL(0.5) * h, ref_mid, &am) == WIP_OK &&
-            reference(ctl, t + h, ref_end, &a1) == WIP_OK) {
+            reference(ctl, t_next, ctl->psi_ref_next, &a1) == WIP_OK) {
             ctl->theta_w_ref += h * ctl->dtheta_w_ref + h * h * (a0 / IPC_REAL(6.0) + am / IPC_REAL(3.0));
             ctl->dtheta_w_ref += h / IPC_REAL(6.0) * (a0 + IPC_REAL(4.0) * am + a1);
+            ctl->ddtheta_w_ref_next = a1;
+            ctl->have_next = 1;
         }
     }
     ctl->k += 1u;

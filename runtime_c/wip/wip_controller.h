@@ -45,6 +45,9 @@ typedef struct {
     ipc_real_t theta_w_ref;  /**< theta_w reference, integral of (19), rad */
     ipc_real_t dtheta_w_ref; /**< its rate, rad/s */
     ipc_real_t ddtheta_w_ref;/**< (19) at the current time, rad/s^2 */
+    ipc_real_t psi_ref_next[3];   /**< reference (22)/(27) at the next step, computed this step */
+    ipc_real_t ddtheta_w_ref_next;/**< (19) at the next step */
+    int have_next;           /**< the two above are valid */
     int status;              /**< WIP_OK, or the first error seen */
 } wip_controller_t;
 

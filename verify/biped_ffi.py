@@ -28,6 +28,7 @@ CDEF = """
 typedef {ctype} ipc_real_t;
 typedef struct {{
     ipc_real_t {config};
+    int32_t F_bias_current;
 }} biped_comp_config_t;
 typedef struct {{
     int32_t n;
@@ -156,7 +157,7 @@ def default_config(precision: str = "double") -> dict:
     ffi, lib = load(precision)
     cfg = ffi.new("biped_comp_config_t *")
     lib.biped_comp_default_config(cfg)
-    return {name: getattr(cfg, name) for name in CONFIG_FIELDS}
+    return {name: getattr(cfg, name) for name in CONFIG_FIELDS + ["F_bias_current"]}
 
 
 def zoh(precision: str, w2: float, dt: float, inv_hm: float | None = None):

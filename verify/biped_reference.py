@@ -49,6 +49,7 @@ class Model:
     K_M: float
     w_mu: float
     zmp_margin: float
+    F_bias_current: int = 0     # 1: FF uses this cycle's non-feedthrough part instead of (14)
 
     @staticmethod
     def from_params(p: dict | None = None) -> "Model":
@@ -260,7 +261,11 @@ class Stage:
         M_ps = -Kx * (self.x[0] - x_t) - Kv * self.x[1]            # App. B PD with (44)
         M_ws = -m.kp_wheel * self.wheel[0] - m.kd_wheel * self.wheel[1]   # Sec. 4.3 PD
         rg = (F_min, F_max, M_min, M_max) if F_z > 0 else (0.0, 0.0, 0.0, 0.0)
-        F_u = M_ps / m.h + self.F_bias_prev                        # (14)
+        if m.F_bias_current and self.mode == FF:                  # exact: F_full + F_pend(M_pend = -M_full)
+            F_bias = F_full + m.m_pend * (m.g + ddz) / m.h * self.x[0] + (-M_full) / m.h
+        else:
+            F_bias = self.F_bias_prev                              # z^-1 F_bias of (14)
+        F_u = M_ps / m.h + F_bias                                  # (14)
         M_u = M_ps + M_ws                                          # (19), unlimited
         F_l, M_l, dMp, dMw = limiter_2d(F_u, M_u, rg, m.h)
         M_ps_l, M_ws_l = M_ps + dMp, M_ws + dMw                    # Fig. 8 distributor
@@ -282,7 +287,7 @@ class Stage:
         o.update(x_zmp=x_zmp, F_mdfd=F_mdfd, M_mdfd=M_mdfd, M_pend=M_pend, M_wheel=M_ws_l, F_pend=F_pend,
                  M_pend_stab=M_ps, M_wheel_stab=M_ws, M_pend_stab_ltd=M_ps_l, M_wheel_stab_ltd=M_ws_l,
                  F_total_unltd=F_u, M_total_unltd=M_u, F_total_ltd=F_l, M_total_ltd=M_l,
-                 F_bias_pred=F_u - M_ps / m.h, x_target=x_t, x_pend=self.x[0], v_pend=self.x[1],
+                 F_bias_pred=F_bias, x_target=x_t, x_pend=self.x[0], v_pend=self.x[1],
                  theta_wheel=self.wheel[0], omega_wheel=self.wheel[1], K_x=Kx, K_v=Kv,
                  alpha_still=tab.alpha_still[k], q_E=q_E, M_err=M_err, limited=int(dMp != 0.0 or dMw != 0.0))
         self.x = A @ self.x + B * M_pend                           # (24)

@@ -126,6 +126,12 @@ def zoh_figures():
     return worst, det
 
 
+def viol(d, pre):
+    """How far F_mdfd of a stage lies outside [F_min, F_max] (0 inside)."""
+    F = d[pre + "F_mdfd"]
+    return np.maximum(np.maximum(F - d["F_max"], d["F_min"] - F), 0.0)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=Path, default=Path("build/runs"))
@@ -198,6 +204,9 @@ def main(argv=None) -> int:
         f"| max abs theta_wheel FF / FB | {np.abs(d['ff_theta_wheel']).max():.4f} / "
         f"{np.abs(d['fb_theta_wheel']).max():.4f} rad |",
         f"| cycles where the FF limiter acted | {100 * np.mean(d['ff_limited']):.1f} % |",
+        *[f"| {pre[:2].upper()} F_mdfd (12) beyond its range (one-cycle prediction (14)): max / 95th percentile "
+          f"/ cycles > 1 N | {viol(d, pre).max():.1f} N / {np.percentile(viol(d, pre), 95):.2f} N / "
+          f"{100 * np.mean(viol(d, pre) > 1.0):.1f} % |" for pre in ("ff_", "fb_")],
         "",
         "## Checks",
         "",

@@ -60,6 +60,7 @@ void biped_comp_default_config(biped_comp_config_t *cfg)
     cfg->kp_wheel = BIPED_KP_WHEEL;
     cfg->kd_wheel = BIPED_KD_WHEEL;
     cfg->K_M = BIPED_K_M;
+    cfg->F_bias_current = 0;
 }
 
 int biped_comp_init(biped_comp_t *st, int32_t mode, const biped_comp_config_t *cfg)
@@ -70,7 +71,8 @@ int biped_comp_init(biped_comp_t *st, int32_t mode, const biped_comp_config_t *c
     {
         const ipc_real_t pos[] = {cfg->m_pend, cfg->h, cfg->g, cfg->I_wheel, cfg->dt, cfg->T_conv, cfg->T_target};
         const ipc_real_t nonneg[] = {cfg->kp_wheel, cfg->kd_wheel, cfg->K_M};
-        if (!finite_all(pos, 7) || !finite_all(nonneg, 3) || !isfinite(cfg->C_wheel)) {
+        if (!finite_all(pos, 7) || !finite_all(nonneg, 3) || !isfinite(cfg->C_wheel)
+            || (cfg->F_bias_current != 0 && cfg->F_bias_current != 1)) {
             return BIPED_ERR_ARGUMENT;
         }
         for (int i = 0; i < 7; ++i) {
@@ -240,8 +242,14 @@ int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_o
     } else {
         range[0] = range[1] = range[2] = range[3] = IPC_REAL(0.0);
     }
-    out->F_bias_pred = st->F_bias_prev;
-    out->F_total_unltd = M_pend_stab / c->h + st->F_bias_prev;
+    if (c->F_bias_current && st->mode == BIPED_MODE_FF) {
+        /* this cycle's non-feedthrough part of (12): F_full + F_pend with M_pend = -M_full */
+        biped_pend_force(st->x_pend, in->ddz_pend, -in->M_full, c->m_pend, c->h, c->g, &F_pend);
+        out->F_bias_pred = in->F_full + F_pend;
+    } else {
+        out->F_bias_pred = st->F_bias_prev;   /* z^-1 F_bias, (14) */
+    }
+    out->F_total_unltd = M_pend_stab / c->h + out->F_bias_pred;
     out->M_total_unltd = M_pend_stab + M_wheel_stab;
     biped_limiter_2d(out->F_total_unltd, out->M_total_unltd, range, c->h, lim);
     out->F_total_ltd = lim[0];

@@ -54,6 +54,10 @@ typedef struct {
     ipc_real_t kp_wheel;   /**< flywheel PD position gain, N m/rad (Sec. 4.3) */
     ipc_real_t kd_wheel;   /**< flywheel PD rate gain, N m s/rad */
     ipc_real_t K_M;        /**< FB integral gain, 1/s (Sec. 4.5) */
+    int32_t F_bias_current; /**< 0 (default, the paper's (14)): predict the non-feedthrough part of
+                                 F_mdfd by last cycle's z^-1 F_bias; 1 (FF only, not in the paper):
+                                 use this cycle's, F_full + m_pend w2 x_pend - M_full/h, which the FF
+                                 stage knows exactly, so F_mdfd itself stays in [F_min, F_max] */
 } biped_comp_config_t;
 
 /** Gain tables of one gait, filled by biped_comp_plan (Appendix B). */

@@ -248,3 +248,28 @@ def test_runtime_configuration(mode):
 def test_bad_configuration_is_rejected(field, value):
     with pytest.raises(ValueError):
         CStage("double", R.FF, **{field: value})
+
+
+def test_exact_force_bias_keeps_F_mdfd_in_range():
+    """(14) predicts F_mdfd's non-feedthrough part by last cycle's: M_full jumps (touch-down,
+    lift-off, the pulse) then push F_mdfd (12) out of the range for a cycle.  With
+    F_bias_current = 1 the FF stage uses this cycle's part (it knows it) and F_mdfd itself
+    stays in the range, in flight exactly 0 up to rounding; C equals the reference."""
+    import dataclasses
+    p = R.load_params()
+    paper = R.run_two_stage(p, make_stage=lambda mode: CStage("double", mode))
+    exact = R.run_two_stage(p, make_stage=lambda mode: CStage("double", mode, F_bias_current=int(mode == R.FF)))
+
+    def violation(out):
+        F, lo, hi = col(out, "ff_F_mdfd"), col(out, "F_min"), col(out, "F_max")
+        return np.maximum(np.maximum(F - hi, lo - F), 0.0)
+
+    assert violation(paper).max() > 10.0                          # the paper's one-cycle prediction misses
+    assert violation(exact).max() <= 1e-9 * 400
+    flight = col(exact, "stance") == 0
+    assert np.abs(col(exact, "ff_F_mdfd")[flight]).max() <= 1e-9
+    model = dataclasses.replace(R.Model.from_params(p), F_bias_current=1)
+    ref = R.run_two_stage(p, model=model)
+    ff_keys = [k for k in ref[0] if k.startswith("ff_")]
+    for k in ff_keys:
+        assert np.abs(col(exact, k) - col(ref, k)).max() <= REL_DOUBLE * max(1.0, np.abs(col(ref, k)).max()), k

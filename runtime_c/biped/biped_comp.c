@@ -11,7 +11,8 @@
  *      updated with this cycle's M_full first
  *   4. M_pend_stab = -K_x (x_pend - x_target) - K_v x_pend' with K_x, K_v, of
  *      (44) from the plan tables (App. B); M_wheel_stab: PD (Sec. 4.3)
- *   5. limiter-distributor (Fig. 8): F_unltd = M_pend_stab/h + z^-1 F_bias (14),
+ *   5. limiter-distributor (Fig. 8): F_unltd = M_pend_stab/h + z^-1 F_bias (14)
+ *      (cfg.F_bias_current = 1, FF only: this cycle's F_bias instead, exact),
  *      M_unltd = M_pend_stab + M_wheel_stab (19); the 2-D limiter (Sec. 4.4)
  *      returns the limited point and the pendulum/flywheel moment changes;
  *      M_pend_stab_ltd = M_pend_stab + dM_pend (equivalent to (15)),
@@ -23,6 +24,7 @@
  *   8. state update x(k+1) = A x(k) + B M_pend (24), flywheel (6) held moment.
  * Sec. 4.1 (no limits) and 4.2 (force limit only) are the special cases of
  * infinite ranges (pass +-INFINITY or +-HUGE_VAL) and an infinite moment range.
+ * Model constants and gains come from the stage's configuration (init).
  *
  * FB stage (Sec. 4.5, Fig. 10 missing; what the text says): M_full is the full
  * model of this stage's modified pose (biped_comp_pose), M_err = M_full - M_mdfd

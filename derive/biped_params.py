@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .params import Key, ParamError, check_table, nonnegative, positive, read_toml
+from .params import Key, ParamError, check_sections, nonnegative, positive, read_toml
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "model": {
@@ -64,14 +64,7 @@ def load(path: str | Path) -> BipedParams:
     """Read and check params/biped.toml; raise ParamError with a one-line message."""
     path = Path(path)
     data = read_toml(path)
-    for name in data:
-        if name not in SCHEMA:
-            raise ParamError(f"{path}: key '{name}': unknown section; allowed: {', '.join(sorted(SCHEMA))}")
-    sections = {}
-    for sec, schema in SCHEMA.items():
-        if sec not in data:
-            raise ParamError(f"{path}: key '{sec}': missing section")
-        sections[sec] = check_table(path, sec, data[sec], schema)
+    sections = check_sections(path, data, SCHEMA)
     sc, ctl = sections["scenario"], sections["control"]
     if sc["sup_max"] <= sc["sup_min"]:
         raise ParamError(f"{path}: key 'scenario.sup_max': value {sc['sup_max']!r} is out of range; "

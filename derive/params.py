@@ -83,6 +83,21 @@ def check_table(path: Path, prefix: str, table: Any, schema: dict[str, Key]) -> 
     return out
 
 
+def check_sections(path: Path, data: dict, schema: dict[str, dict[str, Key]],
+                   extra: tuple[str, ...] = ()) -> dict[str, dict[str, Any]]:
+    """Check every section of ``schema`` in ``data``; ``extra`` names sections the caller checks."""
+    for name in data:
+        if name not in schema and name not in extra:
+            raise ParamError(f"{path}: key '{name}': unknown section; allowed: "
+                             f"{', '.join(sorted([*schema, *extra]))}")
+    sections = {}
+    for sec, sec_schema in schema.items():
+        if sec not in data:
+            raise ParamError(f"{path}: key '{sec}': missing section")
+        sections[sec] = check_table(path, sec, data[sec], sec_schema)
+    return sections
+
+
 def read_toml(path: Path) -> dict[str, Any]:
     try:
         with open(path, "rb") as f:

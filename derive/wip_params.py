@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .params import Key, ParamError, check_table, nonnegative, positive, read_toml
+from .params import Key, ParamError, check_sections, check_table, nonnegative, positive, read_toml
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "plant": {
@@ -71,15 +71,7 @@ def load(path: str | Path) -> WipParams:
     """Read and check params/wip.toml; raise ParamError with a one-line message."""
     path = Path(path)
     data = read_toml(path)
-    for name in data:
-        if name not in SCHEMA and name != "case":
-            raise ParamError(f"{path}: key '{name}': unknown section; allowed: "
-                             f"{', '.join(sorted([*SCHEMA, 'case']))}")
-    sections = {}
-    for sec, schema in SCHEMA.items():
-        if sec not in data:
-            raise ParamError(f"{path}: key '{sec}': missing section")
-        sections[sec] = check_table(path, sec, data[sec], schema)
+    sections = check_sections(path, data, SCHEMA, extra=("case",))
     raw_cases = data.get("case", [])
     if not isinstance(raw_cases, list) or not raw_cases:
         raise ParamError(f"{path}: key 'case': missing; expected at least one [[case]] table")

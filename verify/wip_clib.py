@@ -1,39 +1,49 @@
 """cffi bindings of the host library build/<precision>/libwip.so.
 
-The declarations mirror generated/<precision>/wip/*.h and runtime_c/wip/*.h;
-a mismatch shows up as failing tests, not silently (cffi checks nothing, so
-tests compare every function against the reference).
+The declarations are read from generated/<precision>/wip/*.h and
+runtime_c/wip/*.h (cffi's ABI mode checks nothing itself, so they are not
+typed a second time here).
 """
 from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
 
+import re
+
 import cffi
 
 ROOT = Path(__file__).resolve().parents[1]
 
-CDEF = """
-typedef {real} ipc_real_t;
-void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2]);
-int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
-int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t ddpsi, ipc_real_t *ddtheta_w);
-void wip_generalized_forces(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2]);
-void wip_mass_matrix(const ipc_real_t q[2], ipc_real_t M[4]);
-void wip_total_energy(const ipc_real_t q[2], const ipc_real_t dq[2], ipc_real_t *energy);
-int wip_trajectory_order5(const ipc_real_t t, const ipc_real_t psi_0, const ipc_real_t t_f, ipc_real_t psi[3]);
-int wip_trajectory_order6(const ipc_real_t t, const ipc_real_t psi_0, const ipc_real_t t_f, ipc_real_t psi[3]);
-typedef struct {{ ipc_real_t q[2]; ipc_real_t dq[2]; }} wip_plant_state_t;
-typedef struct {{ ipc_real_t M_g, m_w, l_g, r_w, I_yy, I_wa, I_ra, gamma, c_w, g; }} wip_model_params_t;
-void wip_forward_dynamics_params(const wip_model_params_t *mp, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2]);
-int wip_inverse_dynamics_params(const wip_model_params_t *mp, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
-int wip_constraint_params(const wip_model_params_t *mp, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t ddpsi, ipc_real_t *ddtheta_w);
-void wip_generalized_forces_params(const wip_model_params_t *mp, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2]);
-void wip_mass_matrix_params(const wip_model_params_t *mp, const ipc_real_t q[2], ipc_real_t M[4]);
-void wip_total_energy_params(const wip_model_params_t *mp, const ipc_real_t q[2], const ipc_real_t dq[2], ipc_real_t *energy);
-void wip_plant_rk4(wip_plant_state_t *x, ipc_real_t tau_w, ipc_real_t dt);
-void wip_double_motor(ipc_real_t tau_w, ipc_real_t motor_speed, ipc_real_t voltage[4]);
-"""
+def _strip_comments(text: str) -> str:
+    return re.sub(r"/\*.*?\*/", "", text, flags=re.S)
+
+
+def _struct(text: str, name: str) -> str:
+    m = re.search(r"typedef struct \{.*?\} " + name + ";", text, flags=re.S)
+    assert m, f"no typedef {name}"
+    return _strip_comments(m.group(0))
+
+
+def _prototypes(text: str, names=None) -> list[str]:
+    """One-line prototypes ``int|void wip_name(...);`` of a header."""
+    found = re.findall(r"^((?:void|int) (wip_\w+)\(.*\);)$", text, flags=re.M)
+    return [proto for proto, name in found if names is None or name in names]
+
+
+def cdef(precision: str) -> str:
+    """The declarations, read from the headers themselves, so they cannot drift."""
+    gen = ROOT / "generated" / precision / "wip"
+    plant = (ROOT / "runtime_c" / "wip" / "wip_plant.h").read_text()
+    controller = (ROOT / "runtime_c" / "wip" / "wip_controller.h").read_text()
+    params_h = (gen / "wip_dynamics_params.h").read_text()
+    parts = [f"typedef {precision} ipc_real_t;", _struct(params_h, "wip_model_params_t"),
+             _struct(plant, "wip_plant_state_t")]
+    for h in ("wip_dynamics.h", "wip_dynamics_params.h", "wip_trajectory.h"):
+        parts += _prototypes((gen / h).read_text())
+    parts += _prototypes(plant, {"wip_plant_rk4"}) + _prototypes(controller, {"wip_double_motor"})
+    return "\n".join(parts)
+
 
 STATUS = {"WIP_OK": 0, "WIP_ERR_DOMAIN": 1, "WIP_ERR_ARGUMENT": 2}
 
@@ -42,7 +52,7 @@ class WipLib:
     def __init__(self, precision: str, path: Path | None = None):
         self.precision = precision
         self.ffi = cffi.FFI()
-        self.ffi.cdef(CDEF.format(real=precision))
+        self.ffi.cdef(cdef(precision))
         self.lib = self.ffi.dlopen(str(path or ROOT / "build" / precision / "libwip.so"))
 
     def arr(self, values):

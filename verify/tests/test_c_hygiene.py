@@ -44,7 +44,10 @@ def test_generated_includes_only_allowed_headers(precision):
         for name in re.findall(r'#include\s*<([^>]+)>', f.read_text()):
             assert name in ALLOWED_SYSTEM, f"{f.relative_to(ROOT)} includes <{name}>"
         for name in re.findall(r'#include\s*"([^"]+)"', f.read_text()):
-            assert list((ROOT / "generated" / precision).rglob(name)), f"{f} includes missing {name}"
+            # Quoted includes resolve next to the file, inside its own precision folder.
+            target = (f.parent / name).resolve()
+            assert target.is_file(), f"{f} includes missing {name}"
+            assert (ROOT / "generated" / precision) in target.parents, f"{f} includes {name} from elsewhere"
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)

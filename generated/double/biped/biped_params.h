@@ -7,7 +7,7 @@
 #ifndef BIPED_PARAMS_H
 #define BIPED_PARAMS_H
 
-#include "ipc_real.h"
+#include "../ipc_real.h"   /* this precision's scalar type, whatever the include path */
 
 /* Parameters of params/biped.toml as constants, derived constants, status codes. */
 #define BIPED_OK 0 /* success */

@@ -7,7 +7,7 @@
 #ifndef BIPED_SCENARIO_H
 #define BIPED_SCENARIO_H
 
-#include "ipc_real.h"
+#include "../ipc_real.h"   /* this precision's scalar type, whatever the include path */
 
 /* The synthetic scenario of params/biped.toml [scenario] (sim_biped). */
 #define BIPED_SCN_T_STANCE 0.24 /* scenario.T_stance */

@@ -7,7 +7,7 @@
 #ifndef WIP_DYNAMICS_H
 #define WIP_DYNAMICS_H
 
-#include "ipc_real.h"
+#include "../ipc_real.h"   /* this precision's scalar type, whatever the include path */
 #include "wip_params.h"
 
 /* WIP dynamics, Kimura et al. Sec. 2-3 (parameters folded in). */

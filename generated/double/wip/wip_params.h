@@ -7,7 +7,7 @@
 #ifndef WIP_PARAMS_H
 #define WIP_PARAMS_H
 
-#include "ipc_real.h"
+#include "../ipc_real.h"   /* this precision's scalar type, whatever the include path */
 
 /* Parameters of params/wip.toml as constants, and status codes. */
 #define WIP_OK 0 /* success */

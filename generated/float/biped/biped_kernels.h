@@ -7,7 +7,7 @@
 #ifndef BIPED_KERNELS_H
 #define BIPED_KERNELS_H
 
-#include "ipc_real.h"
+#include "../ipc_real.h"   /* this precision's scalar type, whatever the include path */
 #include "biped_params.h"
 
 /* BIPED compensation kernels, Takenaka et al. Sec. 3-4 and Appendix B. */

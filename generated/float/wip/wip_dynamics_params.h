@@ -7,7 +7,7 @@
 #ifndef WIP_DYNAMICS_PARAMS_H
 #define WIP_DYNAMICS_PARAMS_H
 
-#include "ipc_real.h"
+#include "../ipc_real.h"   /* this precision's scalar type, whatever the include path */
 #include "wip_params.h"
 
 /* WIP dynamics with the physical parameters given at run time (not folded). */

@@ -7,7 +7,7 @@
 #ifndef WIP_TRAJECTORY_H
 #define WIP_TRAJECTORY_H
 
-#include "ipc_real.h"
+#include "../ipc_real.h"   /* this precision's scalar type, whatever the include path */
 #include "wip_params.h"
 
 /* Stand-up trajectories, Kimura et al. Sec. 3.4-4.2. */

@@ -59,18 +59,20 @@ check-generated: $(VENV_STAMP)
 
 # --- WIP C builds (host) ---------------------------------------------------------
 WIP_RUNTIME := $(addprefix runtime_c/wip/,wip_controller.c wip_plant.c wip_standup.c)
+# Host simulation only: the plant with run-time parameters and motor lag.
+WIP_MODEL_SRC := runtime_c/wip/wip_plant_model.c
 WIP_HEADERS := $(wildcard runtime_c/wip/*.h)
 wip_inc = -Igenerated/$(1) -Igenerated/$(1)/wip -Iruntime_c/wip
 wip_gen_c = generated/$(1)/wip/wip_dynamics.c generated/$(1)/wip/wip_trajectory.c
 wip_gen_params_c = generated/$(1)/wip/wip_dynamics_params.c
 
 define WIP_BUILD
-$(BUILD)/$(1)/sim_wip: $(call wip_gen_c,$(1)) $(WIP_RUNTIME) runtime_c/wip/sim_wip.c $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)
+$(BUILD)/$(1)/sim_wip: $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) $(WIP_RUNTIME) $(WIP_MODEL_SRC) runtime_c/wip/sim_wip.c $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)
 	@mkdir -p $$(@D)
-	$$(CC) $(CFLAGS_HOST) $(call wip_inc,$(1)) $(call wip_gen_c,$(1)) $(WIP_RUNTIME) runtime_c/wip/sim_wip.c -lm -o $$@
-$(BUILD)/$(1)/libwip.so: $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) $(WIP_RUNTIME) $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)
+	$$(CC) $(CFLAGS_HOST) $(call wip_inc,$(1)) $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) $(WIP_RUNTIME) $(WIP_MODEL_SRC) runtime_c/wip/sim_wip.c -lm -o $$@
+$(BUILD)/$(1)/libwip.so: $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) $(WIP_RUNTIME) $(WIP_MODEL_SRC) $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)
 	@mkdir -p $$(@D)
-	$$(CC) $(CFLAGS_HOST) -shared $(call wip_inc,$(1)) $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) $(WIP_RUNTIME) -lm -o $$@
+	$$(CC) $(CFLAGS_HOST) -shared $(call wip_inc,$(1)) $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) $(WIP_RUNTIME) $(WIP_MODEL_SRC) -lm -o $$@
 endef
 $(foreach p,$(PRECISIONS),$(eval $(call WIP_BUILD,$(p))))
 
@@ -88,6 +90,19 @@ $(BUILD)/runs/$(1)/$(2)_order$(3).csv: $(BUILD)/$(1)/sim_wip
 	@$(BUILD)/$(1)/sim_wip $(case_args_$(2)) --order $(3) --out $$@
 endef
 $(foreach p,$(PRECISIONS),$(foreach c,$(WIP_CASES),$(foreach o,5 6,$(eval $(call WIP_RUN,$(p),$(c),$(o))))))
+# Model mismatch (Kimura Sec. 6: parameter identification error, motor time
+# constant): the experiment case, order 6, on a robot that is not the model.
+WIP_MISMATCH := params inertia friction lag all
+mismatch_args_params := --scale M_g=1.1 --scale l_g=1.1
+mismatch_args_inertia := --scale I_yy=1.2
+mismatch_args_friction := --scale c_w=3
+mismatch_args_lag := --motor-lag 0.01
+mismatch_args_all := $(mismatch_args_params) $(mismatch_args_inertia) $(mismatch_args_friction) $(mismatch_args_lag)
+WIP_MISMATCH_RUNS := $(foreach m,$(WIP_MISMATCH),$(BUILD)/runs/double/mismatch_$(m).csv)
+$(BUILD)/runs/double/mismatch_%.csv: $(BUILD)/double/sim_wip
+	@mkdir -p $(@D)
+	@$(BUILD)/double/sim_wip $(case_args_experiment) --order 6 $(mismatch_args_$*) --out $@
+WIP_RUNS += $(WIP_MISMATCH_RUNS)
 wip-runs: $(WIP_RUNS)
 
 # --- Report: checks against the reference, plots, summary ------------------------

@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import wip_reference as R  # noqa: E402
-from .wip_runs import CASES, ORDERS, at, read_run, run_path  # noqa: E402
+from .wip_runs import CASES, MISMATCH, ORDERS, at, mismatch_path, read_run, run_path  # noqa: E402
 
 
 def save(fig, path: Path):
@@ -72,6 +72,47 @@ def plot_figs_9_10(runs, out: Path, p):
     save(fig, out / "fig10_theta_w_experiment.png")
 
 
+def mismatch_section(runs, args, p, checks):
+    """Kimura Sec. 6: why theta_w tracks poorly -- parameter error vs motor lag."""
+    import dataclasses
+    nominal = runs[("double", "experiment", 6)]
+    mm = {name: read_run(mismatch_path(name, args.runs)) for name in MISMATCH}
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6.5, 6), sharex=True)
+    ax1.plot(nominal["t"], nominal["theta_w_ref"] * p.r_w, "k--", label="reference")
+    ax1.plot(nominal["t"], nominal["theta_w"] * p.r_w, label="exact model")
+    ax2.plot(nominal["t"], nominal["psi_ref"], "k--", label="reference")
+    ax2.plot(nominal["t"], nominal["psi"], label="exact model")
+    for name, (_, _, label) in MISMATCH.items():
+        ax1.plot(mm[name]["t"], mm[name]["theta_w"] * p.r_w, lw=1, label=label)
+        ax2.plot(mm[name]["t"], mm[name]["psi"], lw=1, label=label)
+    ax1.set(ylabel="theta_w r_w [m]", title="Kimura Sec. 6: model errors spoil theta_w, not psi (experiment case)")
+    ax2.set(xlabel="t [s]", ylabel="psi [rad]")
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+    ax1.legend(fontsize=7, ncol=2)
+    save(fig, args.out / "fig10_mismatch.png")
+
+    lines = ["", "## Model mismatch (Kimura Sec. 6)", "",
+             "Experiment case, order 6; the controller keeps the nominal model, the simulated robot differs "
+             "(sim_wip --scale, --motor-lag). Plot: fig10_mismatch.png.", "",
+             "| robot | max abs(theta_w - ref) r_w [mm] | max abs(psi - psi_ref) [mrad] | psi(t_f) [mrad] |",
+             "|---|---|---|---|"]
+    k = at(nominal, CASES["experiment"]["t_f"])
+    for label, r in [("exact model", nominal)] + [(MISMATCH[n][2], mm[n]) for n in MISMATCH]:
+        lines.append(f"| {label} | {1e3 * p.r_w * np.max(np.abs(r['theta_w'] - r['theta_w_ref'])):.2f} | "
+                     f"{1e3 * np.max(np.abs(r['psi'] - r['psi_ref'])):.2f} | {1e3 * r['psi'][k]:.2f} |")
+    scales, lag, _ = MISMATCH["all"]
+    truth = dataclasses.replace(p, **{n: getattr(p, n) * f for n, f in scales.items()})
+    v = CASES["experiment"]
+    ref = R.simulate(p, v["psi_0"], v["t_f"], 6, v["t_end"], plant=truth, motor_lag=lag)
+    err = float(np.max(np.abs(mm["all"]["psi"] - ref["psi"])))
+    tol = R.quantization_tolerance(p, 1e-6, mm["all"]["dpsi_est"], ref["dpsi_est"])
+    checks.append((f"mismatch (all): C double vs reference, < {tol:.2g} rad", err < tol, f"{err:.2e}"))
+    up = float(np.max(np.abs(mm["all"]["psi"][k:])))
+    checks.append(("mismatch (all): still upright after t_f (abs(psi) < 0.05 rad)", up < 0.05, f"{up:.2e}"))
+    return lines
+
+
 def write_atomic(path: Path, text: str):
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     with os.fdopen(fd, "w") as f:
@@ -112,6 +153,7 @@ def main(argv=None) -> int:
                        f"{abs(w5) / abs(w6):.0f}x"))
     plot_figs_5_6(runs, args.out)
     plot_figs_9_10(runs, args.out, p)
+    extra = mismatch_section(runs, args, p, checks)
 
     lines = ["# WIP stand-up report (Kimura et al.)", "",
              "Plots: fig5_psi.png, fig6_theta_w.png (simulation case), fig9_psi_experiment.png,",
@@ -125,6 +167,7 @@ def main(argv=None) -> int:
              "|---|---|---|---|---|---|---|---|---|---|"]
     for c, o, p0, tf, ps, w, tau, track, ed, ef in rows:
         lines.append(f"| {c} | {o} | {p0:g} | {tf:g} | {ps:.2e} | {w:.3f} | {tau:.3f} | {track:.2e} | {ed:.1e} | {ef:.1e} |")
+    lines += extra
     lines += ["", "| check | result | figure |", "|---|---|---|"]
     for name, ok, fig in checks:
         lines.append(f"| {name} | {'PASS' if ok else 'FAIL'} | {fig} |")

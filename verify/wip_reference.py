@@ -262,24 +262,34 @@ def quantization_tolerance(p: Params, base: float, dpsi_est_a, dpsi_est_b) -> fl
     return base + flips * p.gyro_lsb * p.period
 
 
-def simulate(p: Params, psi_0: float, t_f: float, order: int, t_end: float):
-    """Closed loop: controller every period, torque held, plant by solve_ivp (DOP853)."""
+def simulate(p: Params, psi_0: float, t_f: float, order: int, t_end: float,
+             plant: Params | None = None, motor_lag: float = 0.0):
+    """Closed loop: controller every period, torque held, plant by solve_ivp (DOP853).
+
+    ``plant`` is the true robot (default: the controller's model ``p``);
+    ``motor_lag`` > 0 adds the first-order torque lag tau_act' = (tau - tau_act)/lag
+    as a fifth state (Kimura Sec. 6: the unmodelled motor time constant).
+    """
+    truth = plant or p
     ctl = Controller(p, psi_0, t_f, order, t_end)
-    x = np.array([psi_0, 0.0, 0.0, 0.0])     # psi, theta_w, psi', theta_w'
+    x = np.array([psi_0, 0.0, 0.0, 0.0, 0.0])     # psi, theta_w, psi', theta_w', tau_act
     steps = int(t_end / p.period + 0.5)
     rows = []
+    tau_act = 0.0
 
-    def rhs(_t, y, tau):
-        dd = forward_dynamics(p, y[:2], y[2:], tau)
-        return [y[2], y[3], dd[0], dd[1]]
+    def rhs(_t, y, tau_cmd):
+        tau = y[4] if motor_lag > 0 else tau_cmd
+        dd = forward_dynamics(truth, y[:2], y[2:4], tau)
+        return [y[2], y[3], dd[0], dd[1], (tau_cmd - y[4]) / motor_lag if motor_lag > 0 else 0.0]
 
     for k in range(steps + 1):
         t = k * p.period
         gyro, enc = sense(p, x)
         out = ctl.step(gyro, enc)
         rows.append({"t": t, "psi": x[0], "theta_w": x[1], "dpsi": x[2], "dtheta_w": x[3],
-                     "energy": total_energy(p, x[:2], x[2:]), **out})
+                     "tau_act": tau_act, "energy": total_energy(truth, x[:2], x[2:4]), **out})
         sol = solve_ivp(rhs, (t, t + p.period), x, method="DOP853", rtol=1e-12, atol=1e-13,
                         args=(out["tau_w"],))
         x = sol.y[:, -1]
+        tau_act = x[4] if motor_lag > 0 else out["tau_w"]
     return {k: np.array([r[k] for r in rows]) for k in rows[0]}

@@ -27,3 +27,18 @@ def read_run(path: Path) -> dict[str, np.ndarray]:
 def at(run: dict, t: float) -> int:
     """Index of the sample at time t."""
     return int(np.argmin(np.abs(run["t"] - t)))
+
+
+# Model-mismatch runs (Makefile WIP_MISMATCH): the experiment case, order 6,
+# on a robot whose true parameters are these factors times the model's.
+MISMATCH = {
+    "params": ({"M_g": 1.1, "l_g": 1.1}, 0.0, "M_g, l_g +10 %"),
+    "inertia": ({"I_yy": 1.2}, 0.0, "I_yy +20 %"),
+    "friction": ({"c_w": 3.0}, 0.0, "c_w x3"),
+    "lag": ({}, 0.01, "motor lag 10 ms"),
+    "all": ({"M_g": 1.1, "l_g": 1.1, "I_yy": 1.2, "c_w": 3.0}, 0.01, "all of these"),
+}
+
+
+def mismatch_path(name: str, runs: Path = ROOT / "build" / "runs") -> Path:
+    return Path(runs) / "double" / f"mismatch_{name}.csv"

@@ -2,7 +2,13 @@
  * sim_wip: compiled closed-loop simulation of the WIP stand-up.
  *
  *   sim_wip [--psi0 RAD] [--tf S] [--order 5|6] [--t-end S] [--out FILE.csv]
+ *           [--scale NAME=FACTOR]... [--motor-lag S]
  *
+ * --scale and --motor-lag run the controller on a robot that is not its
+ * model (wip_plant_model.h): NAME is a parameter of Kimura Table 2 (M_g,
+ * m_w, l_g, r_w, I_yy, I_wa, I_ra, gamma, c_w, g) whose true value is
+ * FACTOR times the one the controller was generated with; --motor-lag is a
+ * first-order torque lag in seconds.
  * Defaults: the paper's simulation case (psi_0 = -0.349 rad, t_f = 0.5 s,
  * order 6, 1.5 s).  Writes one CSV row per control instant (named columns),
  * through a temporary file renamed at the end.  Exit 0 on success.
@@ -11,12 +17,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "wip_plant_model.h"
 #include "wip_standup.h"
 
 static const char *const COLUMNS =
     "t,psi,dpsi,theta_w,dtheta_w,psi_est,dpsi_est,theta_w_est,dtheta_w_est,"
     "psi_ref,dpsi_ref,ddpsi_ref,theta_w_ref,dtheta_w_ref,tau_w,tau_w_unsat,"
-    "v_left_a,v_left_b,v_right_a,v_right_b,energy,status";
+    "v_left_a,v_left_b,v_right_a,v_right_b,energy,status,tau_act";
 
 static void write_row(void *user, const wip_standup_sample_t *s)
 {
@@ -33,7 +40,7 @@ static void write_row(void *user, const wip_standup_sample_t *s)
     for (size_t i = 0; i < sizeof v / sizeof v[0]; ++i) {
         fprintf(f, "%.17g,", v[i]);
     }
-    fprintf(f, "%d\n", s->out.status);
+    fprintf(f, "%d,%.17g\n", s->out.status, (double)s->tau_act);
 }
 
 static int parse_double(const char *text, double *value)
@@ -45,8 +52,31 @@ static int parse_double(const char *text, double *value)
 
 static int usage(const char *why)
 {
-    fprintf(stderr, "sim_wip: %s\nusage: sim_wip [--psi0 RAD] [--tf S] [--order 5|6] [--t-end S] [--out FILE.csv]\n", why);
+    fprintf(stderr, "sim_wip: %s\nusage: sim_wip [--psi0 RAD] [--tf S] [--order 5|6] [--t-end S] [--out FILE.csv]"
+                    " [--scale NAME=FACTOR]... [--motor-lag S]\n", why);
     return 2;
+}
+
+/* --scale NAME=FACTOR: multiply one true parameter of the plant. */
+static int apply_scale(wip_model_params_t *mp, const char *spec)
+{
+    struct { const char *name; ipc_real_t *field; } fields[] = {
+        { "M_g", &mp->M_g }, { "m_w", &mp->m_w }, { "l_g", &mp->l_g }, { "r_w", &mp->r_w },
+        { "I_yy", &mp->I_yy }, { "I_wa", &mp->I_wa }, { "I_ra", &mp->I_ra }, { "gamma", &mp->gamma },
+        { "c_w", &mp->c_w }, { "g", &mp->g },
+    };
+    const char *eq = strchr(spec, '=');
+    double factor;
+    if (eq == NULL || !parse_double(eq + 1, &factor) || !(factor > 0.0)) {
+        return 0;
+    }
+    for (size_t i = 0; i < sizeof fields / sizeof fields[0]; ++i) {
+        if (strlen(fields[i].name) == (size_t)(eq - spec) && strncmp(fields[i].name, spec, (size_t)(eq - spec)) == 0) {
+            *fields[i].field *= (ipc_real_t)factor;
+            return 1;
+        }
+    }
+    return 0;
 }
 
 int main(int argc, char **argv)
@@ -54,6 +84,9 @@ int main(int argc, char **argv)
     double psi0 = -0.349, tf = 0.5, t_end = 1.5;
     int order = 6;
     const char *out = "sim_wip.csv";
+    wip_model_params_t truth = WIP_MODEL_PARAMS_DEFAULT;
+    double motor_lag = 0.0;
+    int mismatch = 0;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         if (i + 1 >= argc) {
@@ -71,9 +104,15 @@ int main(int argc, char **argv)
             order = atoi(v);
         } else if (strcmp(a, "--out") == 0) {
             out = v;
+        } else if (strcmp(a, "--scale") == 0 && apply_scale(&truth, v)) {
+            mismatch = 1;
+        } else if (strcmp(a, "--motor-lag") == 0 && parse_double(v, &d) && d >= 0.0) {
+            motor_lag = d;
+            mismatch = 1;
         } else {
             fprintf(stderr, "sim_wip: bad option or value: %s %s\n", a, v);
-            return usage("allowed: --psi0 number, --tf number > 0, --order 5 or 6, --t-end number >= 0, --out path");
+            return usage("allowed: --psi0 number, --tf number > 0, --order 5 or 6, --t-end number >= 0, --out path, "
+                         "--scale NAME=FACTOR (NAME of Kimura Table 2, FACTOR > 0), --motor-lag number >= 0");
         }
     }
     char tmp[4096];
@@ -86,7 +125,15 @@ int main(int argc, char **argv)
         return 1;
     }
     fprintf(f, "%s\n", COLUMNS);
-    const int st = wip_standup_run((ipc_real_t)psi0, (ipc_real_t)tf, order, (ipc_real_t)t_end, write_row, f);
+    int st;
+    if (mismatch) {
+        wip_plant_model_t model;
+        wip_plant_model_init(&model, &truth, (ipc_real_t)motor_lag);
+        const wip_plant_ops_t ops = wip_plant_model_ops(&model);
+        st = wip_standup_run_with(&ops, (ipc_real_t)psi0, (ipc_real_t)tf, order, (ipc_real_t)t_end, write_row, f);
+    } else {
+        st = wip_standup_run((ipc_real_t)psi0, (ipc_real_t)tf, order, (ipc_real_t)t_end, write_row, f);
+    }
     if (fclose(f) != 0 || st != WIP_OK) {
         remove(tmp);
         fprintf(stderr, "sim_wip: run failed with status %d (%s)\n", st,

@@ -5,29 +5,65 @@
 
 #include "wip_dynamics.h"
 
-int wip_standup_run(ipc_real_t psi_0, ipc_real_t t_f, int order, ipc_real_t t_end,
-                    wip_standup_sink_t sink, void *user)
+/* The nominal plant: the model the controller was generated from. */
+typedef struct {
+    wip_plant_state_t x;
+    ipc_real_t tau;
+} nominal_plant_t;
+
+static void nominal_reset(void *plant, ipc_real_t psi_0)
+{
+    nominal_plant_t *p = (nominal_plant_t *)plant;
+    p->x.q[0] = psi_0;
+    p->x.q[1] = IPC_REAL(0.0);
+    p->x.dq[0] = IPC_REAL(0.0);
+    p->x.dq[1] = IPC_REAL(0.0);
+    p->tau = IPC_REAL(0.0);
+}
+
+static void nominal_advance(void *plant, ipc_real_t tau_cmd, ipc_real_t dt)
+{
+    nominal_plant_t *p = (nominal_plant_t *)plant;
+    p->tau = tau_cmd;
+    wip_plant_rk4(&p->x, tau_cmd, dt);
+}
+
+static void nominal_observe(const void *plant, wip_plant_state_t *x, ipc_real_t *tau_act, ipc_real_t *energy)
+{
+    const nominal_plant_t *p = (const nominal_plant_t *)plant;
+    *x = p->x;
+    *tau_act = p->tau;
+    wip_total_energy(p->x.q, p->x.dq, energy);
+}
+
+int wip_standup_run_with(const wip_plant_ops_t *plant, ipc_real_t psi_0, ipc_real_t t_f, int order,
+                         ipc_real_t t_end, wip_standup_sink_t sink, void *user)
 {
     wip_standup_sample_t s;
-    if (sink == NULL || !(t_end >= IPC_REAL(0.0)) ||
+    if (plant == NULL || sink == NULL || !(t_end >= IPC_REAL(0.0)) ||
         wip_controller_init(&s.ctl, psi_0, t_f, order) != WIP_OK) {
         return WIP_ERR_ARGUMENT;
     }
     const uint32_t steps = (uint32_t)(t_end / WIP_PERIOD + IPC_REAL(0.5));
-    s.x.q[0] = psi_0;
-    s.x.q[1] = IPC_REAL(0.0);
-    s.x.dq[0] = IPC_REAL(0.0);
-    s.x.dq[1] = IPC_REAL(0.0);
+    plant->reset(plant->plant, psi_0);
     for (uint32_t k = 0u; k <= steps; ++k) {
         wip_sensors_t in;
         s.t = (ipc_real_t)k * WIP_PERIOD;
+        plant->observe(plant->plant, &s.x, &s.tau_act, &s.energy);
         wip_plant_sense(&s.x, &in);
         wip_controller_step(&s.ctl, &in, &s.out);
-        wip_total_energy(s.x.q, s.x.dq, &s.energy);
         sink(user, &s);
         for (int j = 0; j < WIP_PLANT_SUBSTEPS; ++j) {
-            wip_plant_rk4(&s.x, s.out.tau_w, WIP_DT_PLANT);
+            plant->advance(plant->plant, s.out.tau_w, WIP_DT_PLANT);
         }
     }
     return s.ctl.status;
+}
+
+int wip_standup_run(ipc_real_t psi_0, ipc_real_t t_f, int order, ipc_real_t t_end,
+                    wip_standup_sink_t sink, void *user)
+{
+    nominal_plant_t p;
+    const wip_plant_ops_t ops = { &p, nominal_reset, nominal_advance, nominal_observe };
+    return wip_standup_run_with(&ops, psi_0, t_f, order, t_end, sink, user);
 }

@@ -15,12 +15,24 @@
 typedef struct {
     ipc_real_t t;                 /**< time [s] */
     wip_plant_state_t x;          /**< true plant state at t */
+    ipc_real_t tau_act;           /**< torque acting on the wheel at t [N m] (= command without motor lag) */
     wip_controller_t ctl;         /**< controller after its step at t (estimates, references) */
     wip_output_t out;             /**< controller output at t */
     ipc_real_t energy;            /**< T + U of the plant at t [J] */
 } wip_standup_sample_t;
 
 typedef void (*wip_standup_sink_t)(void *user, const wip_standup_sample_t *sample);
+
+/** A plant the stand-up loop can drive (the nominal one is built in). */
+typedef struct {
+    void *plant;
+    /** Seat the robot at psi_0, at rest. */
+    void (*reset)(void *plant, ipc_real_t psi_0);
+    /** Advance by dt [s] with the commanded torque tau_cmd [N m] held. */
+    void (*advance)(void *plant, ipc_real_t tau_cmd, ipc_real_t dt);
+    /** State, acting torque and total energy T + U now. */
+    void (*observe)(const void *plant, wip_plant_state_t *x, ipc_real_t *tau_act, ipc_real_t *energy);
+} wip_plant_ops_t;
 
 /**
  * Run a stand-up from the seated angle psi_0 [rad], trajectory of the given
@@ -29,5 +41,9 @@ typedef void (*wip_standup_sink_t)(void *user, const wip_standup_sample_t *sampl
  */
 int wip_standup_run(ipc_real_t psi_0, ipc_real_t t_f, int order, ipc_real_t t_end,
                     wip_standup_sink_t sink, void *user);
+
+/** The same loop on another plant (e.g. wip_plant_model.h: parameter errors, motor lag). */
+int wip_standup_run_with(const wip_plant_ops_t *plant, ipc_real_t psi_0, ipc_real_t t_f, int order,
+                         ipc_real_t t_end, wip_standup_sink_t sink, void *user);
 
 #endif /* WIP_STANDUP_H */

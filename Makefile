@@ -78,30 +78,31 @@ $(foreach p,$(PRECISIONS),$(eval $(call WIP_BUILD,$(p))))
 
 WIP_BINS := $(foreach p,$(PRECISIONS),$(BUILD)/$(p)/sim_wip $(BUILD)/$(p)/libwip.so)
 
-# --- Simulation runs: both paper cases, both trajectory orders, both precisions
-WIP_CASES := simulation experiment
-case_args_simulation := --psi0 -0.349 --tf 0.5 --t-end 1.5
-case_args_experiment := --psi0 -0.253 --tf 1.5 --t-end 3.0
+# --- Simulation runs: the [[case]]s of params/wip.toml (the paper's two), both
+# trajectory orders, both precisions; and its [[mismatch]] robots.  The lists
+# come from the parameter file through a generated fragment (WIP_CASES,
+# case_args_<case>, WIP_MISMATCH, mismatch_case_<m>, mismatch_args_<m>).
+WIP_CASES_MK := $(BUILD)/wip_cases.mk
+$(WIP_CASES_MK): params/wip.toml derive/wip_params.py derive/params.py | $(VENV_STAMP)
+	@mkdir -p $(@D)
+	@$(PY) -m derive.wip_params params/wip.toml $@
+ifeq ($(filter clean,$(MAKECMDGOALS)),)
+include $(WIP_CASES_MK)
+endif
 WIP_RUNS := $(foreach p,$(PRECISIONS),$(foreach c,$(WIP_CASES),$(foreach o,5 6,$(BUILD)/runs/$(p)/$(c)_order$(o).csv)))
 
 define WIP_RUN
-$(BUILD)/runs/$(1)/$(2)_order$(3).csv: $(BUILD)/$(1)/sim_wip
+$(BUILD)/runs/$(1)/$(2)_order$(3).csv: $(BUILD)/$(1)/sim_wip $(WIP_CASES_MK)
 	@mkdir -p $$(@D)
 	@$(BUILD)/$(1)/sim_wip $(case_args_$(2)) --order $(3) --out $$@
 endef
 $(foreach p,$(PRECISIONS),$(foreach c,$(WIP_CASES),$(foreach o,5 6,$(eval $(call WIP_RUN,$(p),$(c),$(o))))))
 # Model mismatch (Kimura Sec. 6: parameter identification error, motor time
-# constant): the experiment case, order 6, on a robot that is not the model.
-WIP_MISMATCH := params inertia friction lag all
-mismatch_args_params := --scale M_g=1.1 --scale l_g=1.1
-mismatch_args_inertia := --scale I_yy=1.2
-mismatch_args_friction := --scale c_w=3
-mismatch_args_lag := --motor-lag 0.01
-mismatch_args_all := $(mismatch_args_params) $(mismatch_args_inertia) $(mismatch_args_friction) $(mismatch_args_lag)
+# constant): order 6, on a robot that is not the model.
 WIP_MISMATCH_RUNS := $(foreach m,$(WIP_MISMATCH),$(BUILD)/runs/double/mismatch_$(m).csv)
-$(BUILD)/runs/double/mismatch_%.csv: $(BUILD)/double/sim_wip
+$(BUILD)/runs/double/mismatch_%.csv: $(BUILD)/double/sim_wip $(WIP_CASES_MK)
 	@mkdir -p $(@D)
-	@$(BUILD)/double/sim_wip $(case_args_experiment) --order 6 $(mismatch_args_$*) --out $@
+	@$(BUILD)/double/sim_wip $(case_args_$(mismatch_case_$*)) --order 6 $(mismatch_args_$*) --out $@
 WIP_RUNS += $(WIP_MISMATCH_RUNS)
 wip-runs: $(WIP_RUNS)
 

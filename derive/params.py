@@ -23,13 +23,13 @@ class ParamError(ValueError):
 class Key:
     unit: str
     doc: str
-    kind: str = "real"          # "real", "int" or "str"
+    kind: str = "real"          # "real", "int", "str" or "table"
     minimum: float | None = None
     exclusive_min: bool = False  # minimum itself not allowed (strictly positive)
     maximum: float | None = None
 
     def allowed(self) -> str:
-        what = {"real": "a finite number", "int": "an integer", "str": "a string"}[self.kind]
+        what = {"real": "a finite number", "int": "an integer", "str": "a string", "table": "a table"}[self.kind]
         if self.minimum is not None:
             what += f" {'>' if self.exclusive_min else '>='} {self.minimum:g}"
         if self.maximum is not None:
@@ -45,14 +45,14 @@ def nonnegative(unit: str, doc: str, **kw) -> Key:
     return Key(unit, doc, minimum=0.0, **kw)
 
 
-def _check_value(path: Path, name: str, key: Key, value: Any) -> Any:
+def check_value(path: Path, name: str, key: Key, value: Any) -> Any:
     def fail(reason: str) -> ParamError:
         return ParamError(f"{path}: key '{name}': value {value!r} {reason}; allowed: {key.allowed()}")
 
-    if key.kind == "str":
-        if not isinstance(value, str):
+    if key.kind in ("str", "table"):
+        if not isinstance(value, str if key.kind == "str" else dict):
             raise fail("has the wrong type")
-        return value
+        return dict(value) if key.kind == "table" else value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise fail("has the wrong type")
     if key.kind == "int" and not isinstance(value, int):
@@ -79,7 +79,7 @@ def check_table(path: Path, prefix: str, table: Any, schema: dict[str, Key]) -> 
     for name, key in schema.items():
         if name not in table:
             raise ParamError(f"{path}: key '{prefix}.{name}': missing; expected {key.allowed()} ({key.doc})")
-        out[name] = _check_value(path, f"{prefix}.{name}", key, table[name])
+        out[name] = check_value(path, f"{prefix}.{name}", key, table[name])
     return out
 
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .params import Key, ParamError, check_sections, check_table, nonnegative, positive, read_toml
+from .params import Key, ParamError, check_sections, check_table, check_value, nonnegative, positive, read_toml
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "plant": {
@@ -56,6 +56,15 @@ CASE_SCHEMA: dict[str, Key] = {
 }
 
 
+MISMATCH_SCHEMA: dict[str, Key] = {
+    "name": Key("", "run name (file build/runs/double/mismatch_<name>.csv)", kind="str"),
+    "label": Key("", "legend of the report", kind="str"),
+    "case": Key("", "name of a [[case]]", kind="str"),
+    "scale": Key("", "true parameter / model parameter, per [plant] key", kind="table"),
+    "motor_lag": nonnegative("s", "first-order motor torque lag of the true robot"),
+}
+
+
 @dataclass(frozen=True)
 class WipParams:
     path: Path
@@ -65,13 +74,14 @@ class WipParams:
     motor: dict[str, float]
     simulation: dict[str, float]
     cases: list[dict[str, Any]]
+    mismatch: list[dict[str, Any]]
 
 
 def load(path: str | Path) -> WipParams:
     """Read and check params/wip.toml; raise ParamError with a one-line message."""
     path = Path(path)
     data = read_toml(path)
-    sections = check_sections(path, data, SCHEMA, extra=("case",))
+    sections = check_sections(path, data, SCHEMA, extra=("case", "mismatch"))
     raw_cases = data.get("case", [])
     if not isinstance(raw_cases, list) or not raw_cases:
         raise ParamError(f"{path}: key 'case': missing; expected at least one [[case]] table")
@@ -80,10 +90,67 @@ def load(path: str | Path) -> WipParams:
         if c["t_end"] < c["t_f"]:
             raise ParamError(f"{path}: key 'case[{i}].t_end': value {c['t_end']!r} is out of range; "
                              f"allowed: >= t_f = {c['t_f']:g} [s]")
+    names = [c["name"] for c in cases]
+    for i, c in enumerate(cases):
+        if not c["name"].isidentifier() or c["name"] in names[:i]:
+            raise ParamError(f"{path}: key 'case[{i}].name': value {c['name']!r} is not allowed; "
+                             f"allowed: a unique identifier (letters, digits, _)")
+    mismatch = [check_table(path, f"mismatch[{i}]", t, MISMATCH_SCHEMA)
+                for i, t in enumerate(data.get("mismatch", []))]
+    for i, mm in enumerate(mismatch):
+        where = f"mismatch[{i}]"
+        if not mm["name"].isidentifier() or mm["name"] in [x["name"] for x in mismatch[:i]]:
+            raise ParamError(f"{path}: key '{where}.name': value {mm['name']!r} is not allowed; "
+                             f"allowed: a unique identifier (letters, digits, _)")
+        if mm["case"] not in names:
+            raise ParamError(f"{path}: key '{where}.case': value {mm['case']!r} is not allowed; "
+                             f"allowed: one of {', '.join(names)}")
+        for k, v in mm["scale"].items():
+            key = Key("-", f"factor on plant.{k}", minimum=0.0, exclusive_min=True)
+            if k not in SCHEMA["plant"]:
+                raise ParamError(f"{path}: key '{where}.scale.{k}': unknown key; allowed keys: "
+                                 f"{', '.join(sorted(SCHEMA['plant']))}")
+            mm["scale"][k] = check_value(path, f"{where}.scale.{k}", key, v)
     ctl = sections["control"]
     dtp = sections["simulation"]["dt_plant"]
     ratio = ctl["period"] / dtp
     if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
         raise ParamError(f"{path}: key 'simulation.dt_plant': value {dtp!r} is not allowed; "
                          f"allowed: control.period / dt_plant must be a whole number")
-    return WipParams(path=path, cases=cases, **sections)
+    return WipParams(path=path, cases=cases, mismatch=mismatch, **sections)
+
+
+def make_fragment(params: WipParams) -> str:
+    """The runs of `make` as make variables (build/wip_cases.mk): one source, params/wip.toml."""
+    lines = [f"# Generated from {params.path} by python -m derive.wip_params; do not edit.",
+             f"WIP_CASES := {' '.join(c['name'] for c in params.cases)}"]
+    for c in params.cases:
+        lines.append(f"case_args_{c['name']} := --psi0 {c['psi_0']!r} --tf {c['t_f']!r} --t-end {c['t_end']!r}")
+    lines.append(f"WIP_MISMATCH := {' '.join(m['name'] for m in params.mismatch)}")
+    for mm in params.mismatch:
+        scale = " ".join(f"--scale {k}={v!r}" for k, v in mm["scale"].items())
+        lines.append(f"mismatch_case_{mm['name']} := {mm['case']}")
+        lines.append(f"mismatch_args_{mm['name']} := {scale} --motor-lag {mm['motor_lag']!r}".replace("  ", " "))
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    """python -m derive.wip_params PARAMS.toml OUT.mk: check the file, write the make fragment."""
+    import sys
+
+    from .codegen import write_atomic
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 2:
+        print("usage: python -m derive.wip_params PARAMS.toml OUT.mk", file=sys.stderr)
+        return 2
+    try:
+        params = load(args[0])
+    except ParamError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    write_atomic(Path(args[1]), make_fragment(params))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

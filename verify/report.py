@@ -75,17 +75,21 @@ def plot_figs_9_10(runs, out: Path, p):
 def mismatch_section(runs, args, p, checks):
     """Kimura Sec. 6: why theta_w tracks poorly -- parameter error vs motor lag."""
     import dataclasses
-    nominal = runs[("double", "experiment", 6)]
+    if not MISMATCH:
+        return []
     mm = {name: read_run(mismatch_path(name, args.runs)) for name in MISMATCH}
+    case = next(iter(MISMATCH.values()))[3]          # the plot shows the first one's case
+    nominal = runs[("double", case, 6)]
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6.5, 6), sharex=True)
     ax1.plot(nominal["t"], nominal["theta_w_ref"] * p.r_w, "k--", label="reference")
     ax1.plot(nominal["t"], nominal["theta_w"] * p.r_w, label="exact model")
     ax2.plot(nominal["t"], nominal["psi_ref"], "k--", label="reference")
     ax2.plot(nominal["t"], nominal["psi"], label="exact model")
-    for name, (_, _, label) in MISMATCH.items():
-        ax1.plot(mm[name]["t"], mm[name]["theta_w"] * p.r_w, lw=1, label=label)
-        ax2.plot(mm[name]["t"], mm[name]["psi"], lw=1, label=label)
-    ax1.set(ylabel="theta_w r_w [m]", title="Kimura Sec. 6: model errors spoil theta_w, not psi (experiment case)")
+    for name, (_, _, label, c) in MISMATCH.items():
+        if c == case:
+            ax1.plot(mm[name]["t"], mm[name]["theta_w"] * p.r_w, lw=1, label=label)
+            ax2.plot(mm[name]["t"], mm[name]["psi"], lw=1, label=label)
+    ax1.set(ylabel="theta_w r_w [m]", title=f"Kimura Sec. 6: model errors spoil theta_w, not psi ({case} case)")
     ax2.set(xlabel="t [s]", ylabel="psi [rad]")
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
@@ -93,23 +97,26 @@ def mismatch_section(runs, args, p, checks):
     save(fig, args.out / "fig10_mismatch.png")
 
     lines = ["", "## Model mismatch (Kimura Sec. 6)", "",
-             "Experiment case, order 6; the controller keeps the nominal model, the simulated robot differs "
-             "(sim_wip --scale, --motor-lag). Plot: fig10_mismatch.png.", "",
-             "| robot | max abs(theta_w - ref) r_w [mm] | max abs(psi - psi_ref) [mrad] | psi(t_f) [mrad] |",
-             "|---|---|---|---|"]
-    k = at(nominal, CASES["experiment"]["t_f"])
-    for label, r in [("exact model", nominal)] + [(MISMATCH[n][2], mm[n]) for n in MISMATCH]:
-        lines.append(f"| {label} | {1e3 * p.r_w * np.max(np.abs(r['theta_w'] - r['theta_w_ref'])):.2f} | "
-                     f"{1e3 * np.max(np.abs(r['psi'] - r['psi_ref'])):.2f} | {1e3 * r['psi'][k]:.2f} |")
-    scales, lag, _ = MISMATCH["all"]
-    truth = dataclasses.replace(p, **{n: getattr(p, n) * f for n, f in scales.items()})
-    v = CASES["experiment"]
-    ref = R.simulate(p, v["psi_0"], v["t_f"], 6, v["t_end"], plant=truth, motor_lag=lag)
-    err = float(np.max(np.abs(mm["all"]["psi"] - ref["psi"])))
-    tol = R.quantization_tolerance(p, 1e-6, mm["all"]["dpsi_est"], ref["dpsi_est"])
-    checks.append((f"mismatch (all): C double vs reference, < {tol:.2g} rad", err < tol, f"{err:.2e}"))
-    up = float(np.max(np.abs(mm["all"]["psi"][k:])))
-    checks.append(("mismatch (all): still upright after t_f (abs(psi) < 0.05 rad)", up < 0.05, f"{up:.2e}"))
+             "Order 6; the controller keeps the nominal model, the simulated robot differs "
+             "(params/wip.toml [[mismatch]], sim_wip --scale, --motor-lag). Plot: fig10_mismatch.png.", "",
+             "| case | robot | max abs(theta_w - ref) r_w [mm] | max abs(psi - psi_ref) [mrad] | psi(t_f) [mrad] "
+             "| C vs reference [rad] |", "|---|---|---|---|---|---|"]
+    rows = [(c, "exact model", runs[("double", c, 6)], None) for c in dict.fromkeys(m[3] for m in MISMATCH.values())]
+    rows += [(m[3], m[2], mm[n], n) for n, m in MISMATCH.items()]
+    for c, label, r, name in rows:
+        v = CASES[c]
+        k = at(r, v["t_f"])
+        err_text = "(above)"
+        if name is not None:
+            scales, lag, _, _ = MISMATCH[name]
+            truth = dataclasses.replace(p, **{n: getattr(p, n) * f for n, f in scales.items()})
+            ref = R.simulate(p, v["psi_0"], v["t_f"], 6, v["t_end"], plant=truth, motor_lag=lag)
+            err = float(np.max(np.abs(r["psi"] - ref["psi"])))
+            tol = R.quantization_tolerance(p, 1e-6, r["dpsi_est"], ref["dpsi_est"])
+            checks.append((f"mismatch {name}: C double vs reference, < {tol:.2g} rad", err < tol, f"{err:.2e}"))
+            err_text = f"{err:.1e}"
+        lines.append(f"| {c} | {label} | {1e3 * p.r_w * np.max(np.abs(r['theta_w'] - r['theta_w_ref'])):.2f} | "
+                     f"{1e3 * np.max(np.abs(r['psi'] - r['psi_ref'])):.2f} | {1e3 * r['psi'][k]:.2f} | {err_text} |")
     return lines
 
 

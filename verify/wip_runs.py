@@ -1,17 +1,19 @@
 """The paper's cases and the compiled runs of them (build/runs/<precision>/)."""
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# Kimura: simulation case (Figs. 5-6) and experiment case (Figs. 9-10).
-CASES = {
-    "simulation": {"psi_0": -0.349, "t_f": 0.5, "t_end": 1.5},
-    "experiment": {"psi_0": -0.253, "t_f": 1.5, "t_end": 3.0},
-}
+with open(ROOT / "params" / "wip.toml", "rb") as _f:
+    _PARAMS = tomllib.load(_f)
+
+# The [[case]]s of params/wip.toml -- Kimura's simulation case (Figs. 5-6)
+# and experiment case (Figs. 9-10) -- which `make` runs (build/wip_cases.mk).
+CASES = {c["name"]: {"psi_0": c["psi_0"], "t_f": c["t_f"], "t_end": c["t_end"]} for c in _PARAMS["case"]}
 ORDERS = (5, 6)
 
 
@@ -29,15 +31,9 @@ def at(run: dict, t: float) -> int:
     return int(np.argmin(np.abs(run["t"] - t)))
 
 
-# Model-mismatch runs (Makefile WIP_MISMATCH): the experiment case, order 6,
-# on a robot whose true parameters are these factors times the model's.
-MISMATCH = {
-    "params": ({"M_g": 1.1, "l_g": 1.1}, 0.0, "M_g, l_g +10 %"),
-    "inertia": ({"I_yy": 1.2}, 0.0, "I_yy +20 %"),
-    "friction": ({"c_w": 3.0}, 0.0, "c_w x3"),
-    "lag": ({}, 0.01, "motor lag 10 ms"),
-    "all": ({"M_g": 1.1, "l_g": 1.1, "I_yy": 1.2, "c_w": 3.0}, 0.01, "all of these"),
-}
+# The [[mismatch]] robots of params/wip.toml: order 6 on a robot whose true
+# parameters are these factors times the model's: name -> (scale, lag, label, case).
+MISMATCH = {m["name"]: (m["scale"], m["motor_lag"], m["label"], m["case"]) for m in _PARAMS.get("mismatch", [])}
 
 
 def mismatch_path(name: str, runs: Path = ROOT / "build" / "runs") -> Path:

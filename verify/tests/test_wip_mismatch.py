@@ -35,9 +35,9 @@ def psi_err(r):
 @pytest.mark.parametrize("name", ["params", "lag", "all"])
 def test_mismatched_plant_matches_reference(wip_params, name):
     p = wip_params
-    scales, lag, _ = MISMATCH[name]
+    scales, lag, _, case = MISMATCH[name]
     truth = dataclasses.replace(p, **{k: getattr(p, k) * f for k, f in scales.items()})
-    v = CASES["experiment"]
+    v = CASES[case]
     ref = R.simulate(p, v["psi_0"], v["t_f"], 6, v["t_end"], plant=truth, motor_lag=lag)
     c = run(name)
     tol = R.quantization_tolerance(p, 1e-6, c["dpsi_est"], ref["dpsi_est"])

@@ -22,6 +22,14 @@ BAD = {
                                     "control.psi_domain", "out of range"),
     "unknown section": (lambda s: s + "\n[extra]\nx = 1\n", "extra", "unknown section"),
     "not TOML": (lambda s: s.replace("[plant]", "[plant"), None, "not valid TOML"),
+    "mismatch of an unknown parameter": (lambda s: s.replace("scale     = { I_yy = 1.2 }", "scale     = { J_yy = 1.2 }"),
+                                         "mismatch[1].scale.J_yy", "unknown key"),
+    "mismatch factor not positive": (lambda s: s.replace("scale     = { c_w = 3.0 }", "scale     = { c_w = -3.0 }"),
+                                     "mismatch[2].scale.c_w", "out of range"),
+    "mismatch of an unknown case": (lambda s: s.replace('case      = "experiment"    #', 'case      = "lab"    #'),
+                                    "mismatch[0].case", "not allowed"),
+    "duplicate case name": (lambda s: s.replace('name  = "experiment"', 'name  = "simulation"'),
+                            "case[1].name", "not allowed"),
 }
 
 
@@ -68,3 +76,17 @@ def test_good_file_generates(tmp_path):
     assert len(files) == 14      # 7 files per precision
     for f in files:              # byte for byte what is committed
         assert (tmp_path / f).read_bytes() == (ROOT / "generated" / f).read_bytes(), f
+
+
+def test_make_fragment_follows_the_cases(tmp_path):
+    """A [[case]] added to the file becomes a run of `make` (build/wip_cases.mk)."""
+    params = tmp_path / "wip.toml"
+    params.write_text(GOOD + '\n[[case]]\nname = "steep"\npsi_0 = -0.4\nt_f = 0.7\nt_end = 1.0\n')
+    out = tmp_path / "cases.mk"
+    r = subprocess.run([sys.executable, "-m", "derive.wip_params", str(params), str(out)], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    text = out.read_text()
+    assert "WIP_CASES := simulation experiment steep" in text
+    assert "case_args_steep := --psi0 -0.4 --tf 0.7 --t-end 1.0" in text
+    assert "mismatch_args_all := --scale M_g=1.1 --scale l_g=1.1 --scale I_yy=1.2 --scale c_w=3.0 --motor-lag 0.01" in text

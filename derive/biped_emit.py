@@ -45,7 +45,6 @@ def constants(p: BipedParams) -> dict[str, float]:
 def kernel_functions(p: BipedParams, precision: Precision) -> list:
     """The kernels, with the model constants and gains as arguments (runtime configuration;
     params/biped.toml supplies the defaults through biped_params.h)."""
-    k = constants(p)
     inv_hm = sp.Symbol("inv_hm", positive=True)
     w2a = Arg("w2", [m.w2], "1/s^2", "(g + z_pend'')/h")
     dta = Arg("dt", [m.dt], "s", "sampling period, > 0")

@@ -157,7 +157,7 @@ def trajectory_functions(precision: Precision) -> list:
             [Arg("psi", outs, "rad, rad/s, rad/s^2", "(psi, psi', psi'')", array=True)],
             precision, ct, guards=[("!(t_f > " + zero + ") || isnan(t)", "WIP_ERR_ARGUMENT")],
             status=(STATUS, OK), prelude=[(traj.s, clamp)],
-            notes=[f"s = t / t_f clamped to [0, 1]: psi_0 before the start, upright after t_f."]))
+            notes=["s = t / t_f clamped to [0, 1]: psi_0 before the start, upright after t_f."]))
     return fns
 
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 import os
 import sys
 import tempfile
@@ -65,7 +64,7 @@ def plot_moment_force(d, n, p, out: Path):
     ax.plot(t, d["M_full_fb"][sl], label="full model of final gait (FF+FB)")
     ax.plot(t, d["fb_M_mdfd"][sl], "--", label="M_mdfd of FB stage")
     ax.set(ylabel="moment about target ZMP [N m]",
-           title=f"Moment (cf. Takenaka Fig. 12), last 5 steps (steady state); grey: flight")
+           title="Moment (cf. Takenaka Fig. 12), last 5 steps (steady state); grey: flight")
     ax.legend(fontsize=7, ncol=2)
     ax.grid(alpha=0.3)
     ax = axs[1]

@@ -16,7 +16,6 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
 
 from .firmware_io import PRECISIONS, TARGETS, read_steps
 

@@ -43,7 +43,11 @@ def test_flywheel_step_is_exact_and_pd_gains():
     """(6) with a held moment vs expm; Sec. 4.3 PD gains I omega^2, 2 zeta I omega; (7) shift."""
     ffi, lib = load("double")
     p = R.load_params()["control"]
-    A, B = R.zoh(0.0, M.dt, 1.0 / M.I_wheel)
+    # zero-order hold of theta'' = M / I by the matrix exponential of the augmented system
+    aug = np.zeros((3, 3))
+    aug[0, 1], aug[1, 2] = 1.0, 1.0 / M.I_wheel
+    E = expm(aug * M.dt)
+    A, B = E[:2, :2], E[:2, 2]
     w, nxt, Mw, xw = ffi.new("ipc_real_t[2]"), ffi.new("ipc_real_t[2]"), out1(ffi), out1(ffi)
     for th, om, mom in ((0.1, -0.3, 5.0), (-0.02, 1.0, -40.0)):
         w[0], w[1] = th, om
@@ -53,6 +57,8 @@ def test_flywheel_step_is_exact_and_pd_gains():
         kd = 2 * p["wheel_zeta"] * M.I_wheel * p["wheel_omega"]
         lib.biped_wheel_stab(w, kp, kd, Mw)
         assert Mw[0] == pytest.approx(-kp * th - kd * om, rel=1e-14)
+        lib.biped_wheel_shift(th, M.C_wheel, xw)
+        assert xw[0] == pytest.approx(M.C_wheel * th, rel=1e-15)        # (7)
     # the closed flywheel loop is stable in discrete time
     Acl = A - np.outer(B, [M.kp_wheel, M.kd_wheel])
     assert np.max(np.abs(np.linalg.eigvals(Acl))) < 1.0

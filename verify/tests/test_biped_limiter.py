@@ -1,7 +1,6 @@
 """The two-dimensional limiter of Takenaka Sec. 4.4 (Fig. 9) and the allowed
 ranges of Sec. 4.2/4.4: property tests (hypothesis) of the emitted C against
 a brute-force search and the reference, exact zeros for F_z = 0."""
-import math
 
 import numpy as np
 import pytest

@@ -2,13 +2,12 @@
 and leave the output untouched (also when all modules are generated); the
 committed generated/*/biped/ is reproduced byte for byte."""
 import filecmp
-import hashlib
 import subprocess
 import sys
 
 import pytest
 
-from verify.tests.conftest import ROOT
+from verify.tests.conftest import ROOT, assert_generation_rejected
 
 GOOD = (ROOT / "params" / "biped.toml").read_text()
 
@@ -33,42 +32,14 @@ BAD = {
 }
 
 
-def tree_hash(folder):
-    h = hashlib.sha256()
-    for f in sorted(folder.rglob("*")):
-        if f.is_file():
-            h.update(str(f.relative_to(folder)).encode())
-            h.update(f.read_bytes())
-    return h.hexdigest()
-
-
 @pytest.mark.parametrize("all_modules", [False, True])
 @pytest.mark.parametrize("name", list(BAD))
 def test_bad_parameter_file_is_rejected(tmp_path, name, all_modules):
     mutate, key, reason = BAD[name]
-    params = tmp_path / "params"
-    params.mkdir()
     text = mutate(GOOD)
     assert text != GOOD
-    (params / "biped.toml").write_text(text)
-    (params / "wip.toml").write_text((ROOT / "params" / "wip.toml").read_text())
-    out = tmp_path / "generated"
-    out.mkdir()
-    (out / "sentinel.txt").write_text("untouched\n")
-    before = tree_hash(out)
-    cmd = [sys.executable, "-m", "derive.generate", "--params", str(params), "--out", str(out)]
-    if not all_modules:
-        cmd += ["--module", "biped"]
-    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-    assert r.returncode == 2, r.stderr
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1, r.stderr
-    assert str(params / "biped.toml") in lines[0]
-    if key:
-        assert f"key '{key}'" in lines[0]
-    assert reason in lines[0]
-    assert tree_hash(out) == before
-    assert sorted(p.name for p in out.iterdir()) == ["sentinel.txt"]
+    files = {"biped.toml": text, "wip.toml": (ROOT / "params" / "wip.toml").read_text()}
+    assert_generation_rejected(tmp_path, files, "biped.toml", key, reason, () if all_modules else ("biped",))
 
 
 def test_generated_biped_is_reproduced(tmp_path):

@@ -1,11 +1,10 @@
 """Bad parameter files: one-line error naming file and key, exit 2, output untouched."""
-import hashlib
 import subprocess
 import sys
 
 import pytest
 
-from verify.tests.conftest import ROOT
+from verify.tests.conftest import ROOT, assert_generation_rejected
 
 GOOD = (ROOT / "params" / "wip.toml").read_text()
 
@@ -33,39 +32,12 @@ BAD = {
 }
 
 
-def tree_hash(folder):
-    h = hashlib.sha256()
-    for f in sorted(folder.rglob("*")):
-        if f.is_file():
-            h.update(str(f.relative_to(folder)).encode())
-            h.update(f.read_bytes())
-    return h.hexdigest()
-
-
 @pytest.mark.parametrize("name", list(BAD))
 def test_bad_parameter_file_is_rejected(tmp_path, name):
     mutate, key, reason = BAD[name]
-    params = tmp_path / "params"
-    params.mkdir()
     text = mutate(GOOD)
     assert text != GOOD
-    (params / "wip.toml").write_text(text)
-    out = tmp_path / "generated"
-    out.mkdir()
-    (out / "sentinel.txt").write_text("untouched\n")
-    before = tree_hash(out)
-    r = subprocess.run([sys.executable, "-m", "derive.generate", "--params", str(params), "--out", str(out),
-                        "--module", "wip"],
-                       cwd=ROOT, capture_output=True, text=True)
-    assert r.returncode == 2, r.stderr
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1, r.stderr
-    assert str(params / "wip.toml") in lines[0]
-    if key:
-        assert f"key '{key}'" in lines[0]
-    assert reason in lines[0]
-    assert tree_hash(out) == before
-    assert sorted(p.name for p in out.iterdir()) == ["sentinel.txt"]
+    assert_generation_rejected(tmp_path, {"wip.toml": text}, "wip.toml", key, reason, ("wip",))
 
 
 def test_good_file_generates(tmp_path):

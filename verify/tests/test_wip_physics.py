@@ -31,8 +31,10 @@ def test_power_balance(lib, wip_params, case):
     e0 = lib.total_energy(x[:2], x[2:])
     work = 0.0
     e_scale = abs(e0)
+    tau = 0.0
     for k in range(2000):                      # 0.02 s per block, 10 blocks
-        tau = 0.0 if case == "free_fall" else float(rng.uniform(-1.5, 1.5)) if k % 200 == 0 else tau
+        if case == "driven" and k % 200 == 0:  # a new torque level every block
+            tau = float(rng.uniform(-1.5, 1.5))
         # Simpson over one step of length dt, with half-step samples from two RK4 half-steps.
         xm = lib.rk4(x, tau, dt / 2)
         x1 = lib.rk4(x, tau, dt)

@@ -72,3 +72,12 @@ def test_float_build_has_no_double_literals_or_calls():
         assert not double_call.search(code), f"{f.relative_to(ROOT)}: {double_call.search(code).group(0)}"
         bad = literal.findall(code)
         assert not bad, f"{f.relative_to(ROOT)}: unsuffixed double literals {bad[:5]}"
+
+
+def test_python_is_pyflakes_clean():
+    """derive/ and verify/: no unused import or variable, no undefined name."""
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-m", "pyflakes", "derive", "verify"], cwd=ROOT, capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stdout + r.stderr

@@ -120,6 +120,28 @@ def mismatch_section(runs, args, p, checks):
     return lines
 
 
+def demands_section(runs, p):
+    """Kimura Sec. 7 future work, measured on our runs: gyro range, motor torque, distance, slip."""
+    lines = ["", "## What the stand-up demands of the hardware (Kimura Sec. 7)", "",
+             f"Gyro range: 32767 LSB x {p.gyro_lsb:g} rad/s = {32767 * p.gyro_lsb:.1f} rad/s; "
+             f"torque limit tau_max = {p.tau_max:g} N m; supply {p.V_supply:g} V.  "
+             "Friction: |F_x / F_z| of the floor's force on the wheel (Newton on the whole robot).", "",
+             "| case | order | peak abs psi' [rad/s] | peak abs tau_w [N m] | peak motor voltage [V] "
+             "| wheel travel [m] | travel at t_f [m] | friction coefficient needed |",
+             "|---|---|---|---|---|---|---|---|"]
+    for c, v in CASES.items():
+        for o in ORDERS:
+            r = runs[("double", c, o)]
+            Fx, Fz = np.array([R.ground_reaction(p, (a, b), (da, db), tau) for a, b, da, db, tau in
+                               zip(r["psi"], r["theta_w"], r["dpsi"], r["dtheta_w"], r["tau_w"])]).T
+            volts = np.max(np.abs([r["v_left_a"], r["v_left_b"], r["v_right_a"], r["v_right_b"]]))
+            k = at(r, v["t_f"])
+            lines.append(f"| {c} | {o} | {np.max(np.abs(r['dpsi'])):.2f} | {np.max(np.abs(r['tau_w'])):.3f} | "
+                         f"{volts:.2f} | {p.r_w * np.max(np.abs(r['theta_w'])):.3f} | {p.r_w * abs(r['theta_w'][k]):.3f} | "
+                         f"{np.max(np.abs(Fx / Fz)):.3f} |")
+    return lines
+
+
 def write_atomic(path: Path, text: str):
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     with os.fdopen(fd, "w") as f:
@@ -160,7 +182,7 @@ def main(argv=None) -> int:
                        f"{abs(w5) / abs(w6):.0f}x"))
     plot_figs_5_6(runs, args.out)
     plot_figs_9_10(runs, args.out, p)
-    extra = mismatch_section(runs, args, p, checks)
+    extra = demands_section(runs, p) + mismatch_section(runs, args, p, checks)
 
     lines = ["# WIP stand-up report (Kimura et al.)", "",
              "Plots: fig5_psi.png, fig6_theta_w.png (simulation case), fig9_psi_experiment.png,",

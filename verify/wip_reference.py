@@ -160,6 +160,24 @@ def total_energy(p: Params, q, dq):
     return T_g + T_w + U_g
 
 
+def ground_reaction(p: Params, q, dq, tau_w):
+    """Horizontal and vertical force of the floor on the wheel, and the friction they need.
+
+    Newton for the whole robot: F_x = M_g x_g'' + m_w x_c'', F_z = (M_g + m_w) g + M_g z_g'',
+    with the CoG of (2): x_g = r_w theta_w + l_g sin psi, z_g = r_w + l_g cos psi, and q'' from
+    the forward dynamics (20).  Kimura Sec. 7 names wheel slip as future work: |F_x / F_z| is the
+    friction coefficient the stand-up needs.
+    """
+    psi, dpsi = q[0], dq[0]
+    ddpsi, ddth = forward_dynamics(p, q, dq, tau_w)
+    x_c_dd = p.r_w * ddth
+    x_g_dd = x_c_dd + p.l_g * (ddpsi * np.cos(psi) - dpsi**2 * np.sin(psi))
+    z_g_dd = -p.l_g * (ddpsi * np.sin(psi) + dpsi**2 * np.cos(psi))
+    F_x = p.M_g * x_g_dd + p.m_w * x_c_dd
+    F_z = (p.M_g + p.m_w) * p.g + p.M_g * z_g_dd
+    return F_x, F_z
+
+
 # --- Trajectories (22) and (27) -----------------------------------------------
 def trajectory(order: int, t, psi_0, t_f):
     """psi, psi', psi'' of the 5th-order rest-to-rest polynomial (22) or (27); held outside [0, t_f]."""

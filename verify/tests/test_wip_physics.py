@@ -66,3 +66,29 @@ def test_energy_is_conserved_without_dissipation_and_torque(lib, wip_params):
     e1 = lib.total_energy(x[:2], x[2:])
     assert diss < 0
     assert abs((e1 - e0) - diss) <= 1e-8 * abs(e0)
+
+
+def test_ground_reaction_is_the_rate_of_momentum(lib, wip_params):
+    """The report's friction demand: F_x, F_z of verify.wip_reference.ground_reaction equal
+    the rates of the whole robot's momentum along a motion of the generated plant."""
+    from verify import wip_reference as R
+    p = wip_params
+
+    def momentum(x):
+        psi, _, dpsi, dth = x
+        px = p.M_g * (p.r_w * dth + p.l_g * dpsi * np.cos(psi)) + p.m_w * p.r_w * dth
+        pz = -p.M_g * p.l_g * dpsi * np.sin(psi)
+        return np.array([px, pz])
+
+    rng = np.random.default_rng(8)
+    for _ in range(50):
+        x = [rng.uniform(-0.8, 0.8), 0.0, rng.uniform(-3, 3), rng.uniform(-20, 20)]
+        tau = float(rng.uniform(-2, 2))
+        h = 1e-5
+        rate = (momentum(lib.rk4(x, tau, h)) - momentum(lib.rk4(x, tau, -h))) / (2 * h)
+        Fx, Fz = R.ground_reaction(p, x[:2], x[2:], tau)
+        assert Fx == pytest.approx(rate[0], rel=1e-6, abs=1e-6)
+        # vertical: floor force minus weight is the rate of vertical momentum
+        assert Fz - (p.M_g + p.m_w) * p.g == pytest.approx(rate[1], rel=1e-6, abs=1e-6)
+    Fx, Fz = R.ground_reaction(p, [0.0, 0.0], [0.0, 0.0], 0.0)
+    assert Fx == 0.0 and Fz == pytest.approx((p.M_g + p.m_w) * p.g)

@@ -32,7 +32,7 @@ FW_BOARD_m0p := microbit
 FW_LD_m4f := firmware/qemu/mps2_an386.ld
 FW_LD_m0p := firmware/qemu/microbit.ld
 FW_OPT ?= -O2
-FW_CFLAGS := $(CSTD) $(WARN) $(FW_OPT) -fno-math-errno -ffunction-sections -fdata-sections -g
+FW_CFLAGS := $(CSTD) $(WARN) $(FW_OPT) -fno-math-errno -ffunction-sections -fdata-sections -g $(FW_EXTRA_CFLAGS)
 
 # Sources of the library (firmware/invpend.mk: control code, and the plant
 # model that only simulation programs need).
@@ -218,6 +218,16 @@ $(FW)/compare.md: $(FW_RUN_OUT) $(WIP_RUNS) verify/firmware_compare.py verify/fi
 
 firmware-run: $(FW)/compare.md $(FW)/steps.md $(FW)/biped.md $(FW)/example/ran.txt
 	@cat $(FW)/compare.md $(FW)/steps.md $(FW)/biped.md $(FW)/example/ran.txt
+	@$(MAKE) --no-print-directory firmware-steps-noref
+
+# The same step counts with the logged theta_w reference compiled out
+# (-DWIP_THETA_REFERENCE=0, runtime_c/wip/wip_controller.h): what an MCU
+# without FPU saves.  A build of its own in $(BUILD)/firmware-noref.
+.PHONY: firmware-steps-noref
+firmware-steps-noref:
+	@echo "## Without the theta_w reference (-DWIP_THETA_REFERENCE=0)"
+	@$(MAKE) --no-print-directory firmware-steps FW=$(BUILD)/firmware-noref FW_EXTRA_CFLAGS=-DWIP_THETA_REFERENCE=0 \
+	  | sed -n '/^| /p'
 
 # make bench shows the firmware counts and sizes when the cross tools are here.
 ifneq ($(shell command -v $(FW_CC) 2>/dev/null),)

@@ -21,7 +21,12 @@ static int reference(const wip_controller_t *ctl, ipc_real_t t, ipc_real_t psi_r
     if (st != WIP_OK) {
         return st;
     }
+#if WIP_THETA_REFERENCE
     return wip_constraint(psi_ref[0], psi_ref[1], psi_ref[2], ddtheta);
+#else
+    *ddtheta = IPC_REAL(0.0);
+    return WIP_OK;
+#endif
 }
 
 int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t_f, int order)
@@ -134,7 +139,7 @@ int wip_controller_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_outp
      * exact for theta_w'' quadratic over the step.  The end point is the
      * next step's time (k + 1) h exactly, so its values are kept for it. */
     ctl->have_next = 0;
-    if (st == WIP_OK) {
+    if (WIP_THETA_REFERENCE && st == WIP_OK) {
         ipc_real_t ref_mid[3], am = IPC_REAL(0.0), a1 = IPC_REAL(0.0);
         const ipc_real_t t_next = (ipc_real_t)(ctl->k + 1u) * h;
         if (reference(ctl, t + IPC_REAL(0.5) * h, ref_mid, &am) == WIP_OK &&

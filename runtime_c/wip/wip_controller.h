@@ -21,6 +21,18 @@
 #include "ipc_real.h"
 #include "wip_params.h"
 
+/**
+ * The theta_w reference (the integral of (19) along the psi reference) is
+ * for logging and Fig. 10-style comparison only: the control law (17)-(18)
+ * with (21) does not use it.  It costs two evaluations of (19) (a sine and
+ * a cosine each) per step, about two thirds of the step on an MCU without
+ * FPU.  Build with -DWIP_THETA_REFERENCE=0 to leave it out: the torque and
+ * the voltages are bit for bit the same, theta_w_ref stays 0.
+ */
+#ifndef WIP_THETA_REFERENCE
+#define WIP_THETA_REFERENCE 1
+#endif
+
 /** Raw sensor readings of one control period. */
 typedef struct {
     int16_t gyro;          /**< gyro, LSB (WIP_GYRO_LSB rad/s each) */

@@ -74,3 +74,23 @@ def test_sim_biped_under_sanitizers(tmp_path, precision):
     run = read_run(out)
     for col in plain:
         assert np.allclose(run[col], plain[col], rtol=0, atol=0, equal_nan=True), col
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_theta_reference_off_changes_no_control_output(tmp_path, precision):
+    """-DWIP_THETA_REFERENCE=0 drops the logged theta_w reference; torque and voltages stay bit for bit."""
+    g = ROOT / "generated" / precision / "wip"
+    w = ROOT / "runtime_c" / "wip"
+    exe = tmp_path / "sim_wip_noref"
+    subprocess.run(["gcc", *STRICT, "-O2", "-DWIP_THETA_REFERENCE=0", *includes(precision),
+                    *map(str, [g / "wip_dynamics.c", g / "wip_trajectory.c", g / "wip_dynamics_params.c",
+                               w / "wip_controller.c", w / "wip_plant.c", w / "wip_standup.c",
+                               w / "wip_plant_model.c", w / "sim_wip.c"]), "-lm", "-o", str(exe)], check=True)
+    plain = read_run(build_target(f"build/runs/{precision}/experiment_order6.csv"))
+    out = tmp_path / "run.csv"
+    subprocess.run([str(exe), "--psi0", "-0.253", "--tf", "1.5", "--t-end", "3.0", "--order", "6",
+                    "--out", str(out)], check=True)
+    run = read_run(out)
+    for col in ("psi", "theta_w", "psi_ref", "ddpsi_ref", "tau_w", "v_left_a", "v_right_b"):
+        assert np.array_equal(run[col], plain[col]), col
+    assert np.all(run["theta_w_ref"] == 0) and np.any(plain["theta_w_ref"] != 0)

@@ -118,7 +118,11 @@ report: $(REPORT_STAMP)
 
 # Each report prints its summary when it is (re)made; a second `make` with
 # nothing changed prints nothing.
-all: $(REPORT_STAMP) $(EXTRA_ALL)
+REPORT_INDEX := $(BUILD)/report/index.md
+$(REPORT_INDEX): $(REPORT_STAMP) $(EXTRA_ALL) verify/report_index.py | $(VENV_STAMP)
+	@$(PY) -m verify.report_index $(BUILD)/report
+
+all: $(REPORT_STAMP) $(EXTRA_ALL) $(REPORT_INDEX)
 	@:
 
 test: $(WIP_BINS) $(EXTRA_TEST_DEPS) | $(VENV_STAMP)

@@ -37,19 +37,15 @@ def _wip(params_dir: Path):
             yield f, path
 
 
-MODULES = {"common": _common, "wip": _wip}
+def _biped(params_dir: Path):
+    from . import biped_emit
+    yield from biped_emit.generate_files(params_dir)
 
 
-def _register_optional():
-    try:
-        from . import biped_emit  # noqa: F401  (issue 3 adds it)
-    except ImportError:
-        return
-    MODULES["biped"] = biped_emit.generate_files
+MODULES = {"common": _common, "wip": _wip, "biped": _biped}
 
 
 def main(argv=None) -> int:
-    _register_optional()
     ap = argparse.ArgumentParser(prog="python -m derive.generate", description=__doc__.splitlines()[0])
     ap.add_argument("--params", type=Path, default=Path("params"), help="folder of the parameter files")
     ap.add_argument("--out", type=Path, default=Path("generated"), help="output folder")

@@ -168,6 +168,7 @@ def params_defines(params: WipParams, precision: Precision) -> list:
         ("WIP_OK", "0", "success"),
         ("WIP_ERR_DOMAIN", "1", "|psi| beyond WIP_PSI_DOMAIN: (19)/(21) not evaluated"),
         ("WIP_ERR_ARGUMENT", "2", "bad argument (t_f <= 0, NaN time, unknown order)"),
+        ("WIP_ERR_NUMERIC", "3", "non-finite torque: the controller latches it, motors off"),
         *[(f"WIP_{k.upper()}", L(v), f"plant.{k}, Kimura Table 2") for k, v in p.items()],
         ("WIP_K_P", L(c["K_p"]), "control.K_p [1/s^2], Kimura (18)"),
         ("WIP_K_V", L(c["K_v"]), "control.K_v [1/s], Kimura (18)"),

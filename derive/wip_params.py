@@ -90,6 +90,14 @@ def load(path: str | Path) -> WipParams:
         if c["t_end"] < c["t_f"]:
             raise ParamError(f"{path}: key 'case[{i}].t_end': value {c['t_end']!r} is out of range; "
                              f"allowed: >= t_f = {c['t_f']:g} [s]")
+    for i, c in enumerate(cases):
+        dom = sections["control"]["psi_domain"]
+        if abs(c["psi_0"]) > dom:
+            raise ParamError(f"{path}: key 'case[{i}].psi_0': value {c['psi_0']!r} is out of range; "
+                             f"allowed: abs(psi_0) <= control.psi_domain = {dom:g} [rad]")
+        if c["t_f"] < sections["control"]["period"]:
+            raise ParamError(f"{path}: key 'case[{i}].t_f': value {c['t_f']!r} is out of range; "
+                             f"allowed: >= control.period = {sections['control']['period']:g} [s]")
     names = [c["name"] for c in cases]
     for i, c in enumerate(cases):
         if not c["name"].isidentifier() or c["name"] in names[:i]:

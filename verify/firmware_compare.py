@@ -19,20 +19,22 @@ h * LSB = 1e-6 rad for good (it enters two trapezoids with weight h/2), and
 the loop makes the true psi follow psi_est.  At most one such flip per
 control step gives the tolerance
 
-    |psi_target - psi_host| <= 1e-6 + LSB * t     (and the same for psi_est)
+    |psi_target - psi_host| <= 1e-6 + LSB * t
+    |psi_est_target - psi_est_host| <= 1e-6 + (readings differing so far) * LSB * h
 
 the bound of the gyro-quantization term of the host float tests
 (verify/tests/test_wip_closed_loop.py); 1e-6 rad covers the non-flip
 ulp-level part (observed <= 1e-9 in double, <= 5e-7 in float).  The rate
 estimate is nothing but gyro counts times LSB, so any difference of
-dpsi_est must be a whole number of LSBs: checked too, which proves that the
-differences come from sensor quantization and not from a miscomputation.
+dpsi_est must be a whole number of LSBs, and a rounding-boundary flip is
+exactly one LSB: both checked, so a persistent offset is reported.
 Beyond that, each target run must itself reach upright: |psi(t_f)| < 0.01
 rad and stay there, with every status WIP_OK.
 """
 from __future__ import annotations
 
 import argparse
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -40,13 +42,21 @@ import numpy as np
 from .firmware_io import COLUMNS, PRECISIONS, TARGETS, read_standup
 from .wip_runs import CASES, ORDERS, at, read_run
 
-GYRO_LSB = 1e-3     # params/wip.toml sensors.gyro_lsb
+with open(Path(__file__).resolve().parents[1] / "params" / "wip.toml", "rb") as _f:
+    _P = tomllib.load(_f)
+GYRO_LSB = float(_P["sensors"]["gyro_lsb"])   # rad/s per LSB
+PERIOD = float(_P["control"]["period"])      # s
 PSI_NONFLIP = 1e-6  # rad, ulp-level part (see above)
 UPRIGHT = 0.01      # rad
 
 
 def psi_tolerance(t: np.ndarray) -> np.ndarray:
     return PSI_NONFLIP + GYRO_LSB * t
+
+
+def psi_est_tolerance(flips_so_far: np.ndarray) -> np.ndarray:
+    """psi_est moves by exactly LSB * h per differing gyro reading: count them."""
+    return PSI_NONFLIP + flips_so_far * GYRO_LSB * PERIOD
 
 
 def compare_run(target: dict, host: dict, t_f: float) -> dict:
@@ -59,16 +69,20 @@ def compare_run(target: dict, host: dict, t_f: float) -> dict:
     diff = {c: np.abs(target[c] - host[c]) for c in COLUMNS}
     res["max_diff"] = {c: float(np.max(d)) for c, d in diff.items()}
     res["identical_samples"] = int(np.sum(np.all(np.stack([d == 0 for d in diff.values()]), axis=0)))
-    tol = psi_tolerance(host["t"])
-    res["psi_excess"] = float(max(np.max(diff["psi"] / tol), np.max(diff["psi_est"] / tol)))
-    if res["psi_excess"] >= 1.0:
-        res["problems"].append(f"psi differs beyond 1e-6 + LSB t ({res['psi_excess']:.3g} x the tolerance)")
     if np.any(diff["t"] != 0):
         res["problems"].append("the sample times differ")
     lsbs = (target["dpsi_est"] - host["dpsi_est"]) / GYRO_LSB
-    res["gyro_flips"] = int(np.sum(np.round(lsbs) != 0))
-    if np.max(np.abs(lsbs - np.round(lsbs))) > 1e-3:
+    flips = np.round(lsbs) != 0
+    res["gyro_flips"] = int(np.sum(flips))
+    if np.max(np.abs(lsbs - np.round(lsbs))) > 1e-3:     # transport/format check
         res["problems"].append("dpsi_est differs by a non-integer number of gyro LSBs")
+    if np.max(np.abs(np.round(lsbs))) > 1:
+        res["problems"].append("a gyro reading differs by more than one LSB: not a rounding-boundary flip")
+    tol = psi_tolerance(host["t"])
+    tol_est = psi_est_tolerance(np.cumsum(flips))
+    res["psi_excess"] = float(max(np.max(diff["psi"] / tol), np.max(diff["psi_est"] / tol_est)))
+    if res["psi_excess"] >= 1.0:
+        res["problems"].append(f"psi differs beyond its tolerance ({res['psi_excess']:.3g} x)")
     k = at(target, t_f)
     res["psi_tf"] = float(target["psi"][k])
     res["psi_after_tf"] = float(np.max(np.abs(target["psi"][k:])))
@@ -105,8 +119,9 @@ def compare_all(runs_dir: Path, host_dir: Path) -> list[dict]:
 def markdown(rows: list[dict]) -> str:
     lines = ["## Emulated MCU vs host: the whole stand-up", "",
              "Max |target - host| over every control instant (same C code; QEMU semihosting output "
-             "as exact IEEE bits).  Tolerance on psi and psi_est: 1e-6 + gyro_LSB * t "
-             "(one gyro count read differently per step at most; see verify/firmware_compare.py).", "",
+             "as exact IEEE bits).  Tolerance on psi: 1e-6 + gyro_LSB * t; on psi_est: 1e-6 + "
+             "gyro_LSB * h per gyro reading that differed so far, each by one LSB at most "
+             "(see verify/firmware_compare.py).", "",
              "| target | precision | case | order | identical samples | gyro flips | max d psi [rad] | psi / tol | "
              "max d theta_w [rad] | max d tau_w [N m] | psi(t_f) [rad] | verdict |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]

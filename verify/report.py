@@ -167,7 +167,7 @@ def main(argv=None) -> int:
             k = at(d, v["t_f"])
             err_d = float(np.max(np.abs(d["psi"] - ref["psi"])))
             err_f = float(np.max(np.abs(f["psi"] - ref["psi"])))
-            tol_d = R.quantization_tolerance(p, 1e-6, d["dpsi_est"], ref["dpsi_est"])
+            tol_d = 1e-6
             tol_f = R.quantization_tolerance(p, 1e-4, f["dpsi_est"], ref["dpsi_est"]) + p.gyro_lsb * v["t_end"]
             checks.append((f"{c} order {o}: C double vs reference, max abs(psi_C - psi_ref) < {tol_d:.2g} rad",
                            err_d < tol_d, f"{err_d:.2e}"))
@@ -187,9 +187,9 @@ def main(argv=None) -> int:
     lines = ["# WIP stand-up report (Kimura et al.)", "",
              "Plots: fig5_psi.png, fig6_theta_w.png (simulation case), fig9_psi_experiment.png,",
              "fig10_theta_w_experiment.png (experiment case), from build/runs/ (compiled sim_wip).",
-             "Tolerances: 1e-6 rad (double) and 1e-4 rad (float, see verify/tests/test_wip_closed_loop.py),",
-             "plus gyro_lsb * period for each control step where the two runs read different gyro LSBs,",
-             "plus (float) gyro_lsb * t for the drift inside the gyro's dead zone.", "",
+             "Tolerances: 1e-6 rad (double, fixed) and 1e-4 rad (float, see verify/tests/test_wip_closed_loop.py);",
+             "in float and for the mismatch robots plus gyro_lsb * period for each control step where the two",
+             "runs read different gyro LSBs, and in float plus gyro_lsb * t for the drift inside the gyro's dead zone.", "",
              "## Summary", "",
              "| case | order | psi_0 [rad] | t_f [s] | psi(t_f) [rad] | theta_w'(t_f) [rad/s] | max abs tau_w [N m] "
              "| max abs psi - psi_ref [rad] | C double vs ref [rad] | C float vs ref [rad] |",

@@ -20,7 +20,7 @@ def _strip_comments(text: str) -> str:
 
 
 def _struct(text: str, name: str) -> str:
-    m = re.search(r"typedef struct \{.*?\} " + name + ";", text, flags=re.S)
+    m = re.search(r"typedef struct \{[^{}]*\} " + name + ";", text)
     assert m, f"no typedef {name}"
     return _strip_comments(m.group(0))
 
@@ -41,7 +41,9 @@ def cdef(precision: str) -> str:
              _struct(plant, "wip_plant_state_t")]
     for h in ("wip_dynamics.h", "wip_dynamics_params.h", "wip_trajectory.h"):
         parts += _prototypes((gen / h).read_text())
+    parts += [_struct(controller, n) for n in ("wip_sensors_t", "wip_controller_t", "wip_output_t")]
     parts += _prototypes(plant, {"wip_plant_rk4"}) + _prototypes(controller, {"wip_double_motor"})
+    parts += [p.replace("\n", " ") for p in re.findall(r"^int wip_controller_\w+\([^;]*\);", controller, flags=re.M)]
     return "\n".join(parts)
 
 

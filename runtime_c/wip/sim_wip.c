@@ -137,7 +137,10 @@ int main(int argc, char **argv)
     if (fclose(f) != 0 || st != WIP_OK) {
         remove(tmp);
         fprintf(stderr, "sim_wip: run failed with status %d (%s)\n", st,
-                st == WIP_ERR_DOMAIN ? "|psi| left the inverse-dynamics domain" : "bad arguments or I/O");
+                st == WIP_ERR_DOMAIN ? "|psi| left the inverse-dynamics domain"
+                : st == WIP_ERR_NUMERIC ? "non-finite torque"
+                : st == WIP_ERR_ARGUMENT ? "bad arguments: need |--psi0| <= WIP_PSI_DOMAIN and --tf >= WIP_PERIOD"
+                : "I/O error");
         return 1;
     }
     if (rename(tmp, out) != 0) {

@@ -31,9 +31,16 @@ static int reference(const wip_controller_t *ctl, ipc_real_t t, ipc_real_t psi_r
 
 int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t_f, int order)
 {
-    if (ctl == NULL || !(t_f > IPC_REAL(0.0)) || (order != 5 && order != 6) ||
-        !(IPC_FABS(psi_seat) <= WIP_PSI_DOMAIN)) {
+    if (ctl == NULL) {
         return WIP_ERR_ARGUMENT;
+    }
+    /* A stand-up shorter than one period is meaningless (and t_f^2 of the
+     * trajectory could underflow to 0 in float). */
+    const int bad = !(t_f >= WIP_PERIOD) || (order != 5 && order != 6) || !(IPC_FABS(psi_seat) <= WIP_PSI_DOMAIN);
+    if (bad) {                  /* a defined state that steps with the motors off */
+        psi_seat = IPC_REAL(0.0);
+        t_f = IPC_REAL(1.0);
+        order = 6;
     }
     ctl->psi_seat = psi_seat;
     ctl->t_f = t_f;
@@ -50,8 +57,8 @@ int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t
     ctl->dtheta_w_ref = IPC_REAL(0.0);
     ctl->ddtheta_w_ref = IPC_REAL(0.0);
     ctl->have_next = 0;
-    ctl->status = WIP_OK;
-    return WIP_OK;
+    ctl->status = bad ? WIP_ERR_ARGUMENT : WIP_OK;
+    return ctl->status;
 }
 
 /* Gyro rate integrated to psi (trapezoid) from the seated angle; the
@@ -68,8 +75,11 @@ static void process_sensors(wip_controller_t *ctl, const wip_sensors_t *in)
         ctl->psi += IPC_REAL(0.5) * WIP_PERIOD * (rate + ctl->dpsi);
     }
     ctl->dpsi = rate;
-    const int32_t counts = (in->encoder[0] - ctl->encoder_0[0]) + (in->encoder[1] - ctl->encoder_0[1]);
-    const ipc_real_t phi = (ipc_real_t)counts * (IPC_REAL(0.5) * WIP_TWO_PI / (ipc_real_t)WIP_ENCODER_COUNTS);
+    /* Differences of free-running 32-bit counters: modulo 2^32, so a wrap
+     * of the hardware counter is harmless (unsigned arithmetic, no overflow). */
+    const int32_t d0 = (int32_t)((uint32_t)in->encoder[0] - (uint32_t)ctl->encoder_0[0]);
+    const int32_t d1 = (int32_t)((uint32_t)in->encoder[1] - (uint32_t)ctl->encoder_0[1]);
+    const ipc_real_t phi = ((ipc_real_t)d0 + (ipc_real_t)d1) * (IPC_REAL(0.5) * WIP_TWO_PI / (ipc_real_t)WIP_ENCODER_COUNTS);
     const ipc_real_t theta_w = phi / WIP_GAMMA + (ctl->psi - ctl->psi_seat);
     ctl->dtheta_w = (ctl->k == 0u) ? IPC_REAL(0.0) : (theta_w - ctl->theta_w) / WIP_PERIOD;
     ctl->theta_w = theta_w;
@@ -113,6 +123,9 @@ int wip_controller_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_outp
     if (st == WIP_OK) {
         const ipc_real_t ddpsi_star = psi_ref[2] - WIP_K_V * (ctl->dpsi - psi_ref[1]) - WIP_K_P * (ctl->psi - psi_ref[0]);
         st = wip_inverse_dynamics(ctl->psi, ctl->dpsi, ctl->dtheta_w, ddpsi_star, &tau);
+        if (st == WIP_OK && !isfinite(tau)) {
+            st = WIP_ERR_NUMERIC;
+        }
     }
     if (st != WIP_OK && ctl->status == WIP_OK) {
         ctl->status = st;

@@ -4,7 +4,7 @@
  * Firmware use (1 ms timer interrupt, see wip_hw.h):
  *
  *     static wip_controller_t ctl;            // firmware-owned state
- *     wip_controller_init(&ctl, psi_seat, t_f, 6);
+ *     if (wip_controller_init(&ctl, psi_seat, t_f, 6) != WIP_OK) { ... }  // motors stay off
  *     ...every WIP_PERIOD seconds:
  *     wip_sensors_t in = { wip_hw_read_gyro(), { wip_hw_read_encoder(0), wip_hw_read_encoder(1) } };
  *     wip_output_t out;
@@ -76,9 +76,11 @@ typedef struct {
 /**
  * Reset the controller for a stand-up.
  * @param psi_seat seated body angle [rad] (a property of the seat)
- * @param t_f      stand-up time [s], > 0
+ * @param t_f      stand-up time [s], >= WIP_PERIOD
  * @param order    5 or 6
- * @return WIP_OK or WIP_ERR_ARGUMENT
+ * @return WIP_OK, or WIP_ERR_ARGUMENT: then the controller is still in a
+ *         defined state, latched in that error (every step outputs 0 torque
+ *         and 0 V) until a successful init.
  */
 int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t_f, int order);
 

@@ -19,7 +19,9 @@
 int16_t wip_hw_read_gyro(void);
 
 /** Encoder count of wheel `wheel` (0 left, 1 right): WIP_ENCODER_COUNTS per motor
- *  revolution, counting up when the wheel turns forward relative to the body. */
+ *  revolution, counting up when the wheel turns forward relative to the body.
+ *  A free-running 32-bit count that may wrap (the controller differences it
+ *  modulo 2^32); extend a 16-bit hardware counter to 32 bits in the driver. */
 int32_t wip_hw_read_encoder(int wheel);
 
 /** Drive motor `motor` (0 left A, 1 left B, 2 right A, 3 right B) with a

@@ -171,7 +171,7 @@ def test_comparison_rejects_what_it_should(emulated):
     k = 700
     assert mutated("psi", k, 2 * FC.psi_tolerance(host["t"][-1]))
     assert mutated("dpsi_est", k, 0.5 * FC.GYRO_LSB)
-    assert not mutated("dpsi_est", k, 2 * FC.GYRO_LSB)          # whole counts are quantization
+    assert mutated("dpsi_est", k, 2 * FC.GYRO_LSB)              # a 2-count offset is no rounding flip
     assert mutated("psi", 0, 0.05) and any("upright" in p for p in mutated("psi", 0, 0.05))
     assert set(COLUMNS) <= set(runs[(case, order)])
 

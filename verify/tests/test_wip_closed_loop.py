@@ -28,6 +28,7 @@ from verify.tests.conftest import build_target
 from verify.wip_runs import CASES, ORDERS, at, read_run, run_path
 
 TOL_PSI = {"double": 1e-6, "float": 1e-4}
+PAPER_CASES = ("simulation", "experiment")     # Kimura's; params/wip.toml may add others
 
 
 @pytest.fixture(scope="module")
@@ -51,14 +52,19 @@ def test_compiled_simulation_matches_reference(reference_runs, precision, case, 
     assert len(c["t"]) == len(r["t"])
     assert np.allclose(c["t"], r["t"], atol=1e-12)
     p = R.load_params()
-    tol = R.quantization_tolerance(p, TOL_PSI[precision], c["dpsi_est"], r["dpsi_est"])
-    err_est = np.max(np.abs(c["psi_est"] - r["psi_est"]))
-    assert err_est < tol, f"max |psi_est C - psi_est ref| = {err_est:.3g} rad, allowed {tol:.3g}"
-    dead_zone = p.gyro_lsb * c["t"] if precision == "float" else 0.0
     err = np.abs(c["psi"] - r["psi"])
-    assert np.all(err < tol + dead_zone), f"max |psi_C - psi_ref| = {np.max(err):.3g} rad, allowed {tol:.3g} (+ lsb t)"
-    # Disagreeing gyro readings stay rare events, not the rule.
-    assert (tol - TOL_PSI[precision]) / (p.gyro_lsb * p.period) < 0.5 * len(c["t"])
+    if precision == "double":
+        # The issue's figure, fixed: gyro readings that differ near a rounding
+        # boundary occur (up to 42 here) but their effects cancel in these runs.
+        assert np.max(err) < TOL_PSI["double"], f"max |psi_C - psi_ref| = {np.max(err):.3g} rad"
+    else:
+        tol = R.quantization_tolerance(p, TOL_PSI[precision], c["dpsi_est"], r["dpsi_est"])
+        err_est = np.max(np.abs(c["psi_est"] - r["psi_est"]))
+        assert err_est < tol, f"max |psi_est C - psi_est ref| = {err_est:.3g} rad, allowed {tol:.3g}"
+        dead_zone = p.gyro_lsb * c["t"]
+        assert np.all(err < tol + dead_zone), f"max |psi_C - psi_ref| = {np.max(err):.3g} rad, allowed {tol:.3g} (+ lsb t)"
+        # Disagreeing gyro readings stay rare events, not the rule.
+        assert (tol - TOL_PSI[precision]) / (p.gyro_lsb * p.period) < 0.2 * len(c["t"])
     # The theta_w reference: Simpson in C vs solve_ivp in Python.  In float it
     # is another open integrator: each of its N steps rounds theta_w_ref and
     # its rate once per addition (u |value|), so N u (|theta|max + h |theta'|max)
@@ -73,6 +79,18 @@ def test_compiled_simulation_matches_reference(reference_runs, precision, case, 
     assert np.all(c["status"] == 0)
 
 
+def test_comparison_detects_a_one_percent_gain_error(reference_runs, wip_params):
+    """The 1e-6 rad comparison is sharp: a controller with K_v off by 1 % (here in the
+    reference) is told apart from the compiled one by far more than the tolerance."""
+    import dataclasses
+    v = CASES["simulation"]
+    wrong = R.simulate(dataclasses.replace(wip_params, K_v=wip_params.K_v * 1.01), v["psi_0"], v["t_f"], 6,
+                       v["t_end"])
+    c = compiled("double", "simulation", 6)
+    assert np.max(np.abs(c["psi"] - wrong["psi"])) > 5 * TOL_PSI["double"]
+    assert np.max(np.abs(c["psi"] - reference_runs[("simulation", 6)]["psi"])) < TOL_PSI["double"]
+
+
 @pytest.mark.parametrize("precision", ["double", "float"])
 @pytest.mark.parametrize("case", list(CASES))
 @pytest.mark.parametrize("order", ORDERS)
@@ -82,7 +100,9 @@ def test_psi_reaches_upright_at_t_f(precision, case, order):
     assert abs(c["psi"][k]) < 0.01, f"psi(t_f) = {c['psi'][k]:.4g} rad"
     assert np.max(np.abs(c["psi"][k:])) < 0.01
     assert np.max(np.abs(c["psi"] - c["psi_ref"])) < 0.03       # tracking all along
-    assert np.max(np.abs(c["tau_w"])) < 2.0                     # PAPERS.md: under 2 N m
+    assert np.max(np.abs(c["tau_w"])) < R.load_params().tau_max
+    if case in PAPER_CASES:
+        assert np.max(np.abs(c["tau_w"])) < 2.0                 # PAPERS.md: under 2 N m
 
 
 @pytest.mark.parametrize("case", list(CASES))

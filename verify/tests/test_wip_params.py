@@ -27,6 +27,8 @@ BAD = {
                                      "mismatch[2].scale.c_w", "out of range"),
     "mismatch of an unknown case": (lambda s: s.replace('case      = "experiment"    #', 'case      = "lab"    #'),
                                     "mismatch[0].case", "not allowed"),
+    "seated angle outside the domain": (lambda s: s.replace("psi_domain = 1.5", "psi_domain = 0.3"),
+                                        "case[0].psi_0", "out of range"),
     "duplicate case name": (lambda s: s.replace('name  = "experiment"', 'name  = "simulation"'),
                             "case[1].name", "not allowed"),
 }

@@ -22,8 +22,10 @@ CSTD := -std=c99
 WARN := -Wall -Wextra -Wpedantic -Wshadow -Wdouble-promotion -Werror
 CFLAGS_HOST := $(CSTD) $(WARN) -O2 -fPIC
 
-DERIVE_SRC := $(sort $(wildcard derive/*.py derive/codegen/*.py))
-TEMPLATES := $(sort $(shell find templates -name '*.jinja'))
+# What each module's generation reads: the shared emitter, then its own files.
+GEN_SHARED_SRC := derive/__init__.py derive/generate.py derive/params.py $(wildcard derive/codegen/*.py) \
+                  $(wildcard templates/common/*.jinja)
+WIP_GEN_SRC := $(GEN_SHARED_SRC) $(wildcard derive/wip_*.py) derive/trajectory.py params/wip.toml
 VERIFY_SRC := $(sort $(wildcard verify/*.py))
 
 .PHONY: all test generate check-generated bench clean venv wip-runs report
@@ -42,9 +44,9 @@ WIP_GEN := $(foreach p,$(PRECISIONS),$(addprefix generated/$(p)/wip/,\
              wip_params.h wip_dynamics.h wip_dynamics.c wip_dynamics_params.h wip_dynamics_params.c \
              wip_trajectory.h wip_trajectory.c))
 
-$(COMMON_GEN) &: derive/generate.py derive/codegen/*.py templates/common/*.jinja | $(VENV_STAMP)
+$(COMMON_GEN) &: $(GEN_SHARED_SRC) | $(VENV_STAMP)
 	@$(PY) -m derive.generate --module common
-$(WIP_GEN) &: params/wip.toml $(DERIVE_SRC) $(TEMPLATES) | $(VENV_STAMP)
+$(WIP_GEN) &: $(WIP_GEN_SRC) | $(VENV_STAMP)
 	@$(PY) -m derive.generate --module wip
 
 generate: $(VENV_STAMP)

@@ -227,11 +227,11 @@ def files(p: BipedParams, precision: Precision) -> list[EmittedFile]:
     fns = _one_line(kernel_functions(p, precision))
     d = f"{precision.name}/biped"
     return [
-        EmittedFile(f"{d}/biped_params.h", "wip/module.h.jinja",
+        EmittedFile(f"{d}/biped_params.h", "common/module.h.jinja",
                     {**common, "source": "derive/biped_emit.py", "guard": "BIPED_PARAMS_H", "includes": [],
                      "functions": [], "defines": params_defines(p, precision),
                      "description": "Parameters of params/biped.toml as constants, derived constants, status codes."}),
-        EmittedFile(f"{d}/biped_scenario.h", "wip/module.h.jinja",
+        EmittedFile(f"{d}/biped_scenario.h", "common/module.h.jinja",
                     {**common, "source": "derive/biped_emit.py", "guard": "BIPED_SCENARIO_H", "includes": [],
                      "functions": [], "defines": scenario_defines(p, precision),
                      "description": "The synthetic scenario of params/biped.toml [scenario] (sim_biped)."}),

@@ -2,7 +2,7 @@
 BIPED_GEN := $(foreach p,$(PRECISIONS),$(addprefix generated/$(p)/biped/,\
                biped_params.h biped_scenario.h biped_kernels.h biped_kernels.c))
 
-$(BIPED_GEN) &: params/biped.toml $(DERIVE_SRC) $(TEMPLATES) | $(VENV_STAMP)
+$(BIPED_GEN) &: $(GEN_SHARED_SRC) $(wildcard derive/biped_*.py) $(wildcard templates/biped/*.jinja) params/biped.toml | $(VENV_STAMP)
 	@$(PY) -m derive.generate --module biped
 
 BIPED_RUNTIME := runtime_c/biped/biped_comp.c

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .wip_reference import EPS32, Params, bias, inverse_dynamics, inverse_dynamics_error_bound
+from .wip_reference import EPS32, Params, inverse_dynamics_error_bound
 
 U = EPS32 / 2
 
@@ -78,4 +78,4 @@ def trajectory_bound(order: int, t, psi_0, t_f, n: int):
 
 
 __all__ = ["gamma", "constraint_bound", "inverse_dynamics_bound", "forward_dynamics_bound",
-           "energy_bound", "trajectory_bound", "bias", "inverse_dynamics"]
+           "energy_bound", "trajectory_bound"]

@@ -25,8 +25,8 @@ CFLAGS_HOST := $(CSTD) $(WARN) -O2 -fPIC
 # What each module's generation reads: the shared emitter, then its own files.
 GEN_SHARED_SRC := derive/__init__.py derive/generate.py derive/params.py $(wildcard derive/codegen/*.py) \
                   $(wildcard templates/common/*.jinja)
-WIP_GEN_SRC := $(GEN_SHARED_SRC) $(wildcard derive/wip_*.py) derive/trajectory.py params/wip.toml
-VERIFY_SRC := $(sort $(wildcard verify/*.py))
+WIP_GEN_SRC := $(GEN_SHARED_SRC) $(wildcard derive/wip/*.py) $(wildcard templates/wip/*.jinja) params/wip.toml
+VERIFY_SRC := $(sort $(wildcard verify/*.py verify/reference/*.py verify/report/*.py verify/clib/*.py))
 
 .PHONY: all test generate check-generated bench clean venv wip-runs report
 .DEFAULT_GOAL := all
@@ -85,9 +85,9 @@ WIP_BINS := $(foreach p,$(PRECISIONS),$(BUILD)/$(p)/sim_wip $(BUILD)/$(p)/libwip
 # come from the parameter file through a generated fragment (WIP_CASES,
 # case_args_<case>, WIP_MISMATCH, mismatch_case_<m>, mismatch_args_<m>).
 WIP_CASES_MK := $(BUILD)/wip_cases.mk
-$(WIP_CASES_MK): params/wip.toml derive/wip_params.py derive/params.py | $(VENV_STAMP)
+$(WIP_CASES_MK): params/wip.toml derive/wip/params.py derive/params.py | $(VENV_STAMP)
 	@mkdir -p $(@D)
-	@$(PY) -m derive.wip_params params/wip.toml $@
+	@$(PY) -m derive.wip.params params/wip.toml $@
 ifeq ($(filter clean,$(MAKECMDGOALS)),)
 include $(WIP_CASES_MK)
 endif
@@ -111,7 +111,7 @@ wip-runs: $(WIP_RUNS)
 # --- Report: checks against the reference, plots, summary ------------------------
 REPORT_STAMP := $(BUILD)/report/summary.md
 $(REPORT_STAMP): $(WIP_RUNS) $(WIP_BINS) $(VERIFY_SRC) params/wip.toml | $(VENV_STAMP)
-	@$(PY) -m verify.report --runs $(BUILD)/runs --out $(BUILD)/report || { rm -f $@; exit 1; }
+	@$(PY) -m verify.report.wip --runs $(BUILD)/runs --out $(BUILD)/report || { rm -f $@; exit 1; }
 	@sed -n '/^## Summary/,$$p' $@
 report: $(REPORT_STAMP)
 
@@ -121,8 +121,8 @@ report: $(REPORT_STAMP)
 # Each report prints its summary when it is (re)made; a second `make` with
 # nothing changed prints nothing.
 REPORT_INDEX := $(BUILD)/report/index.md
-$(REPORT_INDEX): $(REPORT_STAMP) $(EXTRA_ALL) verify/report_index.py | $(VENV_STAMP)
-	@$(PY) -m verify.report_index $(BUILD)/report
+$(REPORT_INDEX): $(REPORT_STAMP) $(EXTRA_ALL) verify/report/index.py | $(VENV_STAMP)
+	@$(PY) -m verify.report.index $(BUILD)/report
 
 all: $(REPORT_STAMP) $(EXTRA_ALL) $(REPORT_INDEX)
 	@:

@@ -29,7 +29,7 @@ def _common(params_dir: Path):
 
 
 def _wip(params_dir: Path):
-    from . import wip_emit, wip_params
+    from .wip import emit as wip_emit, params as wip_params
     path = params_dir / "wip.toml"
     params = wip_params.load(path)
     for precision in PRECISIONS.values():
@@ -38,7 +38,7 @@ def _wip(params_dir: Path):
 
 
 def _biped(params_dir: Path):
-    from . import biped_emit
+    from .biped import emit as biped_emit
     yield from biped_emit.generate_files(params_dir)
 
 

@@ -2,7 +2,7 @@
 BIPED_GEN := $(foreach p,$(PRECISIONS),$(addprefix generated/$(p)/biped/,\
                biped_params.h biped_scenario.h biped_kernels.h biped_kernels.c))
 
-$(BIPED_GEN) &: $(GEN_SHARED_SRC) $(wildcard derive/biped_*.py) $(wildcard templates/biped/*.jinja) params/biped.toml | $(VENV_STAMP)
+$(BIPED_GEN) &: $(GEN_SHARED_SRC) $(wildcard derive/biped/*.py) $(wildcard templates/biped/*.jinja) params/biped.toml | $(VENV_STAMP)
 	@$(PY) -m derive.generate --module biped
 
 BIPED_RUNTIME := runtime_c/biped/biped_comp.c
@@ -26,8 +26,8 @@ BIPED_LIBS := $(foreach p,$(PRECISIONS),$(BUILD)/$(p)/libbiped.so)
 BIPED_RUNS := $(foreach p,$(PRECISIONS),$(BUILD)/runs/$(p)/biped_scenario.csv)
 BIPED_REPORT := $(BUILD)/report/biped_summary.md
 
-$(BIPED_REPORT): $(BIPED_RUNS) $(BIPED_LIBS) $(wildcard verify/biped_*.py) params/biped.toml | $(VENV_STAMP)
-	@$(PY) -m verify.biped_report --runs $(BUILD)/runs --out $(BUILD)/report || { rm -f $@; exit 1; }
+$(BIPED_REPORT): $(BIPED_RUNS) $(BIPED_LIBS) $(wildcard verify/report/biped.py verify/reference/biped.py verify/clib/biped.py) params/biped.toml | $(VENV_STAMP)
+	@$(PY) -m verify.report.biped --runs $(BUILD)/runs --out $(BUILD)/report || { rm -f $@; exit 1; }
 
 .PHONY: biped biped-report
 biped: $(BIPED_LIBS) $(BIPED_RUNS)

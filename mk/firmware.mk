@@ -151,8 +151,8 @@ $(foreach p,$(PRECISIONS),$(eval $(call FW_SH_RULES,$(p))))
 
 # --- Size table ------------------------------------------------------------------
 FW_ALL_OBJS := $(foreach t,$(FW_TARGETS),$(foreach p,$(PRECISIONS),$(FW_OBJS_$(t)_$(p)) $(FW_CHECK_OBJS_$(t)_$(p))))
-$(FW)/size.md: $(FW_ALL_OBJS) $(FW_ELFS) $(foreach p,$(PRECISIONS),$(FW)/m4f/$(p)/biped.elf) $(FW_SH_OBJS) verify/firmware_size.py | $(VENV_STAMP)
-	@$(PY) -m verify.firmware_size --build $(FW) --out $@
+$(FW)/size.md: $(FW_ALL_OBJS) $(FW_ELFS) $(foreach p,$(PRECISIONS),$(FW)/m4f/$(p)/biped.elf) $(FW_SH_OBJS) verify/firmware/size.py | $(VENV_STAMP)
+	@$(PY) -m verify.firmware.size --build $(FW) --out $@
 
 .PHONY: firmware firmware-run firmware-steps firmware-example
 firmware: $(FW)/nm-check-m4f-float.txt $(FW)/size.md firmware-example
@@ -208,13 +208,13 @@ $(FW)/insn_count.so: firmware/plugin/insn_count.c
 	@mkdir -p $(@D)
 	$(CC) -std=c99 -Wall -Wextra -Werror -O2 -shared -fPIC -fvisibility=hidden $< -o $@
 
-$(FW)/steps.md: $(FW_STEP_OUT) verify/firmware_steps.py | $(VENV_STAMP)
-	@$(PY) -m verify.firmware_steps --steps $(FW)/steps --out $@
+$(FW)/steps.md: $(FW_STEP_OUT) verify/firmware/steps.py | $(VENV_STAMP)
+	@$(PY) -m verify.firmware.steps --steps $(FW)/steps --out $@
 firmware-steps: $(FW)/steps.md
 	@cat $<
 
-$(FW)/compare.md: $(FW_RUN_OUT) $(WIP_RUNS) verify/firmware_compare.py verify/firmware_io.py | $(VENV_STAMP)
-	@$(PY) -m verify.firmware_compare --runs $(FW)/run --host $(BUILD)/runs --out $@ || { rm -f $@; exit 1; }
+$(FW)/compare.md: $(FW_RUN_OUT) $(WIP_RUNS) verify/firmware/compare.py verify/firmware/io.py | $(VENV_STAMP)
+	@$(PY) -m verify.firmware.compare --runs $(FW)/run --host $(BUILD)/runs --out $@ || { rm -f $@; exit 1; }
 
 firmware-run: $(FW)/compare.md $(FW)/steps.md $(FW)/biped.md $(FW)/example/ran.txt
 	@cat $(FW)/compare.md $(FW)/steps.md $(FW)/biped.md $(FW)/example/ran.txt
@@ -263,5 +263,5 @@ endef
 FW_BIPED_OUT :=
 $(foreach p,$(PRECISIONS),$(eval $(call FW_BIPED_RUN,$(p))))
 
-$(FW)/biped.md: $(FW_BIPED_OUT) $(foreach p,$(PRECISIONS),$(BUILD)/runs/$(p)/biped_scenario.csv) verify/firmware_biped.py | $(VENV_STAMP)
-	@$(PY) -m verify.firmware_biped --fw $(FW)/biped --host $(BUILD)/runs --out $@ || { rm -f $@; exit 1; }
+$(FW)/biped.md: $(FW_BIPED_OUT) $(foreach p,$(PRECISIONS),$(BUILD)/runs/$(p)/biped_scenario.csv) verify/firmware/biped.py | $(VENV_STAMP)
+	@$(PY) -m verify.firmware.biped --fw $(FW)/biped --host $(BUILD)/runs --out $@ || { rm -f $@; exit 1; }

@@ -9,7 +9,7 @@ the same run, the same way: bench_baseline(), a 2x2 Cramer solve in the same
 precision, so that the ratios compare across machines and libc versions.
 
 Firmware: the per-step counts of make firmware-run (build/firmware/steps.json,
-verify/firmware_steps.py) and the size table (build/firmware/size.md).
+verify/firmware/steps.py) and the size table (build/firmware/size.md).
 
 Writes build/report/firmware_summary.md with all the tables.  Counts are
 instructions, not time: no timing anywhere.
@@ -89,7 +89,7 @@ def firmware_tables() -> str:
     parts = []
     steps = fw / "steps.json"
     if steps.exists():
-        from .firmware_steps import markdown as steps_markdown
+        from .firmware.steps import markdown as steps_markdown
         rows = json.loads(steps.read_text())
         parts.append(steps_markdown(rows))
         by = {(r["target"], r["precision"], r["order"]): r for r in rows}

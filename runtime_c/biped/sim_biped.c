@@ -5,7 +5,7 @@
  *   sim_biped [--out FILE.csv]
  *
  * The scenario (generated biped_scenario.h, from params/biped.toml [scenario])
- * is the one of verify/biped_reference.py run_two_stage(): running steps of
+ * is the one of verify/reference/biped.py run_two_stage(): running steps of
  * stance (z_pend'' a half sine, F_z > 0, ZMP moving heel to toe) and flight
  * (z_pend'' = -g, F_z = 0); the approximate gait's dynamics error M_full has
  * a periodic part, a bias, a step and a pulse; the FB stage sees a synthetic

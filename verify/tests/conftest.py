@@ -18,7 +18,7 @@ def build_target(target: str) -> Path:
 
 @pytest.fixture(scope="session")
 def wip_params():
-    from verify import wip_reference
+    from verify.reference import wip as wip_reference
     return wip_reference.load_params()
 
 

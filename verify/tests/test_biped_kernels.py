@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from scipy.linalg import expm
 
-from verify import biped_reference as R
-from verify.biped_ffi import limiter, load
+from verify.reference import biped as R
+from verify.clib.biped import limiter, load
 from verify.tests.conftest import ROOT, build_target
 
 M = R.Model.from_params()

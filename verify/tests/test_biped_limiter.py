@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from verify import biped_reference as R
-from verify.biped_ffi import limiter, load
+from verify.reference import biped as R
+from verify.clib.biped import limiter, load
 from verify.tests.conftest import build_target
 
 H = R.Model.from_params().h

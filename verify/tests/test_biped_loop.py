@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from verify import biped_reference as R
-from verify.biped_ffi import CStage
+from verify.reference import biped as R
+from verify.clib.biped import CStage
 from verify.tests.conftest import build_target
 
 INF = float("inf")

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from verify import biped_reference as R
-from verify.biped_ffi import CStage, zoh
+from verify.reference import biped as R
+from verify.clib.biped import CStage, zoh
 from verify.tests.conftest import build_target
 
 W2 = sorted({*np.linspace(-50.0, 200.0, 501).tolist(), 0.0, 1e-12, -1e-12, 1e-300, -1e-300, 1e-6, -1e-6})
@@ -85,7 +85,7 @@ def test_continuous_across_zero_and_branch_switch():
 
 
 def test_symbolic_closed_forms_are_the_matrix_exponential():
-    from derive import biped_model as m
+    from derive.biped import takenaka as m
     m.zoh_unit_closed_forms()       # raises if a closed form differs from exp(Ac t)
     C, S, Bx = m.zoh_unit_series()
     import sympy as sp

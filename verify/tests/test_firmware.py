@@ -15,10 +15,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from verify import firmware_biped as FB
-from verify import firmware_compare as FC
-from verify.firmware_io import COLUMNS, read_standup, read_steps
-from verify.firmware_steps import BUDGET_M4F_FLOAT, summarize
+from verify.firmware import biped as FB
+from verify.firmware import compare as FC
+from verify.firmware.io import COLUMNS, read_standup, read_steps
+from verify.firmware.steps import BUDGET_M4F_FLOAT, summarize
 from verify.tests.conftest import ROOT, build_target
 from verify.wip_runs import CASES, ORDERS, read_run
 

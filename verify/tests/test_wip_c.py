@@ -1,7 +1,7 @@
 """The generated C (through build/<precision>/libwip.so) against the reference.
 
 Double: 1e-12 relative on 10,000 random in-domain states.  Float: within the
-derived bounds of verify/wip_float_bounds.py, using each function's own
+derived bounds of verify/reference/wip_float_bounds.py, using each function's own
 "Total ops" from its generated docstring.  Plus the error statuses and the
 physics identities (M symmetric positive definite, d Q / d q'' = M).
 """
@@ -11,10 +11,10 @@ import re
 import numpy as np
 import pytest
 
-from verify import wip_float_bounds as fb
-from verify import wip_reference as R
+from verify.reference import wip_float_bounds as fb
+from verify.reference import wip as R
 from verify.tests.conftest import ROOT, build_target
-from verify.wip_clib import STATUS, WipLib
+from verify.clib.wip import STATUS, WipLib
 
 N_STATES = 10_000
 REL_DOUBLE = 1e-12

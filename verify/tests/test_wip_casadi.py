@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from verify.tests.conftest import build_target
-from verify.wip_clib import WipLib
+from verify.clib.wip import WipLib
 
 
 @pytest.fixture(scope="module")

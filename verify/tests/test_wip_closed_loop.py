@@ -23,7 +23,7 @@ held to the tolerance above, the true psi to that plus gyro_lsb * t.
 import numpy as np
 import pytest
 
-from verify import wip_reference as R
+from verify.reference import wip as R
 from verify.tests.conftest import build_target
 from verify.wip_runs import CASES, ORDERS, at, read_run, run_path
 

@@ -3,7 +3,7 @@ bad init latches a defined, motors-off state; encoder counters may wrap."""
 import pytest
 
 from verify.tests.conftest import build_target
-from verify.wip_clib import STATUS, WipLib
+from verify.clib.wip import STATUS, WipLib
 
 PRECISIONS = ["double", "float"]
 

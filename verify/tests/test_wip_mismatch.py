@@ -13,7 +13,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from verify import wip_reference as R
+from verify.reference import wip as R
 from verify.tests.conftest import ROOT, build_target
 from verify.wip_runs import CASES, MISMATCH, at, mismatch_path, read_run, run_path
 

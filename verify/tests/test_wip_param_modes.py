@@ -10,10 +10,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from verify import wip_float_bounds as fb
-from verify import wip_reference as R
+from verify.reference import wip_float_bounds as fb
+from verify.reference import wip as R
 from verify.tests.conftest import build_target
-from verify.wip_clib import STATUS, WipLib
+from verify.clib.wip import STATUS, WipLib
 
 
 @pytest.fixture(scope="module")

@@ -57,7 +57,7 @@ def test_make_fragment_follows_the_cases(tmp_path):
     params = tmp_path / "wip.toml"
     params.write_text(GOOD + '\n[[case]]\nname = "steep"\npsi_0 = -0.4\nt_f = 0.7\nt_end = 1.0\n')
     out = tmp_path / "cases.mk"
-    r = subprocess.run([sys.executable, "-m", "derive.wip_params", str(params), str(out)], cwd=ROOT,
+    r = subprocess.run([sys.executable, "-m", "derive.wip.params", str(params), str(out)], cwd=ROOT,
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     text = out.read_text()

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from verify.tests.conftest import build_target
-from verify.wip_clib import WipLib
+from verify.clib.wip import WipLib
 
 
 @pytest.fixture(scope="module")
@@ -69,9 +69,9 @@ def test_energy_is_conserved_without_dissipation_and_torque(lib, wip_params):
 
 
 def test_ground_reaction_is_the_rate_of_momentum(lib, wip_params):
-    """The report's friction demand: F_x, F_z of verify.wip_reference.ground_reaction equal
+    """The report's friction demand: F_x, F_z of verify.reference.wip.ground_reaction equal
     the rates of the whole robot's momentum along a motion of the generated plant."""
-    from verify import wip_reference as R
+    from verify.reference import wip as R
     p = wip_params
 
     def momentum(x):

@@ -6,8 +6,8 @@ Lagrangian by Euler-Lagrange, so equality is a real check.
 import pytest
 import sympy as sp
 
-from derive import trajectory as tr
-from derive import wip_model as m
+from derive.wip import trajectory as tr
+from derive.wip import kimura as m
 
 cpsi, spsi = sp.cos(m.psi), sp.sin(m.psi)
 P = m  # parameter symbols live on the module

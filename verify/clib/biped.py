@@ -12,7 +12,7 @@ from pathlib import Path
 
 import cffi
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 INPUT_FIELDS = ["x_zmp", "F_z", "ddz_pend", "x_body", "theta_body", "M_full", "F_full",
                 "F_min", "F_max", "M_min", "M_max"]
@@ -116,7 +116,7 @@ def load(precision: str = "double"):
 
 
 class CStage:
-    """One compensation stage in C (mirror of verify.biped_reference.Stage)."""
+    """One compensation stage in C (mirror of verify.reference.biped.Stage)."""
 
     def __init__(self, precision: str = "double", mode: int = 0, **config):
         """config: fields of biped_comp_config_t overriding biped_comp_default_config()."""

@@ -1,7 +1,7 @@
 """The WIP report: checks the compiled runs against the reference, plots the
 paper's figures from our runs, writes build/report/summary.md.
 
-    python -m verify.report --runs build/runs --out build/report
+    python -m verify.report.wip --runs build/runs --out build/report
 
 Exit 1 if any check fails (the summary says which).
 """
@@ -19,8 +19,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from . import wip_reference as R  # noqa: E402
-from .wip_runs import CASES, MISMATCH, ORDERS, at, mismatch_path, read_run, run_path  # noqa: E402
+from ..reference import wip as R  # noqa: E402
+from ..wip_runs import CASES, MISMATCH, ORDERS, at, mismatch_path, read_run, run_path  # noqa: E402
 
 
 def save(fig, path: Path):

@@ -24,9 +24,9 @@ from pathlib import Path
 
 import sympy as sp
 
-from . import biped_model as m
-from .biped_params import BipedParams, load
-from .codegen import PRECISIONS, Arg, EmittedFile, Precision, build_function
+from . import takenaka as m
+from .params import BipedParams, load
+from ..codegen import PRECISIONS, Arg, EmittedFile, Precision, build_function
 
 CT = "ipc_real_t"
 
@@ -148,7 +148,7 @@ def kernel_functions(p: BipedParams, precision: Precision) -> list:
              "(F_total^ltd, M_total^ltd, dM_pend, dM_wheel): moment changes of pendulum and flywheel", array=True)],
         precision, CT, notes=["Moves along the line of slope h (pendulum moment only) to the nearest point",
                               "of the rectangle; if that line misses it, changes the flywheel moment as",
-                              "little as possible.  Closed form: see derive/biped_model.py limiter_2d."]))
+                              "little as possible.  Closed form: see derive/biped/takenaka.py limiter_2d."]))
     Fz, xz, smin, smax = sp.symbols("F_z x_zmp sup_min sup_max", real=True)
     wmu, marg = sp.symbols("w_mu margin", nonnegative=True)
     ranges = m.allowed_ranges(Fz, xz, smin, smax, wmu, marg)
@@ -223,16 +223,16 @@ def scenario_defines(p: BipedParams, precision: Precision) -> list:
 
 
 def files(p: BipedParams, precision: Precision) -> list[EmittedFile]:
-    common = {"precision": precision, "source": "derive/biped_model.py"}
+    common = {"precision": precision, "source": "derive/biped/takenaka.py"}
     fns = _one_line(kernel_functions(p, precision))
     d = f"{precision.name}/biped"
     return [
         EmittedFile(f"{d}/biped_params.h", "common/module.h.jinja",
-                    {**common, "source": "derive/biped_emit.py", "guard": "BIPED_PARAMS_H", "includes": [],
+                    {**common, "source": "derive/biped/emit.py", "guard": "BIPED_PARAMS_H", "includes": [],
                      "functions": [], "defines": params_defines(p, precision),
                      "description": "Parameters of params/biped.toml as constants, derived constants, status codes."}),
         EmittedFile(f"{d}/biped_scenario.h", "common/module.h.jinja",
-                    {**common, "source": "derive/biped_emit.py", "guard": "BIPED_SCENARIO_H", "includes": [],
+                    {**common, "source": "derive/biped/emit.py", "guard": "BIPED_SCENARIO_H", "includes": [],
                      "functions": [], "defines": scenario_defines(p, precision),
                      "description": "The synthetic scenario of params/biped.toml [scenario] (sim_biped)."}),
         EmittedFile(f"{d}/biped_kernels.h", "biped/kernels.h.jinja",

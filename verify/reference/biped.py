@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from scipy.linalg import expm
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PARAMS = ROOT / "params" / "biped.toml"
 FF, FB = 0, 1
 
@@ -352,7 +352,7 @@ def run_two_stage(p: dict, model: Model | None = None, make_stage=None) -> list[
     stages](k-1) + nonlinear * m_pend g (x_final - x_body)^2, F likewise with F_pend.
     """
     model = model or Model.from_params(p)
-    make_stage = make_stage or (lambda mode: Stage(model, mode))   # or a C stage (verify/biped_ffi.py)
+    make_stage = make_stage or (lambda mode: Stage(model, mode))   # or a C stage (verify/clib/biped.py)
     s = p["scenario"]
     rows, ddz_step = scenario_inputs(p)
     ff, fb = make_stage(FF), make_stage(FB)

@@ -20,10 +20,10 @@ import math
 import sympy as sp
 
 from . import trajectory as traj
-from . import wip_model as m
-from .codegen import Arg, CPrinter, EmittedFile, Precision, build_function
-from .params import ParamError
-from .wip_params import WipParams
+from . import kimura as m
+from ..codegen import Arg, CPrinter, EmittedFile, Precision, build_function
+from ..params import ParamError
+from .params import WipParams
 
 STATUS = "int"
 OK = "WIP_OK"
@@ -190,7 +190,7 @@ def params_defines(params: WipParams, precision: Precision) -> list:
 
 def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
     check_domain(params)
-    common = {"precision": precision, "source": "derive/wip_model.py"}
+    common = {"precision": precision, "source": "derive/wip/kimura.py"}
     dyn = dynamics_functions(params, precision)
     dyn_rt = dynamics_functions(params, precision, folded=False)
     trj = trajectory_functions(precision)
@@ -213,9 +213,9 @@ def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
         EmittedFile(f"{d}/wip_dynamics_params.c", "common/module.c.jinja",
                     {**common, "header": "wip_dynamics_params.h", "functions": dyn_rt}),
         EmittedFile(f"{d}/wip_trajectory.h", "common/module.h.jinja",
-                    {**common, "source": "derive/trajectory.py", "guard": "WIP_TRAJECTORY_H",
+                    {**common, "source": "derive/wip/trajectory.py", "guard": "WIP_TRAJECTORY_H",
                      "includes": ["wip_params.h"], "functions": trj,
                      "description": "Stand-up trajectories, Kimura et al. Sec. 3.4-4.2.", "defines": []}),
         EmittedFile(f"{d}/wip_trajectory.c", "common/module.c.jinja",
-                    {**common, "source": "derive/trajectory.py", "header": "wip_trajectory.h", "functions": trj}),
+                    {**common, "source": "derive/wip/trajectory.py", "header": "wip_trajectory.h", "functions": trj}),
     ]

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .wip_reference import EPS32, Params, inverse_dynamics_error_bound
+from .wip import EPS32, Params, inverse_dynamics_error_bound
 
 U = EPS32 / 2
 

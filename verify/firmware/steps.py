@@ -17,7 +17,7 @@ import json
 from pathlib import Path
 
 
-from .firmware_io import PRECISIONS, TARGETS, read_steps
+from .io import PRECISIONS, TARGETS, read_steps
 
 BUDGET_M4F_FLOAT = 2500
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 FW = ROOT / "build" / "firmware"
 TARGETS = {"m4f": "Cortex-M4F (QEMU mps2-an386)", "m0p": "Cortex-M0+ (QEMU microbit, Cortex-M0)"}
 PRECISIONS = ("float", "double")

@@ -1,7 +1,7 @@
 """The WIP parameter set (params/wip.toml): schema and loader.
 
 Symbols follow Kimura et al. Table 2.  Loading returns plain floats; the
-symbolic model (derive/wip_model.py) folds them in as constants.
+symbolic model (derive/wip/kimura.py) folds them in as constants.
 """
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .params import Key, ParamError, check_sections, check_table, check_value, nonnegative, positive, read_toml
+from ..params import Key, ParamError, check_sections, check_table, check_value, nonnegative, positive, read_toml
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "plant": {
@@ -130,7 +130,7 @@ def load(path: str | Path) -> WipParams:
 
 def make_fragment(params: WipParams) -> str:
     """The runs of `make` as make variables (build/wip_cases.mk): one source, params/wip.toml."""
-    lines = [f"# Generated from {params.path} by python -m derive.wip_params; do not edit.",
+    lines = [f"# Generated from {params.path} by python -m derive.wip.params; do not edit.",
              f"WIP_CASES := {' '.join(c['name'] for c in params.cases)}"]
     for c in params.cases:
         lines.append(f"case_args_{c['name']} := --psi0 {c['psi_0']!r} --tf {c['t_f']!r} --t-end {c['t_end']!r}")
@@ -143,13 +143,13 @@ def make_fragment(params: WipParams) -> str:
 
 
 def main(argv=None) -> int:
-    """python -m derive.wip_params PARAMS.toml OUT.mk: check the file, write the make fragment."""
+    """python -m derive.wip.params PARAMS.toml OUT.mk: check the file, write the make fragment."""
     import sys
 
-    from .codegen import write_atomic
+    from ..codegen import write_atomic
     args = sys.argv[1:] if argv is None else argv
     if len(args) != 2:
-        print("usage: python -m derive.wip_params PARAMS.toml OUT.mk", file=sys.stderr)
+        print("usage: python -m derive.wip.params PARAMS.toml OUT.mk", file=sys.stderr)
         return 2
     try:
         params = load(args[0])

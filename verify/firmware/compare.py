@@ -39,10 +39,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .firmware_io import COLUMNS, PRECISIONS, TARGETS, read_standup
-from .wip_runs import CASES, ORDERS, at, read_run
+from .io import COLUMNS, PRECISIONS, TARGETS, read_standup
+from ..wip_runs import CASES, ORDERS, at, read_run
 
-with open(Path(__file__).resolve().parents[1] / "params" / "wip.toml", "rb") as _f:
+with open(Path(__file__).resolve().parents[2] / "params" / "wip.toml", "rb") as _f:
     _P = tomllib.load(_f)
 GYRO_LSB = float(_P["sensors"]["gyro_lsb"])   # rad/s per LSB
 PERIOD = float(_P["control"]["period"])      # s
@@ -121,7 +121,7 @@ def markdown(rows: list[dict]) -> str:
              "Max |target - host| over every control instant (same C code; QEMU semihosting output "
              "as exact IEEE bits).  Tolerance on psi: 1e-6 + gyro_LSB * t; on psi_est: 1e-6 + "
              "gyro_LSB * h per gyro reading that differed so far, each by one LSB at most "
-             "(see verify/firmware_compare.py).", "",
+             "(see verify/firmware/compare.py).", "",
              "| target | precision | case | order | identical samples | gyro flips | max d psi [rad] | psi / tol | "
              "max d theta_w [rad] | max d tau_w [N m] | psi(t_f) [rad] | verdict |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]

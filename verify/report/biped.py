@@ -1,7 +1,7 @@
 """The BIPED report: the compiled synthetic scenario (sim_biped, both precisions)
 checked against the numpy reference, its signals plotted, figures stated.
 
-    python -m verify.biped_report --runs build/runs --out build/report
+    python -m verify.report.biped --runs build/runs --out build/report
 
 Writes build/report/biped_*.png and build/report/biped_summary.md.  Exit 1 if
 a check fails (the summary says which).
@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy.linalg import expm  # noqa: E402
 
-from . import biped_reference as R  # noqa: E402
+from ..reference import biped as R  # noqa: E402
 
 TOL = {"double": 1e-12, "float": 1e-4}
 
@@ -106,7 +106,7 @@ def plot_states(d, p, out: Path):
 
 def zoh_figures():
     """Max relative |A, B - expm| of the compiled biped_zoh and max |det A - 1| (double)."""
-    from .biped_ffi import zoh
+    from ..clib.biped import zoh
     m = R.Model.from_params()
     gain = 1.0 / (m.h * m.m_pend)
     worst, det = 0.0, 0.0

@@ -1,6 +1,6 @@
 """Size table of the firmware builds (.text/.data/.bss), from the objects.
 
-`make firmware` runs `python -m verify.firmware_size --build build/firmware
+`make firmware` runs `python -m verify.firmware.size --build build/firmware
 --out build/firmware/size.md`.  Control code = wip_controller + the generated
 wip_dynamics + wip_trajectory (what firmware links); plant = wip_plant +
 wip_standup (simulation only); program = the whole linked stand-up ELF of

@@ -1,7 +1,7 @@
 """The BIPED parameter set (params/biped.toml): schema and loader.
 
 Symbols follow Takenaka et al. Sec. 3-4 and Appendix B.  Loading returns
-plain floats (and ints); derive/biped_emit.py folds them into the C.
+plain floats (and ints); derive/biped/emit.py folds them into the C.
 """
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .params import Key, ParamError, check_sections, nonnegative, positive, read_toml
+from ..params import Key, ParamError, check_sections, nonnegative, positive, read_toml
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "model": {

@@ -1,6 +1,6 @@
 """build/report/index.md: one page that shows every figure and links every summary.
 
-    python -m verify.report_index build/report
+    python -m verify.report.index build/report
 """
 from __future__ import annotations
 

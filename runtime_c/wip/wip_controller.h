@@ -46,12 +46,19 @@ typedef struct {
     ipc_real_t t_f;          /**< stand-up time, s */
     int order;               /**< trajectory order, 5 (Kimura (22)) or 6 ((27)) */
     /* sensor processing */
-    uint32_t k;              /**< control steps done */
+    uint32_t k;              /**< control steps done; saturates at UINT32_MAX, never wraps */
+    uint32_t k_end;          /**< first step whose time k h is >= t_f: from it on the reference is
+                                  constant, so the reference time index stops there (runs forever) */
     ipc_real_t psi;          /**< body angle from the integrated gyro, rad */
     ipc_real_t dpsi;         /**< body rate, rad/s */
-    ipc_real_t theta_w;      /**< wheel angle from encoders and psi, rad */
-    ipc_real_t dtheta_w;     /**< wheel rate, backward difference, rad/s */
+    ipc_real_t theta_w;      /**< wheel angle from encoders and psi, rad, for logging (its float
+                                  resolution decays with travel; control uses wheel_counts) */
+    ipc_real_t dtheta_w;     /**< wheel rate from this step's integer count differences and the
+                                  psi increment, rad/s: its resolution does not decay with travel */
     int32_t encoder_0[2];    /**< encoder counts at the first step */
+    int32_t encoder_prev[2]; /**< encoder counts of the previous step */
+    int64_t wheel_counts;    /**< sum over both encoders of the count changes since the first step
+                                  (exact integer; 2 x the mean motor-shaft travel in counts) */
     /* reference */
     ipc_real_t psi_0;        /**< psi measured at the start of the stand-up, rad */
     ipc_real_t theta_w_ref;  /**< theta_w reference, integral of (19), rad */
@@ -73,21 +80,33 @@ typedef struct {
     int status;              /**< WIP_OK; else torque and voltages are 0 */
 } wip_output_t;
 
+/** Longest stand-up time wip_controller_init accepts [s]: a minute is no
+ *  stand-up any more, and k_end h stays exact in float (60000 < 2^24). */
+#define WIP_T_F_MAX IPC_REAL(60.0)
+
 /**
  * Reset the controller for a stand-up.
- * @param psi_seat seated body angle [rad] (a property of the seat)
- * @param t_f      stand-up time [s], >= WIP_PERIOD
- * @param order    5 or 6
- * @return WIP_OK, or WIP_ERR_ARGUMENT: then the controller is still in a
- *         defined state, latched in that error (every step outputs 0 torque
- *         and 0 V) until a successful init.
+ * @param ctl      caller-owned state; its previous contents do not matter
+ * @param psi_seat seated body angle [rad], |psi_seat| <= WIP_PSI_DOMAIN (a property of the seat)
+ * @param t_f      stand-up time [s], WIP_PERIOD <= t_f <= WIP_T_F_MAX (NaN, inf rejected)
+ * @param order    5 (Kimura (22)) or 6 ((27))
+ * @return WIP_OK, or WIP_ERR_ARGUMENT (also for ctl == NULL): then the
+ *         controller is still in a defined state, latched in that error
+ *         (every step outputs 0 torque and 0 V) until a successful init.
  */
 int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t_f, int order);
 
 /**
  * One control period: sensor processing, reference (22)/(27) and (19),
  * computed torque (17)-(18) with (21), saturation, double-motor output (Fig. 8).
- * @return out->status
+ * Any int16 gyro and int32 encoder values are accepted; the encoder counters
+ * may wrap (differences are taken modulo 2^32 per step, so up to 2^31 - 1
+ * counts per step).  The step counter saturates and the reference time stops
+ * at t_f (after t_f the reference is constant): the controller can be stepped
+ * forever.  ctl must come from wip_controller_init; ctl, in, out non-NULL.
+ * @return out->status: WIP_OK, or the first error seen, latched (then tau_w,
+ *         tau_w_unsat and the voltages are 0): WIP_ERR_DOMAIN (|psi| beyond
+ *         WIP_PSI_DOMAIN), WIP_ERR_NUMERIC (non-finite torque), WIP_ERR_ARGUMENT (bad init)
  */
 int wip_controller_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_output_t *out);
 
@@ -99,6 +118,11 @@ int wip_controller_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_outp
  * omega = gamma (theta_w' - psi')), plus +alpha on motor A and -alpha on
  * motor B, which pull against each other and take up the backlash.
  * Clamped to +-WIP_V_SUPPLY.
+ * @param tau_w       wheel torque [N m] (both wheels), any value
+ * @param motor_speed motor shaft speed relative to the body [rad/s], any value
+ * @param voltage     out: left A, left B, right A, right B [V], always finite and
+ *                    within +-WIP_V_SUPPLY; all four 0 V (motors off) when tau_w or
+ *                    motor_speed is NaN or infinite, or their voltage is NaN
  */
 void wip_double_motor(ipc_real_t tau_w, ipc_real_t motor_speed, ipc_real_t voltage[4]);
 

@@ -42,7 +42,7 @@ venv: $(VENV_STAMP)
 COMMON_GEN := $(foreach p,$(PRECISIONS),generated/$(p)/ipc_real.h)
 WIP_GEN := $(foreach p,$(PRECISIONS),$(addprefix generated/$(p)/wip/,\
              wip_params.h wip_dynamics.h wip_dynamics.c wip_dynamics_params.h wip_dynamics_params.c \
-             wip_trajectory.h wip_trajectory.c))
+             wip_trajectory.h wip_trajectory.c wip_exact.h wip_exact.c wip_balance.h))
 
 $(COMMON_GEN) &: $(GEN_SHARED_SRC) | $(VENV_STAMP)
 	@$(PY) -m derive.generate --module common
@@ -60,12 +60,12 @@ check-generated: $(VENV_STAMP)
 	  else echo "check-generated: generated/ differs from a fresh generation (run make generate and commit)"; exit 1; fi
 
 # --- WIP C builds (host) ---------------------------------------------------------
-WIP_RUNTIME := $(addprefix runtime_c/wip/,wip_controller.c wip_plant.c wip_standup.c)
+WIP_RUNTIME := $(addprefix runtime_c/wip/,wip_controller.c wip_stop.c wip_plant.c wip_standup.c)
 # Host simulation only: the plant with run-time parameters and motor lag.
 WIP_MODEL_SRC := runtime_c/wip/wip_plant_model.c
 WIP_HEADERS := $(wildcard runtime_c/wip/*.h)
 wip_inc = -Igenerated/$(1) -Igenerated/$(1)/wip -Iruntime_c/wip
-wip_gen_c = generated/$(1)/wip/wip_dynamics.c generated/$(1)/wip/wip_trajectory.c
+wip_gen_c = generated/$(1)/wip/wip_dynamics.c generated/$(1)/wip/wip_trajectory.c generated/$(1)/wip/wip_exact.c
 wip_gen_params_c = generated/$(1)/wip/wip_dynamics_params.c
 
 define WIP_BUILD

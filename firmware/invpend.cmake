@@ -6,7 +6,7 @@
 #
 # Defines
 #   invpend                  static library: the 1 ms controller and the generated
-#                            functions (wip_controller.c, wip_dynamics.c, wip_trajectory.c);
+#                            functions (wip_controller.c, wip_stop.c, wip_dynamics.c, wip_trajectory.c, wip_exact.c);
 #                            its include directories and -lm are PUBLIC
 #   invpend_sim              static library: plant model and closed-loop stand-up
 #                            (wip_plant.c, wip_standup.c), for simulation / HIL only
@@ -28,7 +28,9 @@ set(_invpend_gen "${INVPEND_ROOT}/generated/${INVPEND_PRECISION}")
 set(INVPEND_CONTROL_SOURCES
     "${_invpend_gen}/wip/wip_dynamics.c"
     "${_invpend_gen}/wip/wip_trajectory.c"
-    "${INVPEND_ROOT}/runtime_c/wip/wip_controller.c")
+    "${_invpend_gen}/wip/wip_exact.c"
+    "${INVPEND_ROOT}/runtime_c/wip/wip_controller.c"
+    "${INVPEND_ROOT}/runtime_c/wip/wip_stop.c")
 set(INVPEND_SIM_SOURCES
     "${INVPEND_ROOT}/runtime_c/wip/wip_plant.c"
     "${INVPEND_ROOT}/runtime_c/wip/wip_standup.c")

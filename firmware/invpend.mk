@@ -10,7 +10,7 @@
 #   CFLAGS += $(INVPEND_CFLAGS)
 #
 # INVPEND_CONTROL_SRC  the 1 ms controller and the generated functions it calls
-#                      (wip_controller.c, wip_dynamics.c, wip_trajectory.c)
+#                      (wip_controller.c, wip_stop.c, wip_dynamics.c, wip_trajectory.c, wip_exact.c)
 # INVPEND_SIM_SRC      the plant model and the closed-loop stand-up
 #                      (wip_plant.c, wip_standup.c): simulation/HIL only
 # INVPEND_INC          -I flags: generated/<precision>, generated/<precision>/wip,
@@ -34,7 +34,9 @@ endif
 invpend_gen = $(INVPEND_ROOT)/generated/$(1)
 INVPEND_CONTROL_SRC := $(call invpend_gen,$(INVPEND_PRECISION))/wip/wip_dynamics.c \
                        $(call invpend_gen,$(INVPEND_PRECISION))/wip/wip_trajectory.c \
-                       $(INVPEND_ROOT)/runtime_c/wip/wip_controller.c
+                       $(call invpend_gen,$(INVPEND_PRECISION))/wip/wip_exact.c \
+                       $(INVPEND_ROOT)/runtime_c/wip/wip_controller.c \
+                       $(INVPEND_ROOT)/runtime_c/wip/wip_stop.c
 INVPEND_SIM_SRC := $(INVPEND_ROOT)/runtime_c/wip/wip_plant.c \
                    $(INVPEND_ROOT)/runtime_c/wip/wip_standup.c
 INVPEND_INC := -I$(call invpend_gen,$(INVPEND_PRECISION)) \

@@ -19,6 +19,7 @@ import math
 
 import sympy as sp
 
+from . import balance, exact_stop
 from . import trajectory as traj
 from . import kimura as m
 from ..codegen import Arg, CPrinter, EmittedFile, Precision, build_function
@@ -161,6 +162,52 @@ def trajectory_functions(precision: Precision) -> list:
     return fns
 
 
+def exact_stop_functions(params: WipParams, precision: Precision) -> list:
+    """The stop family psi_0 (p6 + lambda b) and its residual theta_w'(t_f) (issue 10, exact stand-up)."""
+    ct = "ipc_real_t"
+    one, zero = precision.literal(1.0), precision.literal(0.0)
+    tt = sp.Symbol("t", real=True)
+    p6, b = exact_stop.family_normalized()
+    lam, s, psi_0, t_f = exact_stop.lam, traj.s, traj.psi_0, traj.t_f
+    q = p6 + lam * b
+    outs = [psi_0 * q, psi_0 * sp.horner(sp.expand(sp.diff(q, s))) / t_f,
+            psi_0 * sp.horner(sp.expand(sp.diff(q, s, 2))) / t_f**2]
+    lam_arg = Arg("lam", [lam], "-", "lambda: mean of psi / psi_0 over the stand-up (0: Kimura (27))")
+    common_in = [Arg("psi_0", [psi_0], "rad", "seated angle at the start"), Arg("t_f", [t_f], "s", "stand-up time, > 0")]
+    F, dF = exact_stop.stop_residual(m.parameter_values(params.plant))
+    growth = precision.literal(exact_stop.LAMBDA_GROWTH)
+    fabs = "fabsf" if precision.name == "float" else "fabs"
+    psi_max = min(params.control["psi_domain"], exact_stop.SERIES_PSI_MAX)
+    domain_guard = (f"!({fabs}(psi_0) * ({one} + {growth} * {fabs}(lam)) <= {precision.literal(psi_max)})",
+                    "WIP_ERR_DOMAIN")
+    return [
+        build_function(
+            "wip_trajectory_exact",
+            "Stand-up reference of the stop family: psi_0 (p6(s) + lambda b(s)), psi, psi', psi'', held at the ends.",
+            "Kimura (23) with (26) replaced by integral_0^tf psi dt = lambda psi_0 t_f (exact stop: lambda from wip_stop_solve)",
+            [Arg("t", [tt], "s", "time since the start of the stand-up"), *common_in, lam_arg],
+            [Arg("psi", outs, "rad, rad/s, rad/s^2", "(psi, psi', psi'')", array=True)],
+            precision, ct, guards=[("!(t_f > " + zero + ") || isnan(t) || !isfinite(lam)", "WIP_ERR_ARGUMENT")],
+            status=(STATUS, OK), prelude=[(traj.s, f"(t <= {zero}) ? {zero} : ((t >= t_f) ? {one} : t / t_f)")],
+            notes=["s = t / t_f clamped to [0, 1]; b(s) = 140 s^3 (1 - s)^3, so lambda = 0 is (27)."]),
+        build_function(
+            "wip_stop_residual",
+            f"theta_w'(t_f) of the stop family and its derivative in lambda ({exact_stop.QUADRATURE_NODES}-point Gauss-Legendre).",
+            "Kimura (19) integrated over [0, t_f] along wip_trajectory_exact",
+            [*common_in, lam_arg],
+            [Arg("F", [F, dF], "rad/s, rad/s", "(theta_w'(t_f), d theta_w'(t_f) / d lambda) from rest", array=True)],
+            precision, ct,
+            guards=[("!(t_f > " + zero + ") || !isfinite(t_f) || !isfinite(psi_0) || !isfinite(lam)", "WIP_ERR_ARGUMENT"),
+                    domain_guard],
+            status=(STATUS, OK),
+            notes=["The trajectory stays within |psi| <= |psi_0| (1 + 140/64 |lambda|): that bound must be",
+                   f"<= min(WIP_PSI_DOMAIN, {exact_stop.SERIES_PSI_MAX:g} rad) (else WIP_ERR_DOMAIN; the cancellation-free series",
+                   "of (19)'s remainder hold there).  The linear part of (19) is integrated exactly, the",
+                   "remainder by the quadrature: error < 1e-11 rad/s for psi_0 in [-0.40, -0.15] rad,",
+                   "t_f in [0.4, 2.0] s (verify/tests/test_wip_exact_stop.py); no libm call."]),
+    ]
+
+
 def params_defines(params: WipParams, precision: Precision) -> list:
     L = precision.literal
     c, s, mo, p = params.control, params.sensors, params.motor, params.plant
@@ -194,6 +241,7 @@ def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
     dyn = dynamics_functions(params, precision)
     dyn_rt = dynamics_functions(params, precision, folded=False)
     trj = trajectory_functions(precision)
+    stop = exact_stop_functions(params, precision)
     d = f"{precision.name}/wip"
     return [
         EmittedFile(f"{d}/wip_params.h", "common/module.h.jinja",
@@ -218,4 +266,17 @@ def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
                      "description": "Stand-up trajectories, Kimura et al. Sec. 3.4-4.2.", "defines": []}),
         EmittedFile(f"{d}/wip_trajectory.c", "common/module.c.jinja",
                     {**common, "source": "derive/wip/trajectory.py", "header": "wip_trajectory.h", "functions": trj}),
+        EmittedFile(f"{d}/wip_balance.h", "common/module.h.jinja",
+                    {**common, "source": "derive/wip/balance.py", "guard": "WIP_BALANCE_H",
+                     "includes": ["wip_params.h"], "functions": [],
+                     "description": "Balancing (issue 10): LQR gain and Kalman filter (with gyro bias) of the upright "
+                                    "model, discretized for the control period; x = (psi, theta_w, psi', theta_w', b).",
+                     "defines": balance.defines(params, precision)}),
+        EmittedFile(f"{d}/wip_exact.h", "common/module.h.jinja",
+                    {**common, "source": "derive/wip/exact_stop.py", "guard": "WIP_EXACT_H",
+                     "includes": ["wip_params.h"], "functions": stop,
+                     "description": "Exact stand-up: the stop family of trajectories and its theta_w'(t_f) (issue 10).",
+                     "defines": []}),
+        EmittedFile(f"{d}/wip_exact.c", "common/module.c.jinja",
+                    {**common, "source": "derive/wip/exact_stop.py", "header": "wip_exact.h", "functions": stop}),
     ]

@@ -1,14 +1,20 @@
 /*
  * sim_wip: compiled closed-loop simulation of the WIP stand-up.
  *
- *   sim_wip [--psi0 RAD] [--tf S] [--order 5|6] [--t-end S] [--out FILE.csv]
- *           [--scale NAME=FACTOR]... [--motor-lag S]
+ *   sim_wip [--psi0 RAD] [--tf S] [--order 5|6|exact] [--t-end S] [--out FILE.csv]
+ *           [--scale NAME=FACTOR]... [--motor-lag S] [--machine 0|1] [--seat S]
+ *           [--gyro-bias RAD_S] [--gyro-noise RAD_S] [--seed N] [--push T,DPSI]
  *
+ * --machine 1: the state machine (wip_controller.h): SITTING on a seat for
+ * --seat seconds (default 0.5), STANDING_UP, BALANCING, FAULT; t in the CSV
+ * counts from power-on.  --gyro-bias/--gyro-noise: gyro errors [rad/s, rms],
+ * --seed the noise's seed; --push T,DPSI: psi' jumps by DPSI rad/s at T s.
  * --scale and --motor-lag run the controller on a robot that is not its
  * model (wip_plant_model.h): NAME is a parameter of Kimura Table 2 (M_g,
  * m_w, l_g, r_w, I_yy, I_wa, I_ra, gamma, c_w, g) whose true value is
  * FACTOR times the one the controller was generated with; --motor-lag is a
- * first-order torque lag in seconds.
+ * first-order torque lag in seconds.  --order exact: the stop family with
+ * theta_w'(t_f) = 0 on the nonlinear model (wip_stop.h, issue 10).
  * Defaults: the paper's simulation case (psi_0 = -0.349 rad, t_f = 0.5 s,
  * order 6, 1.5 s).  Writes one CSV row per control instant (named columns),
  * through a temporary file renamed at the end.  Exit 0 on success.
@@ -23,7 +29,7 @@
 static const char *const COLUMNS =
     "t,psi,dpsi,theta_w,dtheta_w,psi_est,dpsi_est,theta_w_est,dtheta_w_est,"
     "psi_ref,dpsi_ref,ddpsi_ref,theta_w_ref,dtheta_w_ref,tau_w,tau_w_unsat,"
-    "v_left_a,v_left_b,v_right_a,v_right_b,energy,status,tau_act";
+    "v_left_a,v_left_b,v_right_a,v_right_b,energy,status,tau_act,state,fault";
 
 static void write_row(void *user, const wip_standup_sample_t *s)
 {
@@ -40,7 +46,7 @@ static void write_row(void *user, const wip_standup_sample_t *s)
     for (size_t i = 0; i < sizeof v / sizeof v[0]; ++i) {
         fprintf(f, "%.17g,", v[i]);
     }
-    fprintf(f, "%d,%.17g\n", s->out.status, (double)s->tau_act);
+    fprintf(f, "%d,%.17g,%d,%d\n", s->out.status, (double)s->tau_act, s->ctl.state, s->ctl.fault);
 }
 
 static int parse_double(const char *text, double *value)
@@ -52,7 +58,7 @@ static int parse_double(const char *text, double *value)
 
 static int usage(const char *why)
 {
-    fprintf(stderr, "sim_wip: %s\nusage: sim_wip [--psi0 RAD] [--tf S] [--order 5|6] [--t-end S] [--out FILE.csv]"
+    fprintf(stderr, "sim_wip: %s\nusage: sim_wip [--psi0 RAD] [--tf S] [--order 5|6|exact] [--t-end S] [--out FILE.csv]"
                     " [--scale NAME=FACTOR]... [--motor-lag S]\n", why);
     return 2;
 }
@@ -85,8 +91,9 @@ int main(int argc, char **argv)
     int order = 6;
     const char *out = "sim_wip.csv";
     wip_model_params_t truth = WIP_MODEL_PARAMS_DEFAULT;
-    double motor_lag = 0.0;
-    int mismatch = 0;
+    double motor_lag = 0.0, seat_time = 0.5, gyro_bias = 0.0, gyro_noise = 0.0, push_t = -1.0, push_dpsi = 0.0;
+    int mismatch = 0, machine = 0;
+    long seed = 1;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         if (i + 1 >= argc) {
@@ -102,6 +109,8 @@ int main(int argc, char **argv)
             t_end = d;
         } else if (strcmp(a, "--order") == 0 && (strcmp(v, "5") == 0 || strcmp(v, "6") == 0)) {
             order = atoi(v);
+        } else if (strcmp(a, "--order") == 0 && strcmp(v, "exact") == 0) {
+            order = WIP_TRAJECTORY_EXACT;
         } else if (strcmp(a, "--out") == 0) {
             out = v;
         } else if (strcmp(a, "--scale") == 0 && apply_scale(&truth, v)) {
@@ -109,10 +118,27 @@ int main(int argc, char **argv)
         } else if (strcmp(a, "--motor-lag") == 0 && parse_double(v, &d) && d >= 0.0) {
             motor_lag = d;
             mismatch = 1;
+        } else if (strcmp(a, "--machine") == 0 && (strcmp(v, "0") == 0 || strcmp(v, "1") == 0)) {
+            machine = atoi(v);
+            mismatch = mismatch || machine;     /* the seat lives in the plant model */
+        } else if (strcmp(a, "--seat") == 0 && parse_double(v, &d) && d > 0.0) {
+            seat_time = d;
+        } else if (strcmp(a, "--gyro-bias") == 0 && parse_double(v, &d)) {
+            gyro_bias = d;
+            mismatch = 1;
+        } else if (strcmp(a, "--gyro-noise") == 0 && parse_double(v, &d) && d >= 0.0) {
+            gyro_noise = d;
+            mismatch = 1;
+        } else if (strcmp(a, "--seed") == 0 && parse_double(v, &d) && d >= 1.0 && d < 4294967296.0) {
+            seed = (long)d;
+        } else if (strcmp(a, "--push") == 0 && sscanf(v, "%lf,%lf", &push_t, &push_dpsi) == 2 && push_t >= 0.0) {
+            mismatch = 1;
         } else {
             fprintf(stderr, "sim_wip: bad option or value: %s %s\n", a, v);
-            return usage("allowed: --psi0 number, --tf number > 0, --order 5 or 6, --t-end number >= 0, --out path, "
-                         "--scale NAME=FACTOR (NAME of Kimura Table 2, FACTOR > 0), --motor-lag number >= 0");
+            return usage("allowed: --psi0 number, --tf number > 0, --order 5, 6 or exact, --t-end number >= 0, --out path, "
+                         "--scale NAME=FACTOR (NAME of Kimura Table 2, FACTOR > 0), --motor-lag number >= 0, --machine 0 or 1, "
+                         "--seat number > 0, --gyro-bias number, --gyro-noise number >= 0, --seed integer >= 1, "
+                         "--push T,DPSI (T >= 0)");
         }
     }
     char tmp[4096];
@@ -125,21 +151,23 @@ int main(int argc, char **argv)
         return 1;
     }
     fprintf(f, "%s\n", COLUMNS);
-    int st;
-    if (mismatch) {
-        wip_plant_model_t model;
-        wip_plant_model_init(&model, &truth, (ipc_real_t)motor_lag);
-        const wip_plant_ops_t ops = wip_plant_model_ops(&model);
-        st = wip_standup_run_with(&ops, (ipc_real_t)psi0, (ipc_real_t)tf, order, (ipc_real_t)t_end, write_row, f);
-    } else {
-        st = wip_standup_run((ipc_real_t)psi0, (ipc_real_t)tf, order, (ipc_real_t)t_end, write_row, f);
-    }
+    const wip_controller_config_t cfg = { .psi_seat = (ipc_real_t)psi0, .t_f = (ipc_real_t)tf, .trajectory = order,
+                                          .machine = machine, .seat_time = (ipc_real_t)seat_time };
+    wip_plant_model_t model;
+    wip_nominal_plant_t nominal = { { { 0 }, { 0 } }, 0 };
+    wip_plant_model_init(&model, &truth, (ipc_real_t)motor_lag);
+    wip_plant_model_set_seat(&model, machine);
+    wip_plant_model_set_gyro(&model, (ipc_real_t)gyro_bias, (ipc_real_t)gyro_noise, (uint32_t)seed);
+    wip_plant_model_set_push(&model, (ipc_real_t)push_t, (ipc_real_t)push_dpsi);
+    const wip_plant_ops_t ops = mismatch ? wip_plant_model_ops(&model) : wip_nominal_plant_ops(&nominal);
+    const int st = wip_standup_run_config(&ops, &cfg, (ipc_real_t)t_end, write_row, f);
     if (fclose(f) != 0 || st != WIP_OK) {
         remove(tmp);
         fprintf(stderr, "sim_wip: run failed with status %d (%s)\n", st,
                 st == WIP_ERR_DOMAIN ? "|psi| left the inverse-dynamics domain"
                 : st == WIP_ERR_NUMERIC ? "non-finite torque"
-                : st == WIP_ERR_ARGUMENT ? "bad arguments: need |--psi0| <= WIP_PSI_DOMAIN and --tf >= WIP_PERIOD"
+                : st == WIP_ERR_ARGUMENT ? "bad arguments: need |--psi0| <= WIP_PSI_DOMAIN and WIP_PERIOD <= --tf <= WIP_T_F_MAX"
+                                           " (exact: a stop trajectory must exist)"
                 : "I/O error");
         return 1;
     }

@@ -4,6 +4,8 @@
 #include <stddef.h>
 
 #include "wip_dynamics.h"
+#include "wip_balance.h"
+#include "wip_stop.h"
 #include "wip_trajectory.h"
 
 #define WIP_TWO_PI IPC_REAL(6.283185307179586)
@@ -17,7 +19,8 @@ static ipc_real_t clamp(ipc_real_t x, ipc_real_t limit)
 static int reference(const wip_controller_t *ctl, ipc_real_t t, ipc_real_t psi_ref[3], ipc_real_t *ddtheta)
 {
     int st = (ctl->order == 5) ? wip_trajectory_order5(t, ctl->psi_0, ctl->t_f, psi_ref)
-                               : wip_trajectory_order6(t, ctl->psi_0, ctl->t_f, psi_ref);
+           : (ctl->order == 6) ? wip_trajectory_order6(t, ctl->psi_0, ctl->t_f, psi_ref)
+                               : wip_trajectory_exact(t, ctl->psi_0, ctl->t_f, ctl->lambda, psi_ref);
     if (st != WIP_OK) {
         return st;
     }
@@ -31,17 +34,64 @@ static int reference(const wip_controller_t *ctl, ipc_real_t t, ipc_real_t psi_r
 
 int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t_f, int order)
 {
+    if (order != 5 && order != 6) {
+        order = -1;             /* the paper's orders only here */
+    }
+    const wip_controller_config_t cfg = { .psi_seat = psi_seat, .t_f = t_f, .trajectory = order };
+    return wip_controller_init_config(ctl, &cfg);
+}
+
+int wip_controller_init_config(wip_controller_t *ctl, const wip_controller_config_t *cfg)
+{
     if (ctl == NULL) {
         return WIP_ERR_ARGUMENT;
     }
+    ipc_real_t psi_seat = cfg != NULL ? cfg->psi_seat : IPC_REAL(0.0);
+    ipc_real_t t_f = cfg != NULL ? cfg->t_f : IPC_REAL(0.0);
+    int order = cfg != NULL ? cfg->trajectory : -1;
     /* A stand-up shorter than one period is meaningless (and t_f^2 of the
      * trajectory could underflow to 0 in float). */
-    const int bad = !(t_f >= WIP_PERIOD) || !(t_f <= WIP_T_F_MAX) || (order != 5 && order != 6) ||
-                    !(IPC_FABS(psi_seat) <= WIP_PSI_DOMAIN);
+    int bad = cfg == NULL || !(t_f >= WIP_PERIOD) || !(t_f <= WIP_T_F_MAX) ||
+              (order != 5 && order != 6 && order != WIP_TRAJECTORY_EXACT) ||
+              !(IPC_FABS(psi_seat) <= WIP_PSI_DOMAIN);
+    ipc_real_t lambda = IPC_REAL(0.0), residual = IPC_REAL(0.0);
+    if (!bad && order == WIP_TRAJECTORY_EXACT) {
+        bad = wip_stop_solve(psi_seat, t_f, &lambda, &residual) != WIP_OK;
+    }
     if (bad) {                  /* a defined state that steps with the motors off */
         psi_seat = IPC_REAL(0.0);
         t_f = IPC_REAL(1.0);
         order = 6;
+        lambda = residual = IPC_REAL(0.0);
+    }
+    ctl->lambda = lambda;
+    ctl->stop_residual = residual;
+    ctl->machine = (!bad && cfg->machine) ? 1 : 0;
+    {
+        const ipc_real_t seat = (!bad && ctl->machine) ? cfg->seat_time : IPC_REAL(0.0);
+        if (ctl->machine && !(seat >= WIP_PERIOD && seat <= IPC_REAL(10.0))) {
+            bad = 1;
+            ctl->machine = 0;
+            psi_seat = IPC_REAL(0.0);
+            t_f = IPC_REAL(1.0);
+            order = 6;
+            ctl->lambda = ctl->stop_residual = IPC_REAL(0.0);
+        }
+        ctl->seat_steps = ctl->machine ? (uint32_t)(seat / WIP_PERIOD + IPC_REAL(0.5)) : 0u;
+    }
+    ctl->state = bad ? WIP_STATE_FAULT : (ctl->machine ? WIP_STATE_SITTING : WIP_STATE_STANDING_UP);
+    ctl->fault = 0;
+    ctl->k_state = 0u;
+    ctl->gyro_sum = 0;
+    ctl->gyro_bias = IPC_REAL(0.0);
+    ctl->gyro_prev = 0;
+    ctl->have_prev_raw = 0;
+    ctl->sat_steps = 0u;
+    ctl->disagree_steps = 0u;
+    ctl->counts_ref = 0;
+    ctl->phi_ref = IPC_REAL(0.0);
+    for (int i = 0; i < 5; ++i) {
+        ctl->xhat[i] = IPC_REAL(0.0);
     }
     ctl->psi_seat = psi_seat;
     ctl->t_f = t_f;
@@ -75,7 +125,7 @@ int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t
  * resolution is the same after 100 km as at the start. */
 static void process_sensors(wip_controller_t *ctl, const wip_sensors_t *in)
 {
-    const ipc_real_t rate = (ipc_real_t)in->gyro * WIP_GYRO_LSB;
+    const ipc_real_t rate = (ipc_real_t)in->gyro * WIP_GYRO_LSB - ctl->gyro_bias;
     const ipc_real_t counts_to_rad = IPC_REAL(0.5) * WIP_TWO_PI / (ipc_real_t)WIP_ENCODER_COUNTS;
     if (ctl->k == 0u) {
         ctl->encoder_0[0] = in->encoder[0];
@@ -119,7 +169,9 @@ void wip_double_motor(ipc_real_t tau_w, ipc_real_t motor_speed, ipc_real_t volta
     voltage[3] = voltage[1];
 }
 
-int wip_controller_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_output_t *out)
+/* The paper's controller, one step: the stand-up of Kimura (17)-(18), (21),
+ * also the STANDING_UP state of the state machine. */
+static int computed_torque_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_output_t *out)
 {
     const ipc_real_t h = WIP_PERIOD;
     /* Reference time index: stops at k_end (reference constant beyond t_f). */
@@ -193,4 +245,221 @@ int wip_controller_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_outp
         ctl->k += 1u;
     }
     return out->status;
+}
+
+/* ---- The state machine (issue 10 part 3) ------------------------------------ */
+
+static void motors_off(wip_output_t *out)
+{
+    out->tau_w = out->tau_w_unsat = IPC_REAL(0.0);
+    out->voltage[0] = out->voltage[1] = out->voltage[2] = out->voltage[3] = IPC_REAL(0.0);
+}
+
+static void enter(wip_controller_t *ctl, int state)
+{
+    ctl->state = state;
+    ctl->k_state = 0u;
+}
+
+static void latch_fault(wip_controller_t *ctl, int reason, wip_output_t *out)
+{
+    ctl->fault |= reason;
+    enter(ctl, WIP_STATE_FAULT);
+    if (ctl->status == WIP_OK) {
+        ctl->status = WIP_ERR_FAULT;
+    }
+    motors_off(out);
+    out->status = ctl->status;
+}
+
+/* Raw-sensor plausibility: a body rate cannot change by more than
+ * WIP_GYRO_JUMP_MAX in one step, a wheel cannot turn more than
+ * WIP_ENCODER_JUMP_MAX counts in one step (both far beyond what tau_max can do). */
+static int sensor_jump(const wip_controller_t *ctl, const wip_sensors_t *in)
+{
+    if (!ctl->have_prev_raw) {
+        return 0;
+    }
+    int reason = 0;
+    const int32_t dg = (int32_t)in->gyro - (int32_t)ctl->gyro_prev;
+    if ((ipc_real_t)(dg < 0 ? -dg : dg) * WIP_GYRO_LSB > WIP_GYRO_JUMP_MAX) {
+        reason |= WIP_FAULT_GYRO;
+    }
+    for (int i = 0; i < 2; ++i) {
+        const int32_t de = (int32_t)((uint32_t)in->encoder[i] - (uint32_t)ctl->encoder_prev[i]);
+        if (de > WIP_ENCODER_JUMP_MAX || de < -WIP_ENCODER_JUMP_MAX) {
+            reason |= WIP_FAULT_ENCODER;
+        }
+    }
+    return reason;
+}
+
+/* Steady-state Kalman filter of the upright model with the gyro bias
+ * (generated wip_balance.h): update with y = (theta_w - psi, gyro). */
+static void balance_update(wip_controller_t *ctl, const wip_sensors_t *in, ipc_real_t innovation[2])
+{
+    const ipc_real_t counts_to_rad = IPC_REAL(0.5) * WIP_TWO_PI / (ipc_real_t)WIP_ENCODER_COUNTS;
+    /* Relative angle since the start of balancing: an exact integer difference. */
+    const ipc_real_t y0 = (ipc_real_t)(ctl->wheel_counts - ctl->counts_ref) * counts_to_rad / WIP_GAMMA + ctl->phi_ref;
+    const ipc_real_t y1 = (ipc_real_t)in->gyro * WIP_GYRO_LSB;
+    ipc_real_t *x = ctl->xhat;
+    innovation[0] = y0 - (x[1] - x[0]);
+    innovation[1] = y1 - (x[2] + x[4]);
+    static const ipc_real_t L[5][2] = {
+        { WIP_BAL_L00, WIP_BAL_L01 }, { WIP_BAL_L10, WIP_BAL_L11 }, { WIP_BAL_L20, WIP_BAL_L21 },
+        { WIP_BAL_L30, WIP_BAL_L31 }, { WIP_BAL_L40, WIP_BAL_L41 },
+    };
+    for (int i = 0; i < 5; ++i) {
+        x[i] += L[i][0] * innovation[0] + L[i][1] * innovation[1];
+    }
+}
+
+static void balance_predict(wip_controller_t *ctl, ipc_real_t tau)
+{
+    static const ipc_real_t A[5][5] = {
+        { WIP_BAL_A00, WIP_BAL_A01, WIP_BAL_A02, WIP_BAL_A03, WIP_BAL_A04 },
+        { WIP_BAL_A10, WIP_BAL_A11, WIP_BAL_A12, WIP_BAL_A13, WIP_BAL_A14 },
+        { WIP_BAL_A20, WIP_BAL_A21, WIP_BAL_A22, WIP_BAL_A23, WIP_BAL_A24 },
+        { WIP_BAL_A30, WIP_BAL_A31, WIP_BAL_A32, WIP_BAL_A33, WIP_BAL_A34 },
+        { WIP_BAL_A40, WIP_BAL_A41, WIP_BAL_A42, WIP_BAL_A43, WIP_BAL_A44 },
+    };
+    static const ipc_real_t B[5] = { WIP_BAL_B0, WIP_BAL_B1, WIP_BAL_B2, WIP_BAL_B3, WIP_BAL_B4 };
+    ipc_real_t next[5];
+    for (int i = 0; i < 5; ++i) {
+        ipc_real_t acc = B[i] * tau;
+        for (int j = 0; j < 5; ++j) {
+            acc += A[i][j] * ctl->xhat[j];
+        }
+        next[i] = acc;
+    }
+    for (int i = 0; i < 5; ++i) {
+        ctl->xhat[i] = next[i];
+    }
+}
+
+static int balance_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_output_t *out)
+{
+    process_sensors(ctl, in);          /* wheel_counts, and the gyro integral for the log */
+    ipc_real_t innovation[2];
+    balance_update(ctl, in, innovation);
+    const ipc_real_t *x = ctl->xhat;
+    /* LQR on the upright model: tau = -K x, theta_w measured from where the stand-up ended. */
+    const ipc_real_t tau = -(WIP_BAL_K_PSI * x[0] + WIP_BAL_K_THETA_W * x[1] + WIP_BAL_K_DPSI * x[2] +
+                             WIP_BAL_K_DTHETA_W * x[3]);
+    int reason = 0;
+    for (int i = 0; i < 5; ++i) {
+        reason |= isfinite(x[i]) ? 0 : WIP_FAULT_NONFINITE;
+    }
+    reason |= isfinite(tau) ? 0 : WIP_FAULT_NONFINITE;
+    if (!(IPC_FABS(x[0]) <= WIP_BAL_PSI_FAULT)) {
+        reason |= WIP_FAULT_PSI;
+    }
+    /* A stuck or lying sensor disagrees with the model for long. */
+    const int disagree = !(IPC_FABS(innovation[1]) <= WIP_BAL_GYRO_INNOVATION_MAX) ||
+                         !(IPC_FABS(innovation[0]) <= WIP_BAL_ENCODER_INNOVATION_MAX);
+    ctl->disagree_steps = disagree ? ctl->disagree_steps + 1u : 0u;
+    if (ctl->disagree_steps > WIP_BAL_DISAGREE_STEPS) {
+        reason |= WIP_FAULT_STUCK;
+    }
+    if (reason != 0) {
+        latch_fault(ctl, reason, out);
+        return out->status;
+    }
+    out->tau_w_unsat = tau;
+    out->tau_w = clamp(tau, WIP_TAU_MAX);
+    wip_double_motor(out->tau_w, WIP_GAMMA * (x[3] - x[2]), out->voltage);
+    out->psi_ref[0] = out->psi_ref[1] = out->psi_ref[2] = IPC_REAL(0.0);
+    out->theta_w_ref[0] = ctl->theta_w_ref;
+    out->theta_w_ref[1] = IPC_REAL(0.0);
+    out->status = ctl->status;
+    balance_predict(ctl, out->tau_w);
+    return out->status;
+}
+
+int wip_controller_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_output_t *out)
+{
+    if (!ctl->machine) {
+        return computed_torque_step(ctl, in, out);   /* the paper's controller */
+    }
+    if (ctl->state == WIP_STATE_FAULT || ctl->status != WIP_OK) {
+        if (ctl->state != WIP_STATE_FAULT) {
+            enter(ctl, WIP_STATE_FAULT);
+        }
+        motors_off(out);
+        out->status = ctl->status;
+        return out->status;
+    }
+    const int jump = sensor_jump(ctl, in);
+    ctl->gyro_prev = in->gyro;
+    ctl->have_prev_raw = 1;
+    if (jump != 0) {
+        latch_fault(ctl, jump, out);
+        return out->status;
+    }
+    if (ctl->k_state < UINT32_MAX) {
+        ctl->k_state += 1u;
+    }
+    switch (ctl->state) {
+    case WIP_STATE_SITTING:
+        /* On the seat, at rest: the mean gyro reading is its bias.  Motors off. */
+        motors_off(out);
+        ctl->encoder_prev[0] = in->encoder[0];
+        ctl->encoder_prev[1] = in->encoder[1];
+        ctl->gyro_sum += in->gyro;
+        out->psi_ref[0] = ctl->psi_seat;
+        out->psi_ref[1] = out->psi_ref[2] = IPC_REAL(0.0);
+        out->theta_w_ref[0] = out->theta_w_ref[1] = IPC_REAL(0.0);
+        out->status = ctl->status;
+        if (ctl->k_state >= ctl->seat_steps) {
+            const ipc_real_t bias = (ipc_real_t)ctl->gyro_sum / (ipc_real_t)ctl->seat_steps * WIP_GYRO_LSB;
+            if (!(IPC_FABS(bias) <= WIP_GYRO_BIAS_MAX)) {
+                latch_fault(ctl, WIP_FAULT_GYRO, out);   /* not at rest, or a broken gyro */
+                return out->status;
+            }
+            ctl->gyro_bias = bias;
+            ctl->k = 0u;                                  /* the stand-up starts at the next step */
+            ctl->have_next = 0;
+            enter(ctl, WIP_STATE_STANDING_UP);
+        }
+        return out->status;
+    case WIP_STATE_STANDING_UP: {
+        const int st = computed_torque_step(ctl, in, out);
+        if (st != WIP_OK) {
+            latch_fault(ctl, st == WIP_ERR_DOMAIN ? WIP_FAULT_PSI : WIP_FAULT_NONFINITE, out);
+            return out->status;
+        }
+        ctl->sat_steps = IPC_FABS(out->tau_w_unsat) > WIP_TAU_MAX ? ctl->sat_steps + 1u : 0u;
+        if (ctl->sat_steps > WIP_SATURATION_STEPS) {
+            latch_fault(ctl, WIP_FAULT_SATURATION, out);
+            return out->status;
+        }
+        if ((ipc_real_t)ctl->k * WIP_PERIOD > ctl->t_f) {
+            /* Hand over: the filter starts from the stand-up's estimate; theta_w's target is here. */
+            ctl->counts_ref = ctl->wheel_counts;
+            ctl->phi_ref = IPC_REAL(0.0);
+            ctl->xhat[0] = ctl->psi;
+            ctl->xhat[1] = ctl->psi;       /* theta_w - psi = 0 at the target, so theta_w = psi */
+            ctl->xhat[2] = ctl->dpsi;
+            ctl->xhat[3] = ctl->dtheta_w;
+            ctl->xhat[4] = ctl->gyro_bias;
+            balance_predict(ctl, out->tau_w);
+            ctl->disagree_steps = 0u;
+            enter(ctl, WIP_STATE_BALANCING);
+        }
+        return out->status;
+    }
+    case WIP_STATE_BALANCING: {
+        const int st = balance_step(ctl, in, out);
+        if (st == WIP_OK) {
+            ctl->sat_steps = IPC_FABS(out->tau_w_unsat) > WIP_TAU_MAX ? ctl->sat_steps + 1u : 0u;
+            if (ctl->sat_steps > WIP_SATURATION_STEPS) {
+                latch_fault(ctl, WIP_FAULT_SATURATION, out);
+            }
+        }
+        return out->status;
+    }
+    default:
+        latch_fault(ctl, WIP_FAULT_NONFINITE, out);   /* a corrupted state word */
+        return out->status;
+    }
 }

@@ -39,12 +39,72 @@ typedef struct {
     int32_t encoder[2];    /**< motor-shaft encoders, left and right, counts */
 } wip_sensors_t;
 
+/** Trajectory choice: the exact stop family (wip_exact.h, lambda by wip_stop_solve). */
+#define WIP_TRAJECTORY_EXACT 0
+
+/** States of the state machine (machine = 1); the paper's controller stays in STANDING_UP. */
+#define WIP_STATE_SITTING     0  /**< on the seat, motors off, gyro bias estimated */
+#define WIP_STATE_STANDING_UP 1  /**< computed torque along the trajectory, Kimura (17)-(18), (21) */
+#define WIP_STATE_BALANCING   2  /**< LQR on the upright model + Kalman filter with gyro bias (wip_balance.h) */
+#define WIP_STATE_FAULT       3  /**< latched, motors off (0 V) until the next init */
+
+/** Fault reasons (ctl->fault, bits) and the status a fault latches. */
+#define WIP_FAULT_PSI        1   /**< |psi| beyond WIP_BAL_PSI_FAULT (balancing) or WIP_PSI_DOMAIN */
+#define WIP_FAULT_GYRO       2   /**< gyro jumped by > WIP_GYRO_JUMP_MAX in a step, or seat bias > WIP_GYRO_BIAS_MAX */
+#define WIP_FAULT_ENCODER    4   /**< an encoder moved > WIP_ENCODER_JUMP_MAX counts in a step */
+#define WIP_FAULT_STUCK      8   /**< a sensor disagreed with the model for > WIP_BAL_DISAGREE_STEPS (stuck, lying) */
+#define WIP_FAULT_NONFINITE 16   /**< a non-finite estimate or torque */
+#define WIP_FAULT_SATURATION 32  /**< |torque| above WIP_TAU_MAX for > WIP_SATURATION_STEPS steps */
+#ifndef WIP_ERR_FAULT
+#define WIP_ERR_FAULT 8          /**< status of a latched state-machine fault */
+#endif
+
+/* Fault thresholds (override with -D).  Physical reasoning: with tau_max the
+ * body's psi'' stays under ~150 rad/s^2 (0.15 rad/s per step) and the motors'
+ * no-load speed is ~330 counts per step. */
+#ifndef WIP_GYRO_JUMP_MAX
+#define WIP_GYRO_JUMP_MAX IPC_REAL(1.0)          /**< rad/s per step */
+#endif
+#ifndef WIP_ENCODER_JUMP_MAX
+#define WIP_ENCODER_JUMP_MAX 1000                /**< counts per step */
+#endif
+#ifndef WIP_GYRO_BIAS_MAX
+#define WIP_GYRO_BIAS_MAX IPC_REAL(0.1)          /**< rad/s: largest plausible seat reading */
+#endif
+#ifndef WIP_SATURATION_STEPS
+#define WIP_SATURATION_STEPS 200u                /**< steps of torque saturation tolerated */
+#endif
+#ifndef WIP_BAL_PSI_FAULT
+#define WIP_BAL_PSI_FAULT IPC_REAL(0.5)          /**< rad: |psi| that ends balancing */
+#endif
+#ifndef WIP_BAL_GYRO_INNOVATION_MAX
+#define WIP_BAL_GYRO_INNOVATION_MAX IPC_REAL(0.3)   /**< rad/s: gyro vs filter */
+#endif
+#ifndef WIP_BAL_ENCODER_INNOVATION_MAX
+#define WIP_BAL_ENCODER_INNOVATION_MAX IPC_REAL(0.05) /**< rad: encoder angle vs filter */
+#endif
+#ifndef WIP_BAL_DISAGREE_STEPS
+#define WIP_BAL_DISAGREE_STEPS 50u               /**< consecutive steps of disagreement tolerated */
+#endif
+
+/** Configuration of wip_controller_init_config (all SI). */
+typedef struct {
+    ipc_real_t psi_seat;     /**< seated angle [rad], |psi_seat| <= WIP_PSI_DOMAIN (exact: <= WIP_PSI_DOMAIN / 1.1) */
+    ipc_real_t t_f;          /**< stand-up time [s], WIP_PERIOD <= t_f <= WIP_T_F_MAX */
+    int trajectory;          /**< 5 (Kimura (22)), 6 ((27)) or WIP_TRAJECTORY_EXACT (theta_w'(t_f) = 0 exactly) */
+    int machine;             /**< 0: the paper's controller (reference held after t_f);
+                                  1: the state machine SITTING -> STANDING_UP -> BALANCING, FAULT */
+    ipc_real_t seat_time;    /**< machine = 1: time on the seat [s] in [WIP_PERIOD, 10] (gyro bias) */
+} wip_controller_config_t;
+
 /** Controller state (read-only for the caller; diagnostics included). */
 typedef struct {
     /* configuration */
     ipc_real_t psi_seat;     /**< seated angle, rad: the gyro integral starts here */
     ipc_real_t t_f;          /**< stand-up time, s */
-    int order;               /**< trajectory order, 5 (Kimura (22)) or 6 ((27)) */
+    int order;               /**< trajectory: 5 (Kimura (22)), 6 ((27)) or WIP_TRAJECTORY_EXACT */
+    ipc_real_t lambda;       /**< exact trajectory: lambda of the stop family (0 otherwise) */
+    ipc_real_t stop_residual;/**< exact trajectory: theta_w'(t_f) left by the solve, rad/s (0 otherwise) */
     /* sensor processing */
     uint32_t k;              /**< control steps done; saturates at UINT32_MAX, never wraps */
     uint32_t k_end;          /**< first step whose time k h is >= t_f: from it on the reference is
@@ -68,6 +128,21 @@ typedef struct {
     ipc_real_t ddtheta_w_ref_next;/**< (19) at the next step */
     int have_next;           /**< the two above are valid */
     int status;              /**< WIP_OK, or the first error seen */
+    /* state machine (machine = 1; with machine = 0 state stays STANDING_UP) */
+    int machine;             /**< 1: the state machine runs */
+    int state;               /**< WIP_STATE_* */
+    int fault;               /**< WIP_FAULT_* bits of the latched fault, 0 if none */
+    uint32_t k_state;        /**< steps spent in the current state (saturating) */
+    uint32_t seat_steps;     /**< steps of SITTING */
+    int32_t gyro_sum;        /**< sum of the seat's gyro readings, LSB */
+    ipc_real_t gyro_bias;    /**< gyro bias estimated on the seat, rad/s (subtracted from the gyro) */
+    int16_t gyro_prev;       /**< previous raw gyro reading */
+    int have_prev_raw;       /**< gyro_prev and encoder_prev are valid */
+    uint32_t sat_steps;      /**< consecutive steps with |torque| > WIP_TAU_MAX */
+    uint32_t disagree_steps; /**< consecutive steps of sensor-model disagreement (balancing) */
+    int64_t counts_ref;      /**< wheel_counts where the stand-up ended: the balancing position target */
+    ipc_real_t phi_ref;      /**< reserved: offset of the target relative angle, rad (0) */
+    ipc_real_t xhat[5];      /**< balancing estimate: psi, theta_w - target, psi', theta_w', gyro bias (SI) */
 } wip_controller_t;
 
 /** Outputs of one step, with the signals a log wants. */
@@ -97,8 +172,23 @@ typedef struct {
 int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t_f, int order);
 
 /**
+ * Reset the controller with a configuration (the paper's controller is
+ * wip_controller_init(ctl, psi_seat, t_f, order) = { psi_seat, t_f, order }).
+ * With WIP_TRAJECTORY_EXACT, the stop family's lambda is solved here by
+ * Newton (wip_stop_solve, at most WIP_STOP_MAX_ITER residual evaluations).
+ * @return WIP_OK; WIP_ERR_ARGUMENT (cfg NULL or a field out of its range, or
+ *         no lambda found to WIP_STOP_TOLERANCE); on error the controller is
+ *         latched with the motors off as for wip_controller_init.
+ */
+int wip_controller_init_config(wip_controller_t *ctl, const wip_controller_config_t *cfg);
+
+/**
  * One control period: sensor processing, reference (22)/(27) and (19),
  * computed torque (17)-(18) with (21), saturation, double-motor output (Fig. 8).
+ * With machine = 1: SITTING for seat_time (motors off; gyro bias = mean
+ * reading), STANDING_UP (as above, bias removed) until t_f, then BALANCING
+ * (Kalman filter + LQR, theta_w held where the stand-up ended); any fault
+ * (WIP_FAULT_*) latches FAULT: 0 N m, 0 V, status WIP_ERR_FAULT.
  * Any int16 gyro and int32 encoder values are accepted; the encoder counters
  * may wrap (differences are taken modulo 2^32 per step, so up to 2^31 - 1
  * counts per step).  The step counter saturates and the reference time stops

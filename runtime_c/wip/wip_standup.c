@@ -6,10 +6,7 @@
 #include "wip_dynamics.h"
 
 /* The nominal plant: the model the controller was generated from. */
-typedef struct {
-    wip_plant_state_t x;
-    ipc_real_t tau;
-} nominal_plant_t;
+typedef wip_nominal_plant_t nominal_plant_t;
 
 static void nominal_reset(void *plant, ipc_real_t psi_0)
 {
@@ -36,34 +33,65 @@ static void nominal_observe(const void *plant, wip_plant_state_t *x, ipc_real_t 
     wip_total_energy(p->x.q, p->x.dq, energy);
 }
 
+wip_plant_ops_t wip_nominal_plant_ops(wip_nominal_plant_t *storage)
+{
+    const wip_plant_ops_t ops = { storage, nominal_reset, nominal_advance, nominal_observe, NULL };
+    return ops;
+}
+
+static int run(const wip_plant_ops_t *plant, wip_standup_sample_t *s, ipc_real_t psi_0, ipc_real_t t_end,
+               wip_standup_sink_t sink, void *user);
+
 int wip_standup_run_with(const wip_plant_ops_t *plant, ipc_real_t psi_0, ipc_real_t t_f, int order,
                          ipc_real_t t_end, wip_standup_sink_t sink, void *user)
 {
-    wip_standup_sample_t s;
-    if (plant == NULL || sink == NULL || !(t_end >= IPC_REAL(0.0)) ||
-        wip_controller_init(&s.ctl, psi_0, t_f, order) != WIP_OK) {
+    wip_standup_sample_t s = { 0 };
+    if (wip_controller_init(&s.ctl, psi_0, t_f, order) != WIP_OK) {
+        return WIP_ERR_ARGUMENT;
+    }
+    return run(plant, &s, psi_0, t_end, sink, user);
+}
+
+int wip_standup_run_config(const wip_plant_ops_t *plant, const wip_controller_config_t *cfg, ipc_real_t t_end,
+                           wip_standup_sink_t sink, void *user)
+{
+    wip_standup_sample_t s = { 0 };
+    if (cfg == NULL || wip_controller_init_config(&s.ctl, cfg) != WIP_OK) {
+        return WIP_ERR_ARGUMENT;
+    }
+    return run(plant, &s, cfg->psi_seat, t_end, sink, user);
+}
+
+static int run(const wip_plant_ops_t *plant, wip_standup_sample_t *s, ipc_real_t psi_0, ipc_real_t t_end,
+               wip_standup_sink_t sink, void *user)
+{
+    if (plant == NULL || sink == NULL || !(t_end >= IPC_REAL(0.0))) {
         return WIP_ERR_ARGUMENT;
     }
     const uint32_t steps = (uint32_t)(t_end / WIP_PERIOD + IPC_REAL(0.5));
     plant->reset(plant->plant, psi_0);
     for (uint32_t k = 0u; k <= steps; ++k) {
         wip_sensors_t in;
-        s.t = (ipc_real_t)k * WIP_PERIOD;
-        plant->observe(plant->plant, &s.x, &s.tau_act, &s.energy);
-        wip_plant_sense(&s.x, &in);
-        wip_controller_step(&s.ctl, &in, &s.out);
-        sink(user, &s);
+        s->t = (ipc_real_t)k * WIP_PERIOD;
+        plant->observe(plant->plant, &s->x, &s->tau_act, &s->energy);
+        if (plant->sense != NULL) {
+            plant->sense(plant->plant, &in);
+        } else {
+            wip_plant_sense(&s->x, &in);
+        }
+        wip_controller_step(&s->ctl, &in, &s->out);
+        sink(user, s);
         for (int j = 0; j < WIP_PLANT_SUBSTEPS; ++j) {
-            plant->advance(plant->plant, s.out.tau_w, WIP_DT_PLANT);
+            plant->advance(plant->plant, s->out.tau_w, WIP_DT_PLANT);
         }
     }
-    return s.ctl.status;
+    return s->ctl.status;
 }
 
 int wip_standup_run(ipc_real_t psi_0, ipc_real_t t_f, int order, ipc_real_t t_end,
                     wip_standup_sink_t sink, void *user)
 {
-    nominal_plant_t p;
-    const wip_plant_ops_t ops = { &p, nominal_reset, nominal_advance, nominal_observe };
+    nominal_plant_t p = { { { 0 }, { 0 } }, 0 };
+    const wip_plant_ops_t ops = { &p, nominal_reset, nominal_advance, nominal_observe, NULL };
     return wip_standup_run_with(&ops, psi_0, t_f, order, t_end, sink, user);
 }

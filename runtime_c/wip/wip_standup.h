@@ -32,6 +32,8 @@ typedef struct {
     void (*advance)(void *plant, ipc_real_t tau_cmd, ipc_real_t dt);
     /** State, acting torque and total energy T + U now. */
     void (*observe)(const void *plant, wip_plant_state_t *x, ipc_real_t *tau_act, ipc_real_t *energy);
+    /** Sensor readings now; NULL: the ideal sensor model wip_plant_sense() of the state. */
+    void (*sense)(void *plant, wip_sensors_t *out);
 } wip_plant_ops_t;
 
 /**
@@ -41,6 +43,17 @@ typedef struct {
  */
 int wip_standup_run(ipc_real_t psi_0, ipc_real_t t_f, int order, ipc_real_t t_end,
                     wip_standup_sink_t sink, void *user);
+
+/** The same loop with a controller configuration (wip_controller_init_config). */
+int wip_standup_run_config(const wip_plant_ops_t *plant, const wip_controller_config_t *cfg, ipc_real_t t_end,
+                           wip_standup_sink_t sink, void *user);
+
+/** The nominal plant's interface; `storage` must outlive the run. */
+typedef struct {
+    wip_plant_state_t x;
+    ipc_real_t tau;
+} wip_nominal_plant_t;
+wip_plant_ops_t wip_nominal_plant_ops(wip_nominal_plant_t *storage);
 
 /** The same loop on another plant (e.g. wip_plant_model.h: parameter errors, motor lag). */
 int wip_standup_run_with(const wip_plant_ops_t *plant, ipc_real_t psi_0, ipc_real_t t_f, int order,

@@ -39,9 +39,11 @@ def cdef(precision: str) -> str:
     params_h = (gen / "wip_dynamics_params.h").read_text()
     parts = [f"typedef {precision} ipc_real_t;", _struct(params_h, "wip_model_params_t"),
              _struct(plant, "wip_plant_state_t")]
-    for h in ("wip_dynamics.h", "wip_dynamics_params.h", "wip_trajectory.h"):
+    for h in ("wip_dynamics.h", "wip_dynamics_params.h", "wip_trajectory.h", "wip_exact.h"):
         parts += _prototypes((gen / h).read_text())
-    parts += [_struct(controller, n) for n in ("wip_sensors_t", "wip_controller_t", "wip_output_t")]
+    parts += _prototypes((ROOT / "runtime_c" / "wip" / "wip_stop.h").read_text())
+    parts += [_struct(controller, n) for n in ("wip_controller_config_t", "wip_sensors_t", "wip_controller_t",
+                                                "wip_output_t")]
     parts += _prototypes(plant, {"wip_plant_rk4"}) + _prototypes(controller, {"wip_double_motor"})
     parts += [p.replace("\n", " ") for p in re.findall(r"^int wip_controller_\w+\([^;]*\);", controller, flags=re.M)]
     return "\n".join(parts)

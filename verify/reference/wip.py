@@ -194,6 +194,35 @@ def trajectory(order: int, t, psi_0, t_f):
     return (psi_0 * poly(s), psi_0 * poly.deriv(1)(s) / t_f, psi_0 * poly.deriv(2)(s) / t_f**2)
 
 
+def trajectory_exact(t, psi_0, t_f, lam):
+    """The stop family (issue 10): degree 6, (22)'s six rest-to-rest conditions and
+    integral_0^tf psi dt = lam psi_0 t_f, i.e. psi_0 (p6(s) + 140 lam s^3 (1 - s)^3) with
+    p6 of (27).  Typed here from those conditions, not taken from derive/."""
+    s = np.clip(np.asarray(t, dtype=float) / t_f, 0.0, 1.0)
+    poly = np.polynomial.Polynomial([1, 0, 0, -80, 225, -216, 70]) + \
+        lam * 140 * np.polynomial.Polynomial([0, 0, 0, 1, -3, 3, -1])
+    return (psi_0 * poly(s), psi_0 * poly.deriv(1)(s) / t_f, psi_0 * poly.deriv(2)(s) / t_f**2)
+
+
+def theta_w_dd_from_eom(p: Params, psi, dpsi, ddpsi):
+    """theta_w'' with (13) + (14) = 0 (tau_w cancels), solved from the left sides of (13)-(14)
+    themselves (eom_lhs is linear in theta_w''): a road to (19) that does not use constraint()."""
+    q, dq = (psi, 0.0), (dpsi, 0.0)
+    at0 = eom_lhs(p, q, dq, (ddpsi, 0.0)).sum()
+    at1 = eom_lhs(p, q, dq, (ddpsi, 1.0)).sum()
+    return -at0 / (at1 - at0)
+
+
+def stop_residual(p: Params, psi_0: float, t_f: float, lam: float) -> float:
+    """theta_w'(t_f) from rest when psi follows trajectory_exact exactly: the integral of
+    (13) + (14) = 0 over [0, t_f] by adaptive quadrature (scipy quad, 1e-13)."""
+    from scipy.integrate import quad
+
+    def f(t):
+        return theta_w_dd_from_eom(p, *trajectory_exact(t, psi_0, t_f, lam))
+    return quad(f, 0.0, t_f, epsabs=1e-14, epsrel=1e-13, limit=200)[0]
+
+
 # --- Closed loop ---------------------------------------------------------------
 class Controller:
     """The controller of runtime_c/wip/wip_controller.c, step for step.

@@ -45,8 +45,8 @@ def test_sim_wip_under_sanitizers(tmp_path, precision):
     g = ROOT / "generated" / precision / "wip"
     w = ROOT / "runtime_c" / "wip"
     exe = sanitized(tmp_path, precision, "sim_wip",
-                    [g / "wip_dynamics.c", g / "wip_trajectory.c", g / "wip_dynamics_params.c",
-                     w / "wip_controller.c", w / "wip_plant.c", w / "wip_standup.c", w / "wip_plant_model.c",
+                    [g / "wip_dynamics.c", g / "wip_trajectory.c", g / "wip_dynamics_params.c", g / "wip_exact.c",
+                     w / "wip_controller.c", w / "wip_stop.c", w / "wip_plant.c", w / "wip_standup.c", w / "wip_plant_model.c",
                      w / "sim_wip.c"])
     plain = read_run(build_target(f"build/runs/{precision}/simulation_order6.csv"))
     out = tmp_path / "run.csv"
@@ -56,10 +56,10 @@ def test_sim_wip_under_sanitizers(tmp_path, precision):
     run = read_run(out)
     for col in ("psi", "theta_w", "tau_w", "theta_w_ref"):
         assert np.array_equal(run[col], plain[col]), col
-    # the mismatch plant (function pointers, 5-state RK4) too
-    r = subprocess.run([str(exe), "--scale", "c_w=3", "--motor-lag", "0.01", "--out", str(out)],
-                       capture_output=True, text=True)
-    assert r.returncode == 0 and r.stderr == "", r.stderr
+    # the mismatch plant (function pointers, 5-state RK4) too, and the exact stand-up (Newton at init)
+    for extra in (["--scale", "c_w=3", "--motor-lag", "0.01"], ["--order", "exact"]):
+        r = subprocess.run([str(exe), *extra, "--out", str(out)], capture_output=True, text=True)
+        assert r.returncode == 0 and r.stderr == "", r.stderr
 
 
 @pytest.mark.parametrize("precision", ["double", "float"])
@@ -84,7 +84,7 @@ def test_theta_reference_off_changes_no_control_output(tmp_path, precision):
     exe = tmp_path / "sim_wip_noref"
     subprocess.run(["gcc", *STRICT, "-O2", "-DWIP_THETA_REFERENCE=0", *includes(precision),
                     *map(str, [g / "wip_dynamics.c", g / "wip_trajectory.c", g / "wip_dynamics_params.c",
-                               w / "wip_controller.c", w / "wip_plant.c", w / "wip_standup.c",
+                               g / "wip_exact.c", w / "wip_controller.c", w / "wip_stop.c", w / "wip_plant.c", w / "wip_standup.c",
                                w / "wip_plant_model.c", w / "sim_wip.c"]), "-lm", "-o", str(exe)], check=True)
     plain = read_run(build_target(f"build/runs/{precision}/experiment_order6.csv"))
     out = tmp_path / "run.csv"

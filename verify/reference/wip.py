@@ -216,11 +216,15 @@ def theta_w_dd_from_eom(p: Params, psi, dpsi, ddpsi):
 def stop_residual(p: Params, psi_0: float, t_f: float, lam: float) -> float:
     """theta_w'(t_f) from rest when psi follows trajectory_exact exactly: the integral of
     (13) + (14) = 0 over [0, t_f] by adaptive quadrature (scipy quad, 1e-13)."""
-    from scipy.integrate import quad
+    import warnings
+
+    from scipy.integrate import IntegrationWarning, quad
 
     def f(t):
         return theta_w_dd_from_eom(p, *trajectory_exact(t, psi_0, t_f, lam))
-    return quad(f, 0.0, t_f, epsabs=1e-14, epsrel=1e-13, limit=200)[0]
+    with warnings.catch_warnings():      # quad reports roundoff when asked for 1e-14 absolute: expected here
+        warnings.simplefilter("ignore", IntegrationWarning)
+        return quad(f, 0.0, t_f, epsabs=1e-14, epsrel=1e-13, limit=200)[0]
 
 
 # --- Closed loop ---------------------------------------------------------------

@@ -11,6 +11,8 @@ TITLES = {
     "summary.md": "WIP stand-up (Kimura et al.): checks, paper results, model mismatch, hardware demands",
     "biped_summary.md": "BIPED compensation (Takenaka et al.): figures and checks",
     "firmware_summary.md": "Firmware: instruction counts and sizes (make bench)",
+    "exact_stop.md": "WIP exact stand-up residuals and balancing (issue 10)",
+    "montecarlo.md": "WIP Monte Carlo: the paper's controller vs ours on robots off by +-20 % (make montecarlo N=...)",
 }
 
 

@@ -174,12 +174,7 @@ def exact_stop_functions(params: WipParams, precision: Precision) -> list:
             psi_0 * sp.horner(sp.expand(sp.diff(q, s, 2))) / t_f**2]
     lam_arg = Arg("lam", [lam], "-", "lambda: mean of psi / psi_0 over the stand-up (0: Kimura (27))")
     common_in = [Arg("psi_0", [psi_0], "rad", "seated angle at the start"), Arg("t_f", [t_f], "s", "stand-up time, > 0")]
-    F, dF = exact_stop.stop_residual(m.parameter_values(params.plant))
-    growth = precision.literal(exact_stop.LAMBDA_GROWTH)
-    fabs = "fabsf" if precision.name == "float" else "fabs"
-    psi_max = min(params.control["psi_domain"], exact_stop.SERIES_PSI_MAX)
-    domain_guard = (f"!({fabs}(psi_0) * ({one} + {growth} * {fabs}(lam)) <= {precision.literal(psi_max)})",
-                    "WIP_ERR_DOMAIN")
+    R, dR, _ = exact_stop.node_integrand(m.parameter_values(params.plant))
     return [
         build_function(
             "wip_trajectory_exact",
@@ -191,20 +186,32 @@ def exact_stop_functions(params: WipParams, precision: Precision) -> list:
             status=(STATUS, OK), prelude=[(traj.s, f"(t <= {zero}) ? {zero} : ((t >= t_f) ? {one} : t / t_f)")],
             notes=["s = t / t_f clamped to [0, 1]; b(s) = 140 s^3 (1 - s)^3, so lambda = 0 is (27)."]),
         build_function(
-            "wip_stop_residual",
-            f"theta_w'(t_f) of the stop family and its derivative in lambda ({exact_stop.QUADRATURE_NODES}-point Gauss-Legendre).",
-            "Kimura (19) integrated over [0, t_f] along wip_trajectory_exact",
-            [*common_in, lam_arg],
-            [Arg("F", [F, dF], "rad/s, rad/s", "(theta_w'(t_f), d theta_w'(t_f) / d lambda) from rest", array=True)],
+            "wip_stop_integrand",
+            "Nonlinear remainder of (19) at one quadrature node of the stop family, and its derivative in lambda.",
+            "Kimura (19) minus its linearization (24), written in 1 - cos psi and sin psi - psi (no cancellation)",
+            [*common_in, lam_arg,
+             Arg("node", list(exact_stop.NODE), "-", "p6, p6', p6'', b, b', b'' at the node (WIP_STOP_NODE_TABLE)",
+                 array=True)],
+            [Arg("R", [R, dR], "rad/s^2", "(remainder, d remainder / d lambda)", array=True)],
             precision, ct,
-            guards=[("!(t_f > " + zero + ") || !isfinite(t_f) || !isfinite(psi_0) || !isfinite(lam)", "WIP_ERR_ARGUMENT"),
-                    domain_guard],
-            status=(STATUS, OK),
-            notes=["The trajectory stays within |psi| <= |psi_0| (1 + 140/64 |lambda|): that bound must be",
-                   f"<= min(WIP_PSI_DOMAIN, {exact_stop.SERIES_PSI_MAX:g} rad) (else WIP_ERR_DOMAIN; the cancellation-free series",
-                   "of (19)'s remainder hold there).  The linear part of (19) is integrated exactly, the",
-                   "remainder by the quadrature: error < 1e-11 rad/s for psi_0 in [-0.40, -0.15] rad,",
-                   "t_f in [0.4, 2.0] s (verify/tests/test_wip_exact_stop.py); no libm call."]),
+            notes=["Called by wip_stop_residual (runtime_c/wip/wip_stop.c) for each node; valid for",
+                   f"|psi| <= {exact_stop.SERIES_PSI_MAX:g} rad at the node (series of 1 - cos, sin - psi); no libm call."]),
+    ]
+
+
+def exact_stop_defines(params: WipParams, precision: Precision) -> list:
+    """Quadrature nodes of wip_stop_residual, the linear coefficient G1 of (19) and the domain."""
+    L = precision.literal
+    _, _, G1 = exact_stop.node_integrand(m.parameter_values(params.plant))
+    rows = ", ".join("{ " + ", ".join(L(v) for v in row) + " }" for row in exact_stop.node_table())
+    psi_max = min(params.control["psi_domain"], exact_stop.SERIES_PSI_MAX)
+    return [
+        ("WIP_STOP_NODES", str(exact_stop.QUADRATURE_NODES), "Gauss-Legendre nodes of wip_stop_residual"),
+        ("WIP_STOP_NODE_TABLE", "{ " + rows + " }",
+         "per node: weight on [0, 1], p6, p6', p6'', b, b', b'' (s-derivatives)"),
+        ("WIP_STOP_G1", L(float(G1)), "G'(0) of (19): theta_w'' = A0 psi'' + G1 psi + remainder [1/s^2]"),
+        ("WIP_STOP_LAMBDA_GROWTH", L(exact_stop.LAMBDA_GROWTH), "|psi| <= |psi_0| (1 + this |lambda|) on the family"),
+        ("WIP_STOP_PSI_MAX", L(psi_max), "largest |psi| of a stop trajectory [rad] (domain and series)"),
     ]
 
 
@@ -275,8 +282,8 @@ def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
         EmittedFile(f"{d}/wip_exact.h", "common/module.h.jinja",
                     {**common, "source": "derive/wip/exact_stop.py", "guard": "WIP_EXACT_H",
                      "includes": ["wip_params.h"], "functions": stop,
-                     "description": "Exact stand-up: the stop family of trajectories and its theta_w'(t_f) (issue 10).",
-                     "defines": []}),
+                     "description": "Exact stand-up: the stop family of trajectories and the integrand of its theta_w'(t_f) (issue 10).",
+                     "defines": exact_stop_defines(params, precision)}),
         EmittedFile(f"{d}/wip_exact.c", "common/module.c.jinja",
                     {**common, "source": "derive/wip/exact_stop.py", "header": "wip_exact.h", "functions": stop}),
     ]

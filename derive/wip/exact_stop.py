@@ -92,6 +92,37 @@ def split_constraint() -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Symbol, sp.Symbol]
     return A0, G1, R, C, S
 
 
+NODE = sp.symbols("q_0 q_1 q_2 b_0 b_1 b_2", real=True)   # p6, p6', p6'', b, b', b'' at a node
+
+
+def node_table(n: int = QUADRATURE_NODES) -> list[tuple[float, ...]]:
+    """Per Gauss-Legendre node on [0, 1]: (weight, p6, p6', p6'', b, b', b'') (s-derivatives)."""
+    p6, b = family_normalized()
+    s = traj.s
+    fns = [sp.lambdify(s, e) for e in (p6, sp.diff(p6, s), sp.diff(p6, s, 2), b, sp.diff(b, s), sp.diff(b, s, 2))]
+    x, w = np.polynomial.legendre.leggauss(n)
+    return [(wi / 2.0, *(float(f((xi + 1.0) / 2.0)) for f in fns)) for xi, wi in zip(x, w)]
+
+
+@lru_cache(maxsize=8)
+def _node_integrand(items: tuple) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    values = dict(items)
+    A0, G1, R, C, S = split_constraint()
+    q0, q1, q2, b0, b1, b2 = NODE
+    psi_i = traj.psi_0 * (q0 + lam * b0)
+    subs = {m.psi: psi_i, m.dpsi: traj.psi_0 * (q1 + lam * b1) / traj.t_f,
+            m.ddpsi: traj.psi_0 * (q2 + lam * b2) / traj.t_f**2}
+    u = sp.Dummy("u")
+    c_i, s_i = (sp.horner(sp.Poly(e, u).as_expr()).subs(u, psi_i) for e in _series(u))
+    Ri = R.xreplace(values).xreplace({**subs, C: c_i, S: s_i})
+    return Ri, sp.diff(Ri, lam), G1.xreplace(values)
+
+
+def node_integrand(values: dict) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """(R, dR/dlambda) of (19)'s remainder at one node (symbols NODE), and G1 (folded)."""
+    return _node_integrand(tuple(sorted(values.items(), key=lambda kv: str(kv[0]))))
+
+
 def stop_residual(values: dict, n: int = QUADRATURE_NODES) -> tuple[sp.Expr, sp.Expr]:
     """F(lambda) and dF/dlambda: N-point Gauss-Legendre on (19)'s nonlinear remainder plus the
     exact integral of its linear part (G1 lambda psi_0 t_f), parameters ``values`` folded."""

@@ -3,6 +3,32 @@
 
 #include <stddef.h>
 
+int wip_stop_residual(ipc_real_t psi_0, ipc_real_t t_f, ipc_real_t lam, ipc_real_t F[2])
+{
+    if (!(t_f > IPC_REAL(0.0)) || !isfinite(t_f) || !isfinite(psi_0) || !isfinite(lam)) {
+        return WIP_ERR_ARGUMENT;
+    }
+    if (!(IPC_FABS(psi_0) * (IPC_REAL(1.0) + WIP_STOP_LAMBDA_GROWTH * IPC_FABS(lam)) <= WIP_STOP_PSI_MAX)) {
+        return WIP_ERR_DOMAIN;
+    }
+    static const ipc_real_t nodes[WIP_STOP_NODES][7] = WIP_STOP_NODE_TABLE;
+    ipc_real_t sum = IPC_REAL(0.0), dsum = IPC_REAL(0.0);
+    for (int i = 0; i < WIP_STOP_NODES; ++i) {
+        ipc_real_t R[2];
+        wip_stop_integrand(psi_0, t_f, lam, &nodes[i][1], R);
+        sum += nodes[i][0] * R[0];
+        dsum += nodes[i][0] * R[1];
+    }
+    const ipc_real_t F0 = t_f * sum + WIP_STOP_G1 * lam * psi_0 * t_f;
+    const ipc_real_t F1 = t_f * dsum + WIP_STOP_G1 * psi_0 * t_f;
+    if (!isfinite(F0) || !isfinite(F1)) {
+        return WIP_ERR_NUMERIC;
+    }
+    F[0] = F0;
+    F[1] = F1;
+    return WIP_OK;
+}
+
 int wip_stop_solve(ipc_real_t psi_0, ipc_real_t t_f, ipc_real_t *lambda, ipc_real_t *residual)
 {
     if (lambda == NULL || !isfinite(psi_0) || !isfinite(t_f) || !(t_f > IPC_REAL(0.0)) ||

@@ -25,6 +25,17 @@
 #define WIP_STOP_TOLERANCE IPC_REAL(1e-6)
 
 /**
+ * theta_w'(t_f) of the stop family from rest and its derivative in lambda:
+ * WIP_STOP_G1 lambda psi_0 t_f (the linear part of (19), integrated exactly)
+ * plus t_f times the Gauss-Legendre sum of wip_stop_integrand over the
+ * WIP_STOP_NODES nodes.  Kimura (19) integrated over [0, t_f].
+ * @param F out: (theta_w'(t_f), d theta_w'(t_f) / d lambda) [rad/s]; untouched on error
+ * @return WIP_OK; WIP_ERR_ARGUMENT (non-finite input, t_f <= 0); WIP_ERR_DOMAIN
+ *         (|psi_0| (1 + WIP_STOP_LAMBDA_GROWTH |lambda|) > WIP_STOP_PSI_MAX)
+ */
+int wip_stop_residual(ipc_real_t psi_0, ipc_real_t t_f, ipc_real_t lam, ipc_real_t F[2]);
+
+/**
  * Solve theta_w'(t_f) = 0 for lambda.
  * @param psi_0    seated angle [rad], finite, |psi_0| <= WIP_PSI_DOMAIN / 1.1 and the
  *                 trajectory within 1 rad (wip_stop_residual's domain)

@@ -10,7 +10,12 @@
 #include "../ipc_real.h"   /* this precision's scalar type, whatever the include path */
 #include "wip_params.h"
 
-/* Exact stand-up: the stop family of trajectories and its theta_w'(t_f) (issue 10). */
+/* Exact stand-up: the stop family of trajectories and the integrand of its theta_w'(t_f) (issue 10). */
+#define WIP_STOP_NODES 20 /* Gauss-Legendre nodes of wip_stop_residual */
+#define WIP_STOP_NODE_TABLE { { 0.008807003569575447, 0.9999967868362964, -0.0027966196084512136, -1.617440200477038, 5.619399006943995e-06, 0.0048898552356856145, 2.8268360722515187 }, { 0.020300714900193223, 0.9995556336929786, -0.07273316426941245, -7.7956046742397325, 0.0007749558856879079, 0.12669115842656967, 13.544944010364068 }, { 0.031336024167054395, 0.9940393184959737, -0.39004984039173574, -16.22162447573403, 0.010340559073921902, 0.674475851921475, 27.850285041385302 }, { 0.04163837078835236, 0.9670706542777338, -1.1283361963863459, -23.301399136041653, 0.0566639459362238, 1.9283727303102403, 39.15439222360945 }, { 0.05096505990862035, 0.8881997523555589, -2.2902278170778554, -25.71669529846776, 0.19016297504109106, 3.8445594764356086, 41.51489289349971 }, { 0.0590972659807593, 0.7240926646315728, -3.6245726781457672, -21.66782683358906, 0.46179869797774886, 5.919606515129564, 31.973781317855003 }, { 0.06584431922458844, 0.46068571677244263, -4.685977883738175, -11.578367188696584, 0.8828921531765201, 7.323919398376848, 11.830584489767173 }, { 0.0710480546591912, 0.12257627696672457, -5.018417950205529, 1.9912889218140977, 1.393041645537075, 7.261118210064159, -13.628048880308077 }, { 0.07458649323630212, -0.22590140752018928, -4.372963631613113, 15.191740948993417, 1.864357519631214, 5.374979476027587, -36.86248783977188 }, { 0.07637669356536314, -0.5031822993037669, -2.845783910085241, 24.19095744361408, 2.14929260631124, 1.9853615221395433, -50.66426563389245 }, { 0.07637669356536314, -0.6461103070074761, -0.860422387945702, 26.47330819027829, 2.1492926063112416, -1.9853615221395522, -50.664265633892356 }, { 0.07458649323630212, -0.6384561121110262, 1.0020158444144833, 21.670746890778457, 1.8643575196312148, -5.374979476027589, -36.86248783977188 }, { 0.0710480546591912, -0.5156179225038029, 2.242700259858622, 11.636759958493966, 1.393041645537079, -7.261118210064147, -13.628048880308029 }, { 0.06584431922458844, -0.34357786994896244, 2.637941514638677, -0.2522173010706224, 0.8828921531765154, -7.323919398376878, 11.830584489767093 }, { 0.0590972659807593, -0.18589136260932038, 2.2950338369838015, -10.305954484265941, 0.4617986979777622, -5.9196065151295105, 31.973781317854787 }, { 0.05096505990862035, -0.07836272739663674, 1.5543316593578242, -15.798197595031667, 0.19016297504109542, -3.844559476435576, 41.51489289349958 }, { 0.04163837078835236, -0.023734600213953794, 0.8000365339239082, -15.852993087567764, 0.05666394593619326, -1.9283727303103233, 39.15439222360929 }, { 0.031336024167054395, -0.004379877569909318, 0.28442601152970415, -11.628660565651284, 0.01034055907391262, -0.6744758519215001, 27.85028504138524 }, { 0.020300714900193223, -0.00033058957864895433, 0.05395799415723124, -5.749339336124101, 0.0007749558856536144, -0.1266911584267278, 13.544944010364212 }, { 0.008807003569575447, -2.4062353147780158e-06, 0.0020932356271714525, -1.2093958717747628, 5.6193990077947924e-06, -0.0048898552356675794, 2.826836072251406 } } /* per node: weight on [0, 1], p6, p6', p6'', b, b', b'' (s-derivatives) */
+#define WIP_STOP_G1 130.79999999999998 /* G'(0) of (19): theta_w'' = A0 psi'' + G1 psi + remainder [1/s^2] */
+#define WIP_STOP_LAMBDA_GROWTH 2.1875 /* |psi| <= |psi_0| (1 + this |lambda|) on the family */
+#define WIP_STOP_PSI_MAX 1.0 /* largest |psi| of a stop trajectory [rad] (domain and series) */
 
 /**
  * Stand-up reference of the stop family: psi_0 (p6(s) + lambda b(s)), psi, psi', psi'', held at the ends.
@@ -30,23 +35,19 @@
 int wip_trajectory_exact(const ipc_real_t t, const ipc_real_t psi_0, const ipc_real_t t_f, const ipc_real_t lam, ipc_real_t psi[3]);
 
 /**
- * theta_w'(t_f) of the stop family and its derivative in lambda (20-point Gauss-Legendre).
- * Paper: Kimura (19) integrated over [0, t_f] along wip_trajectory_exact.
- * The trajectory stays within |psi| <= |psi_0| (1 + 140/64 |lambda|): that bound must be
- * <= min(WIP_PSI_DOMAIN, 1 rad) (else WIP_ERR_DOMAIN; the cancellation-free series
- * of (19)'s remainder hold there).  The linear part of (19) is integrated exactly, the
- * remainder by the quadrature: error < 1e-11 rad/s for psi_0 in [-0.40, -0.15] rad,
- * t_f in [0.4, 2.0] s (verify/tests/test_wip_exact_stop.py); no libm call.
+ * Nonlinear remainder of (19) at one quadrature node of the stop family, and its derivative in lambda.
+ * Paper: Kimura (19) minus its linearization (24), written in 1 - cos psi and sin psi - psi (no cancellation).
+ * Called by wip_stop_residual (runtime_c/wip/wip_stop.c) for each node; valid for
+ * |psi| <= 1 rad at the node (series of 1 - cos, sin - psi); no libm call.
  *
  * @param[in]  psi_0 seated angle at the start [rad]
  * @param[in]  t_f stand-up time, > 0 [s]
  * @param[in]  lam lambda: mean of psi / psi_0 over the stand-up (0: Kimura (27)) [-]
- * @param[out] F[2] (theta_w'(t_f), d theta_w'(t_f) / d lambda) from rest [rad/s, rad/s]
- * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0) || !isfinite(t_f) || !isfinite(psi_0) || !isfinite(lam), WIP_ERR_DOMAIN if !(fabs(psi_0) * (1.0 + 2.1875 * fabs(lam)) <= 1.0)
- *         (outputs are then left unwritten)
+ * @param[in]  node[6] p6, p6', p6'', b, b', b'' at the node (WIP_STOP_NODE_TABLE) [-]
+ * @param[out] R[2] (remainder, d remainder / d lambda) [rad/s^2]
  *
- * Total ops: 3064
+ * Total ops: 166
  */
-int wip_stop_residual(const ipc_real_t psi_0, const ipc_real_t t_f, const ipc_real_t lam, ipc_real_t F[2]);
+void wip_stop_integrand(const ipc_real_t psi_0, const ipc_real_t t_f, const ipc_real_t lam, const ipc_real_t node[6], ipc_real_t R[2]);
 
 #endif /* WIP_EXACT_H */

@@ -10,7 +10,12 @@
 #include "../ipc_real.h"   /* this precision's scalar type, whatever the include path */
 #include "wip_params.h"
 
-/* Exact stand-up: the stop family of trajectories and its theta_w'(t_f) (issue 10). */
+/* Exact stand-up: the stop family of trajectories and the integrand of its theta_w'(t_f) (issue 10). */
+#define WIP_STOP_NODES 20 /* Gauss-Legendre nodes of wip_stop_residual */
+#define WIP_STOP_NODE_TABLE { { 0.0088070035f, 0.9999968f, -0.0027966197f, -1.6174402f, 5.619399e-06f, 0.004889855f, 2.826836f }, { 0.020300714f, 0.99955565f, -0.072733164f, -7.7956047f, 0.0007749559f, 0.12669116f, 13.544944f }, { 0.031336024f, 0.9940393f, -0.39004984f, -16.221624f, 0.010340559f, 0.67447585f, 27.850285f }, { 0.04163837f, 0.96707064f, -1.1283362f, -23.3014f, 0.056663945f, 1.9283727f, 39.154392f }, { 0.05096506f, 0.88819975f, -2.290228f, -25.716696f, 0.19016297f, 3.8445594f, 41.514893f }, { 0.059097268f, 0.72409266f, -3.6245728f, -21.667828f, 0.4617987f, 5.9196067f, 31.973782f }, { 0.06584432f, 0.46068573f, -4.685978f, -11.578367f, 0.88289213f, 7.3239193f, 11.830585f }, { 0.07104805f, 0.122576274f, -5.018418f, 1.9912889f, 1.3930416f, 7.2611184f, -13.628049f }, { 0.074586496f, -0.22590141f, -4.3729634f, 15.191741f, 1.8643575f, 5.3749795f, -36.862488f }, { 0.07637669f, -0.5031823f, -2.845784f, 24.190958f, 2.1492927f, 1.9853616f, -50.664265f }, { 0.07637669f, -0.6461103f, -0.8604224f, 26.473309f, 2.1492927f, -1.9853616f, -50.664265f }, { 0.074586496f, -0.6384561f, 1.0020158f, 21.670748f, 1.8643575f, -5.3749795f, -36.862488f }, { 0.07104805f, -0.5156179f, 2.2427003f, 11.63676f, 1.3930416f, -7.2611184f, -13.628049f }, { 0.06584432f, -0.34357786f, 2.6379416f, -0.2522173f, 0.88289213f, -7.3239193f, 11.830585f }, { 0.059097268f, -0.18589136f, 2.295034f, -10.305955f, 0.4617987f, -5.9196067f, 31.973782f }, { 0.05096506f, -0.078362726f, 1.5543317f, -15.798198f, 0.19016297f, -3.8445594f, 41.514893f }, { 0.04163837f, -0.0237346f, 0.80003655f, -15.852993f, 0.056663945f, -1.9283727f, 39.154392f }, { 0.031336024f, -0.0043798774f, 0.284426f, -11.62866f, 0.010340559f, -0.67447585f, 27.850285f }, { 0.020300714f, -0.00033058957f, 0.053957995f, -5.749339f, 0.0007749559f, -0.12669116f, 13.544944f }, { 0.0088070035f, -2.4062354e-06f, 0.0020932357f, -1.2093959f, 5.619399e-06f, -0.004889855f, 2.826836f } } /* per node: weight on [0, 1], p6, p6', p6'', b, b', b'' (s-derivatives) */
+#define WIP_STOP_G1 130.8f /* G'(0) of (19): theta_w'' = A0 psi'' + G1 psi + remainder [1/s^2] */
+#define WIP_STOP_LAMBDA_GROWTH 2.1875f /* |psi| <= |psi_0| (1 + this |lambda|) on the family */
+#define WIP_STOP_PSI_MAX 1.0f /* largest |psi| of a stop trajectory [rad] (domain and series) */
 
 /**
  * Stand-up reference of the stop family: psi_0 (p6(s) + lambda b(s)), psi, psi', psi'', held at the ends.
@@ -30,23 +35,19 @@
 int wip_trajectory_exact(const ipc_real_t t, const ipc_real_t psi_0, const ipc_real_t t_f, const ipc_real_t lam, ipc_real_t psi[3]);
 
 /**
- * theta_w'(t_f) of the stop family and its derivative in lambda (20-point Gauss-Legendre).
- * Paper: Kimura (19) integrated over [0, t_f] along wip_trajectory_exact.
- * The trajectory stays within |psi| <= |psi_0| (1 + 140/64 |lambda|): that bound must be
- * <= min(WIP_PSI_DOMAIN, 1 rad) (else WIP_ERR_DOMAIN; the cancellation-free series
- * of (19)'s remainder hold there).  The linear part of (19) is integrated exactly, the
- * remainder by the quadrature: error < 1e-11 rad/s for psi_0 in [-0.40, -0.15] rad,
- * t_f in [0.4, 2.0] s (verify/tests/test_wip_exact_stop.py); no libm call.
+ * Nonlinear remainder of (19) at one quadrature node of the stop family, and its derivative in lambda.
+ * Paper: Kimura (19) minus its linearization (24), written in 1 - cos psi and sin psi - psi (no cancellation).
+ * Called by wip_stop_residual (runtime_c/wip/wip_stop.c) for each node; valid for
+ * |psi| <= 1 rad at the node (series of 1 - cos, sin - psi); no libm call.
  *
  * @param[in]  psi_0 seated angle at the start [rad]
  * @param[in]  t_f stand-up time, > 0 [s]
  * @param[in]  lam lambda: mean of psi / psi_0 over the stand-up (0: Kimura (27)) [-]
- * @param[out] F[2] (theta_w'(t_f), d theta_w'(t_f) / d lambda) from rest [rad/s, rad/s]
- * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0f) || !isfinite(t_f) || !isfinite(psi_0) || !isfinite(lam), WIP_ERR_DOMAIN if !(fabsf(psi_0) * (1.0f + 2.1875f * fabsf(lam)) <= 1.0f)
- *         (outputs are then left unwritten)
+ * @param[in]  node[6] p6, p6', p6'', b, b', b'' at the node (WIP_STOP_NODE_TABLE) [-]
+ * @param[out] R[2] (remainder, d remainder / d lambda) [rad/s^2]
  *
- * Total ops: 3064
+ * Total ops: 166
  */
-int wip_stop_residual(const ipc_real_t psi_0, const ipc_real_t t_f, const ipc_real_t lam, ipc_real_t F[2]);
+void wip_stop_integrand(const ipc_real_t psi_0, const ipc_real_t t_f, const ipc_real_t lam, const ipc_real_t node[6], ipc_real_t R[2]);
 
 #endif /* WIP_EXACT_H */

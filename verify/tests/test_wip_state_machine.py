@@ -301,3 +301,19 @@ def test_push_is_rejected(precision, tmp_path):
     assert np.max(np.abs(d["psi"][kp:])) > 0.02                 # the push did something
     assert abs(d["psi"][-1]) < 0.005 and abs(d["dtheta_w"][-1]) < 0.1
     assert abs(d["theta_w"][-1] - d["theta_w"][k0]) < 0.1        # back where it stood (5 mm)
+
+
+@pytest.mark.skipif(any(__import__("shutil").which(t) is None for t in ("arm-none-eabi-gcc", "qemu-system-arm")),
+                    reason="not installed: arm-none-eabi-gcc, qemu-system-arm (see .ci/run)")
+def test_state_machine_on_the_emulated_mcus():
+    """Seat, exact stand-up and 5 s of balancing on QEMU (M4F and M0+, float): every state is
+    visited, the robot ends balancing upright, and a step of each state is counted."""
+    from verify.firmware.machine_steps import parse
+    build_target("build/firmware/machine.md")
+    for target in ("m4f", "m0p"):
+        r = parse(ROOT / "build" / "firmware" / "machine" / f"{target}_float.txt")
+        assert set(r["states"]) == {SITTING, STANDING_UP, BALANCING}
+        assert len(r["states"][BALANCING]) == 5000
+        e = r["end"]
+        assert e["state"] == BALANCING and e["status"] == 0 and abs(e["psi"]) < 0.01 and abs(e["drift"]) < 0.1
+        assert r["init"] > 0

@@ -1,0 +1,1 @@
+"""Generic planar multibody path: description files -> SymPy dynamics."""

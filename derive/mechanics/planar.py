@@ -1,0 +1,292 @@
+"""Planar multibody dynamics from a description (derive/mechanics/description.py).
+
+Everything follows from the link geometry by SymPy, in one pass:
+
+* forward kinematics: the pose (x, z, theta) of every body frame, its CoM and
+  named points, as functions of the generalized coordinates q;
+* the Lagrangian: kinetic energy T (bodies plus rotors as Kimura (7)),
+  potential U, Rayleigh dissipation D;
+* Euler-Lagrange, written in Kane's form (the same equations, cheaper to get):
+  M(q) = sum_b m_b Jc_b^T Jc_b + I_b Jth_b^T Jth_b + n^2 I_rotor e e^T,
+  h(q, q') = sum_b m_b Jc_b^T (Jc_b' q') + dU/dq + dD/dq'   (Coriolis, gravity, damping),
+  so that  M q'' + h = B u  (B the actuator map);
+* inverse dynamics Q = M q'' + h, forward dynamics q'' = M^-1 (B u - h),
+  total energy T + U, the linearization A = df/dx, B = df/du of
+  x' = f(x, u) = (q', q''), whole-body mass, CoM, linear momentum and angular
+  momentum about a point, and -- for a floating base -- the ground reaction
+  (the total force and moment the floor exerts) from Newton-Euler on the
+  whole body:
+      F_x = sum m_b x_b'',  F_z = sum m_b (z_b'' + g),
+      M_P = sum m_b [(z_b - z_P) x_b'' - (x_b - x_P)(z_b'' + g)] + I_b theta_b''.
+  M_P is about the floor point P = (x_P, z_P), positive in the pitch-forward
+  sense (M = (z - z_P) F_x - (x - x_P) F_z for a force F at (x, z)), the sign
+  of Takenaka's M_pend in (3): the floor's force at the ZMP p gives M = -F_z (p - x_P).
+
+Why not sympy.physics.mechanics: in the plane every pose is three scalars and
+every Jacobian is a plain derivative, so the mass matrix above is exact and
+needs no frames, dyadics or vector algebra; LagrangesMethod/KanesMethod on the
+9-DoF biped build much larger unsimplified expressions (mass matrix and
+forcing entangled, minutes of SymPy) and give no whole-body ground reaction.
+The derivation here is ~100 lines, takes a few seconds for the biped, and the
+independent reference (verify/reference/planar.py) checks it numerically.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from .description import Description
+
+
+def rotate(th, a):
+    """A vector a = (a_x, a_z) of a frame of pitch th, in the world (pitch > 0 leans forward)."""
+    c, s = sp.cos(th), sp.sin(th)
+    return (c * a[0] + s * a[1], -s * a[0] + c * a[1])
+
+
+@dataclass
+class PlanarModel:
+    desc: Description
+    q: list            # generalized coordinates (symbols, description order)
+    dq: list
+    ddq: list
+    u: list            # actuator inputs
+    g: sp.Symbol       # gravity symbol (value desc.gravity)
+    frames: dict       # body -> (x, z, theta) of the body frame
+    coms: dict         # body -> (x, z) of the CoM
+    points: dict       # "body.point" -> (x, z)
+    M: sp.Matrix
+    h_velocity: sp.Matrix  # Coriolis and centrifugal
+    h_gravity: sp.Matrix
+    h_damping: sp.Matrix
+    B: sp.Matrix
+    T: sp.Expr
+    U: sp.Expr
+    D: sp.Expr
+    com_acc: dict      # body -> (x'', z'') in terms of q, q', q''
+    theta_acc: dict    # body -> theta''
+
+    @property
+    def n(self) -> int:
+        return len(self.q)
+
+    @property
+    def h(self) -> sp.Matrix:
+        return self.h_velocity + self.h_gravity + self.h_damping
+
+    def subs_gravity(self, e):
+        return e.subs(self.g, self.desc.gravity) if hasattr(e, "subs") else e
+
+    # --- whole body -----------------------------------------------------------------
+    @property
+    def m_total(self) -> float:
+        return sum(b.mass for b in self.desc.bodies)
+
+    def com(self):
+        """Whole-body CoM (x, z) [m]."""
+        m = self.m_total
+        xs = sum(b.mass * self.coms[b.name][0] for b in self.desc.bodies) / m
+        zs = sum(b.mass * self.coms[b.name][1] for b in self.desc.bodies) / m
+        return xs, zs
+
+    def com_velocity(self, body):
+        return tuple(sum(sp.diff(c, qi) * dqi for qi, dqi in zip(self.q, self.dq)) for c in self.coms[body])
+
+    def theta_rate(self, body):
+        return sum(sp.diff(self.frames[body][2], qi) * dqi for qi, dqi in zip(self.q, self.dq))
+
+    def linear_momentum(self):
+        """(p_x, p_z) [kg m/s]."""
+        vs = [(b.mass, self.com_velocity(b.name)) for b in self.desc.bodies]
+        return sum(m * v[0] for m, v in vs), sum(m * v[1] for m, v in vs)
+
+    def angular_momentum(self, xP, zP):
+        """Angular momentum about the fixed point (xP, zP) [kg m^2/s], pitch-forward positive
+        (rotors excluded: Kimura (7) counts only their spin relative to the parent)."""
+        L = 0
+        for b in self.desc.bodies:
+            x, z = self.coms[b.name]
+            vx, vz = self.com_velocity(b.name)
+            L += b.mass * ((z - zP) * vx - (x - xP) * vz) + b.inertia * self.theta_rate(b.name)
+        return L
+
+    def ground_reaction(self, xP, zP):
+        """(F_x, F_z, M_P) the floor exerts, from q, q', q'' (Newton-Euler on the whole body)."""
+        Fx = Fz = Mp = 0
+        for b in self.desc.bodies:
+            x, z = self.coms[b.name]
+            ax, az = self.com_acc[b.name]
+            Fx += b.mass * ax
+            Fz += b.mass * (az + self.g)
+            Mp += b.mass * ((z - zP) * ax - (x - xP) * (az + self.g)) + b.inertia * self.theta_acc[b.name]
+        return Fx, Fz, Mp
+
+    def inverse_dynamics(self) -> sp.Matrix:
+        """Generalized forces Q = M q'' + h [N m or N]."""
+        return self.M * sp.Matrix(self.ddq) + self.h
+
+    def energy(self):
+        return self.T + self.U
+
+
+def build(desc: Description) -> PlanarModel:
+    """Derive the model of ``desc`` (no simplify(): expressions stay as built; emitters CSE them)."""
+    q = sp.symbols(desc.coords, real=True)
+    q = list(q) if isinstance(q, (list, tuple)) else [q]
+    dq = [sp.Symbol(f"d{c}", real=True) for c in desc.coords]
+    ddq = [sp.Symbol(f"dd{c}", real=True) for c in desc.coords]
+    qmap = dict(zip(desc.coords, q))
+    g = sp.Symbol("g", positive=True)
+
+    frames = {"world": (sp.Integer(0), sp.Integer(0), sp.Integer(0))}
+    for j in desc.joints:
+        x, z, th = frames[j.parent]
+        ox, oz = rotate(th, j.origin)
+        x, z = x + ox, z + oz
+        for t, c in zip(j.types, j.coords):
+            qc = qmap[c]
+            if t == "revolute":
+                th = th + qc
+            elif t == "prismatic_x":
+                dx, dz = rotate(th, (qc, 0))
+                x, z = x + dx, z + dz
+            elif t == "prismatic_z":
+                dx, dz = rotate(th, (0, qc))
+                x, z = x + dx, z + dz
+            elif t == "wheel":      # rolling without slip on z = 0: travel r q, pitch q
+                x, th = x + j.radius * qc, th + qc
+        frames[j.child] = (x, z, th)
+    del frames["world"]
+
+    def at(body, a):
+        x, z, th = frames[body]
+        ax, az = rotate(th, a)
+        return (x + ax, z + az)
+
+    coms = {b.name: at(b.name, b.com) for b in desc.bodies}
+    points = {f"{b.name}.{p}": at(b.name, v) for b in desc.bodies for p, v in b.points.items()}
+
+    n = len(q)
+    dqv = sp.Matrix(dq)
+    M = sp.zeros(n, n)
+    hv = sp.zeros(n, 1)
+    hg = sp.zeros(n, 1)
+    T = U = 0
+    com_acc, theta_acc = {}, {}
+    for b in desc.bodies:
+        c = sp.Matrix(coms[b.name])
+        Jc = c.jacobian(q)
+        Jt = sp.Matrix([frames[b.name][2]]).jacobian(q)
+        vc = Jc * dqv
+        wt = (Jt * dqv)[0]
+        bias_c = vc.jacobian(q) * dqv          # Jc' q'
+        bias_t = (sp.Matrix([wt]).jacobian(q) * dqv)[0]
+        M += b.mass * Jc.T * Jc + b.inertia * Jt.T * Jt
+        hv += b.mass * Jc.T * bias_c + b.inertia * Jt.T * bias_t
+        hg += b.mass * g * Jc[1, :].T
+        T += sp.Rational(1, 2) * (b.mass * (vc.T * vc)[0] + b.inertia * wt ** 2)
+        U += b.mass * g * c[1]
+        acc = Jc * sp.Matrix(ddq) + bias_c
+        com_acc[b.name] = (acc[0], acc[1])
+        theta_acc[b.name] = (Jt * sp.Matrix(ddq))[0] + bias_t
+    D = 0
+    hd = sp.zeros(n, 1)
+    for j in desc.joints:
+        for c, cd in zip(j.coords, j.damping):
+            i = desc.coords.index(c)
+            D += sp.Rational(1, 2) * sp.Float(cd) * dq[i] ** 2 if cd else 0
+            hd[i] += sp.Float(cd) * dq[i] if cd else 0
+        if j.gear_ratio is not None and j.rotor_inertia:
+            i = desc.coords.index(j.coords[0])
+            Ir = sp.Float(j.rotor_inertia) * sp.Float(j.gear_ratio) ** 2
+            M[i, i] += Ir                                    # Kimura (7)
+            T += sp.Rational(1, 2) * Ir * dq[i] ** 2
+    u = [sp.Symbol(f"u_{a.name}", real=True) for a in desc.actuators]
+    B = sp.zeros(n, len(u))
+    for k, a in enumerate(desc.actuators):
+        B[desc.coords.index(a.coord), k] = sp.Float(a.gain)
+    return PlanarModel(desc, q, dq, ddq, u, g, frames, coms, points, M, hv, hg, hd, B, T, U, D,
+                       com_acc, theta_acc)
+
+
+_CACHE: dict = {}
+
+
+def model(desc: Description) -> PlanarModel:
+    """The derived model of ``desc``, built once per description."""
+    key = repr(desc)
+    if key not in _CACHE:
+        _CACHE[key] = build(desc)
+    return _CACHE[key]
+
+
+@dataclass
+class NumericModel:
+    """Lambdified M, h, ID, FD, energy, linearization of a PlanarModel (numpy, SI units)."""
+    pm: PlanarModel
+    M: callable      # M(q) -> (n, n)
+    h: callable      # h(q, dq) -> (n,)
+    Bm: np.ndarray   # (n, nu)
+    energy: callable  # (T + U)(q, dq)
+    dID_dq: callable   # d(M ddq + h)/dq (q, dq, ddq) -> (n, n)
+    dID_ddq: callable  # d h / d dq (q, dq) -> (n, n)
+    dissipation: callable  # 2 D (q, dq) = power lost to damping
+
+    def inverse_dynamics(self, q, dq, ddq):
+        return self.M(q) @ np.asarray(ddq, float) + self.h(q, dq)
+
+    def forward_dynamics(self, q, dq, u=None):
+        u = np.zeros(self.Bm.shape[1]) if u is None else np.asarray(u, float)
+        return np.linalg.solve(self.M(q), self.Bm @ u - self.h(q, dq))
+
+    def linearization(self, q, dq, u=None):
+        """A = df/dx, B = df/du of x = (q, q'), x' = (q', M^-1 (B u - h)), at (q, q', u)."""
+        n = self.Bm.shape[0]
+        ddq = self.forward_dynamics(q, dq, u)
+        Minv = np.linalg.inv(self.M(q))
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -Minv @ self.dID_dq(q, dq, ddq)
+        A[n:, n:] = -Minv @ self.dID_ddq(q, dq)
+        Bl = np.zeros((2 * n, self.Bm.shape[1]))
+        Bl[n:] = Minv @ self.Bm
+        return A, Bl
+
+
+def _lam(args, expr, shape=None):
+    f = sp.lambdify(args, expr, modules="numpy", cse=True)
+    if shape is None:
+        return lambda *a: float(f(*a))
+    return lambda *a: np.array(f(*a), dtype=float).reshape(shape)
+
+
+_NUMERIC: dict = {}
+
+
+def numeric(desc: Description) -> NumericModel:
+    key = repr(desc)
+    if key in _NUMERIC:
+        return _NUMERIC[key]
+    pm = model(desc)
+    n = pm.n
+    gv = {pm.g: desc.gravity}
+    Q, DQ, DDQ = pm.q, pm.dq, pm.ddq
+    fM = _lam([Q], pm.M, (n, n))
+    h = pm.h.subs(gv)
+    fh = _lam([Q, DQ], h, (n,))
+    idexpr = (pm.M * sp.Matrix(DDQ) + h)
+    nm = NumericModel(pm, fM, fh, np.array(pm.B.tolist(), dtype=float),
+                      _lam([Q, DQ], pm.energy().subs(gv)),
+                      _lam([Q, DQ, DDQ], idexpr.jacobian(Q), (n, n)),
+                      _lam([Q, DQ], h.jacobian(DQ), (n, n)),
+                      _lam([Q, DQ], 2 * pm.D))
+    _NUMERIC[key] = nm
+    return nm
+
+
+def mass_matrix_numeric(desc: Description, q) -> np.ndarray:
+    """M at q from the mass matrix alone (used by the description check)."""
+    pm = model(desc)
+    return np.array(sp.lambdify([pm.q], pm.M, modules="numpy")(list(q)), dtype=float).reshape(pm.n, pm.n)

@@ -42,7 +42,12 @@ def _biped(params_dir: Path):
     yield from biped_emit.generate_files(params_dir)
 
 
-MODULES = {"common": _common, "wip": _wip, "biped": _biped}
+def _biped_full(params_dir: Path):
+    from .biped import emit_full
+    yield from emit_full.generate_files(params_dir)
+
+
+MODULES = {"common": _common, "wip": _wip, "biped": _biped, "biped_full": _biped_full}
 
 
 def main(argv=None) -> int:

@@ -96,8 +96,13 @@ class Symbolic:
     ground: tuple            # (F_x, F_z, M_P) from q, q', q''
 
 
-@lru_cache(maxsize=4)
 def symbolic(path: str = str(DESCRIPTION)) -> Symbolic:
+    """The symbolic full model of the description at ``path`` (cached per file content)."""
+    return _symbolic(str(path), Path(path).read_bytes())
+
+
+@lru_cache(maxsize=4)
+def _symbolic(path: str, content: bytes) -> Symbolic:
     desc = description.load(path)
     pm = planar.model(desc)
     L1, L2 = leg_lengths(desc)

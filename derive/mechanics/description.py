@@ -201,11 +201,13 @@ def parse(path: Path, data: dict[str, Any]) -> Description:
     bodies: dict[str, Body] = {}
     for i, b in enumerate(data.get("body", [])):
         pre = f"body[{i}]"
-        _unknown(path, pre, b, BODY_ALLOWED)
+        if not isinstance(b, dict):
+            raise _err(path, pre, b, "has the wrong type", "a [[body]] table")
         bname = _ident(path, f"{pre}.name", _required(path, pre, b, "name"))
         if bname in bodies or bname == "world":
             raise _err(path, f"{pre}.name", bname, "is not unique", "a new body name other than 'world'")
         pre = f"body.{bname}"
+        _unknown(path, pre, b, BODY_ALLOWED)
         mass = check_value(path, f"{pre}.mass", BODY_KEYS["mass"], _required(path, pre, b, "mass"))
         inertia = check_value(path, f"{pre}.inertia", BODY_KEYS["inertia"], _required(path, pre, b, "inertia"))
         com = _vec2(path, f"{pre}.com", _required(path, pre, b, "com"))
@@ -230,9 +232,11 @@ def parse(path: Path, data: dict[str, Any]) -> Description:
     coords: list[str] = []
     for i, j in enumerate(data.get("joint", [])):
         pre = f"joint[{i}]"
-        _unknown(path, pre, j, JOINT_ALLOWED)
+        if not isinstance(j, dict):
+            raise _err(path, pre, j, "has the wrong type", "a [[joint]] table")
         jname = _ident(path, f"{pre}.name", _required(path, pre, j, "name"))
         pre = f"joint.{jname}"
+        _unknown(path, pre, j, JOINT_ALLOWED)
         if any(x.name == jname for x in joints):
             raise _err(path, f"{pre}.name", jname, "is not unique", "a new joint name")
         parent = _required(path, pre, j, "parent")

@@ -1,0 +1,121 @@
+"""Emit the generic C of one planar robot: generated/<precision>/<name>/<name>.h/.c.
+
+From a description alone (derive/mechanics/planar.py), per robot with prefix
+``<name>_`` (the description's robot.name):
+
+  <name>_frames(q, frames[3 nb])        pose (x, z, theta) of every body frame
+  <name>_coms(q, coms[2 nb])            CoM (x, z) of every body
+  <name>_points(q, points[2 np])        named points (if any)
+  <name>_cog(q, cog[2])                 whole-body CoM
+  <name>_mass_matrix(q, M[n n])         M(q), row-major, symmetric positive-definite
+  <name>_bias(q, dq, h[n])              h(q, q'): Coriolis/centrifugal + gravity + damping
+  <name>_actuation(u, Q[n])             B u (if the robot has actuators)
+  <name>_inverse_dynamics(q, dq, ddq, Q[n])   M q'' + h
+  <name>_energy(q, dq, TU[2])           kinetic T and potential U
+  <name>_momentum(q, dq, x_P, z_P, out[3])    (p_x, p_z, L about P)
+  <name>_ground_reaction(q, dq, ddq, x_P, z_P, out[3])  floating base only
+  <name>_id_jacobians(q, dq, ddq, Dq[n n], Ddq[n n])    d(M q'' + h)/dq, dh/dq'
+  <name>_forward_dynamics(q, dq, u, ddq)      Cholesky solve of M q'' = B u - h (template C)
+  <name>_linearize(q, dq, u, A[4 n n], B[2 n nu])   A = df/dx, B = df/du (template C)
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+from ..codegen import Arg, EmittedFile, Precision, build_function
+from .description import Description
+from .planar import PlanarModel, model
+
+CT = "ipc_real_t"
+
+
+def _flat(rows):
+    return [e for r in rows for e in r]
+
+
+def robot_functions(pm: PlanarModel, precision: Precision) -> list:
+    d = pm.desc
+    p = d.name
+    gv = {pm.g: d.gravity}
+    G = lambda e: sp.sympify(e).subs(gv)
+    qa = Arg("q", pm.q, "m, rad", f"generalized coordinates ({', '.join(d.coords)})", array=True)
+    dqa = Arg("dq", pm.dq, "m/s, rad/s", "q'", array=True)
+    ddqa = Arg("ddq", pm.ddq, "m/s^2, rad/s^2", "q''", array=True)
+    xP, zP = sp.symbols("x_P z_P", real=True)
+    xPa = Arg("x_P", [xP], "m", "x of the point P")
+    zPa = Arg("z_P", [zP], "m", "z of the point P")
+    bodies = [b.name for b in d.bodies]
+    fns = [
+        build_function(f"{p}_frames", "Pose of every body frame.", "planar forward kinematics",
+                       [qa], [Arg("frames", _flat(pm.frames[b] for b in bodies), "m, m, rad",
+                                  f"(x, z, theta) of {', '.join(bodies)}", array=True)], precision, CT),
+        build_function(f"{p}_coms", "CoM of every body.", "planar forward kinematics",
+                       [qa], [Arg("coms", _flat(pm.coms[b] for b in bodies), "m",
+                                  f"(x, z) of {', '.join(bodies)}", array=True)], precision, CT),
+        build_function(f"{p}_cog", "Whole-body CoM.", "sum m_b c_b / sum m_b",
+                       [qa], [Arg("cog", list(pm.com()), "m", "(x_cog, z_cog)", array=True)], precision, CT),
+    ]
+    if pm.points:
+        fns.append(build_function(f"{p}_points", "Named points.", "planar forward kinematics",
+                                  [qa], [Arg("points", _flat(pm.points.values()), "m",
+                                             f"(x, z) of {', '.join(pm.points)}", array=True)], precision, CT))
+    fns += [
+        build_function(f"{p}_mass_matrix", "Mass matrix M(q).", "Euler-Lagrange: d/dt dT/dq' = M q'' + ...",
+                       [qa], [Arg("M", list(pm.M), "kg, kg m, kg m^2", "M, row-major", array=True)],
+                       precision, CT, notes=["Symmetric positive-definite; rotors enter as Kimura (7)."]),
+        build_function(f"{p}_bias", "Bias h(q, q') = Coriolis/centrifugal + gravity + damping.",
+                       "Euler-Lagrange with Rayleigh dissipation",
+                       [qa, dqa], [Arg("h", [G(e) for e in pm.h], "N, N m", "h", array=True)], precision, CT,
+                       notes=["Equations of motion: M(q) q'' + h(q, q') = B u."]),
+        build_function(f"{p}_inverse_dynamics", "Generalized forces that produce q''.", "M q'' + h",
+                       [qa, dqa, ddqa], [Arg("Q", [G(e) for e in pm.inverse_dynamics()], "N, N m",
+                                             "generalized forces", array=True)], precision, CT),
+        build_function(f"{p}_energy", "Kinetic and potential energy.", "Lagrangian T, U",
+                       [qa, dqa], [Arg("TU", [G(pm.T), G(pm.U)], "J", "(T, U); U = sum m g z_com", array=True)],
+                       precision, CT),
+    ]
+    px, pz = pm.linear_momentum()
+    fns.append(build_function(f"{p}_momentum", "Linear momentum and angular momentum about a fixed point P.",
+                              "sum m v, sum m (r - P) x v + I theta'", [qa, dqa, xPa, zPa],
+                              [Arg("out", [px, pz, pm.angular_momentum(xP, zP)], "kg m/s, kg m/s, kg m^2/s",
+                                   "(p_x, p_z, L_P), L pitch-forward positive", array=True)], precision, CT))
+    if d.floating:
+        fns.append(build_function(
+            f"{p}_ground_reaction", "Ground reaction the motion demands (Newton-Euler on the whole body).",
+            "F = sum m (c'' + g e_z), M_P = sum m (r - P) x (c'' + g e_z) + I theta''",
+            [qa, dqa, ddqa, xPa, zPa],
+            [Arg("out", [G(e) for e in pm.ground_reaction(xP, zP)], "N, N, N m",
+                 "(F_x, F_z, M_P): force and moment the floor exerts on the robot", array=True)], precision, CT,
+            notes=["M_P pitch-forward positive: a force F at (x, z) gives (z - z_P) F_x - (x - x_P) F_z;",
+                   "standing still M_P = -m g (x_cog - x_P) (Takenaka (3) sign of M_pend)."]))
+    if pm.u:
+        fns.append(build_function(f"{p}_actuation", "Generalized forces of the actuators.", "B u",
+                                  [Arg("u", pm.u, "N m or N", f"inputs ({', '.join(a.name for a in d.actuators)})",
+                                       array=True)],
+                                  [Arg("Q", list(pm.B * sp.Matrix(pm.u)), "N, N m", "B u", array=True)],
+                                  precision, CT))
+    idx = pm.inverse_dynamics().subs(gv)
+    fns.append(build_function(f"{p}_id_jacobians", "Jacobians of the inverse dynamics (for the linearization).",
+                              "d(M q'' + h)/dq, dh/dq'", [qa, dqa, ddqa],
+                              [Arg("Dq", list(idx.jacobian(pm.q)), "-", "d(M q'' + h)/dq, row-major", array=True),
+                               Arg("Ddq", list(idx.jacobian(pm.dq)), "-", "dh/dq', row-major", array=True)],
+                              precision, CT))
+    return fns
+
+
+def _one_line(fns):
+    for fn in fns:
+        fn.body = [" ".join(line.split()) for line in fn.body]
+    return fns
+
+
+def files(desc: Description, precision: Precision, folder: str | None = None) -> list[EmittedFile]:
+    pm = model(desc)
+    p = desc.name
+    fns = _one_line(robot_functions(pm, precision))
+    ctx = {"precision": precision, "source": "derive/mechanics/planar.py", "p": p, "P": p.upper(),
+           "n": pm.n, "nu": len(pm.u), "functions": fns, "coords": desc.coords,
+           "floating": desc.floating, "robot": desc, "lit": precision.literal}
+    d = f"{precision.name}/{folder or p}"
+    return [EmittedFile(f"{d}/{p}.h", "mechanics/robot.h.jinja", {**ctx, "guard": f"{p.upper()}_H"}),
+            EmittedFile(f"{d}/{p}.c", "mechanics/robot.c.jinja", {**ctx, "header": f"{p}.h"})]

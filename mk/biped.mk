@@ -2,7 +2,7 @@
 BIPED_GEN := $(foreach p,$(PRECISIONS),$(addprefix generated/$(p)/biped/,\
                biped_params.h biped_scenario.h biped_kernels.h biped_kernels.c))
 
-$(BIPED_GEN) &: $(GEN_SHARED_SRC) $(wildcard derive/biped/*.py) $(wildcard templates/biped/*.jinja) params/biped.toml | $(VENV_STAMP)
+$(BIPED_GEN) &: $(GEN_SHARED_SRC) $(wildcard derive/biped/*.py) $(wildcard derive/mechanics/*.py) $(wildcard templates/biped/*.jinja) params/biped.toml params/biped_full.toml | $(VENV_STAMP)
 	@$(PY) -m derive.generate --module biped
 
 BIPED_RUNTIME := runtime_c/biped/biped_comp.c
@@ -26,7 +26,7 @@ BIPED_LIBS := $(foreach p,$(PRECISIONS),$(BUILD)/$(p)/libbiped.so)
 BIPED_RUNS := $(foreach p,$(PRECISIONS),$(BUILD)/runs/$(p)/biped_scenario.csv)
 BIPED_REPORT := $(BUILD)/report/biped_summary.md
 
-$(BIPED_REPORT): $(BIPED_RUNS) $(BIPED_LIBS) $(wildcard verify/report/biped.py verify/reference/biped.py verify/clib/biped.py) params/biped.toml | $(VENV_STAMP)
+$(BIPED_REPORT): $(BIPED_RUNS) $(BIPED_LIBS) $(wildcard verify/report/biped.py verify/reference/biped.py verify/reference/planar.py verify/clib/biped.py) params/biped.toml params/biped_full.toml | $(VENV_STAMP)
 	@$(PY) -m verify.report.biped --runs $(BUILD)/runs --out $(BUILD)/report || { rm -f $@; exit 1; }
 
 .PHONY: biped biped-report

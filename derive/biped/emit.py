@@ -198,7 +198,8 @@ def params_defines(p: BipedParams, precision: Precision) -> list:
         ("BIPED_ERR_ARGUMENT", "1", "bad argument (null pointer, gait length out of range, NaN)"),
         ("BIPED_ERR_PLAN", "2", "phi_cyc has no real eigenvalues lambda_p < 1 < lambda_q (29)"),
         ("BIPED_MAX_STEPS", f"{c['max_steps']}", "control.max_steps: capacity of a planned gait"),
-        *[(f"BIPED_{n.upper()}", L(mo[n]), f"model.{n}, Takenaka Sec. 3") for n in mo],
+        *[(f"BIPED_{n.upper()}", L(mo[n]), f"{n}, Takenaka Sec. 3, from the full model (Sec. 2.1, model.full_model)")
+          for n in mo],
         ("BIPED_DT", L(c["dt"]), "control.dt [s]"),
         ("BIPED_T_CONV", L(c["T_conv"]), "control.T_conv [s], (42)"),
         ("BIPED_T_TARGET", L(c["T_target"]), "control.T_target [s], Fig. 18 low-pass"),

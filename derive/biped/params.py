@@ -13,11 +13,8 @@ from ..params import Key, ParamError, check_sections, nonnegative, positive, rea
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "model": {
-        "m_pend": positive("kg", "inverted-pendulum mass, Takenaka (3)"),
-        "h": positive("m", "mean pendulum height, Takenaka (3)"),
-        "I_wheel": positive("kg m^2", "flywheel inertia, Takenaka (6)"),
-        "C_wheel": Key("m/rad", "body shift per body tilt, Takenaka (7)", minimum=-10.0, maximum=10.0),
-        "g": positive("m/s^2", "gravity"),
+        "full_model": Key("", "description file of the full model (next to this file) whose Takenaka "
+                          "Sec. 2.1 constants m_pend, h, I_wheel, C_wheel, g and m_total are used", kind="str"),
     },
     "control": {
         "dt": positive("s", "control period", maximum=0.1),
@@ -36,7 +33,6 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "T_stance": positive("s", "stance phase of a running step"),
         "T_flight": nonnegative("s", "flight phase of a running step"),
         "steps": Key("-", "running steps simulated", kind="int", minimum=1, maximum=100000),
-        "m_total": positive("kg", "total mass"),
         "sup_min": Key("m", "heel of the support foot", minimum=-1.0, maximum=1.0),
         "sup_max": Key("m", "toe of the support foot", minimum=-1.0, maximum=1.0),
         "M_bias": Key("N m", "constant part of M_full"),
@@ -78,4 +74,22 @@ def load(path: str | Path) -> BipedParams:
     if n_step > ctl["max_steps"]:
         raise ParamError(f"{path}: key 'control.max_steps': value {ctl['max_steps']!r} is out of range; "
                          f"allowed: >= {n_step} (samples of one scenario step)")
+    sections["model"], m_total = _from_full_model(path, sections["model"]["full_model"])
+    sc = dict(sc)
+    sections["scenario"] = {**{k: sc[k] for k in ("T_stance", "T_flight", "steps")}, "m_total": m_total,
+                            **{k: v for k, v in sc.items() if k not in ("T_stance", "T_flight", "steps")}}
     return BipedParams(path=path, **sections)
+
+
+def _from_full_model(path: Path, name: str):
+    """Takenaka Sec. 2.1: the perturbation models' constants computed from the full model."""
+    from . import full_model
+    full = path.parent / name
+    if not full.is_file():
+        raise ParamError(f"{path}: key 'model.full_model': value {name!r} names no file next to {path.name}; "
+                         "allowed: a robot description such as biped_full.toml")
+    S = full_model.symbolic(str(full))
+    c = full_model.simple_constants(S)
+    model = {"m_pend": c["m_pend"], "h": c["h"], "I_wheel": c["I_wheel"], "C_wheel": c["C_wheel"],
+             "g": S.pm.desc.gravity}
+    return {k: float(v) for k, v in model.items()}, float(c["m_total"])

@@ -30,8 +30,20 @@ FF, FB = 0, 1
 
 
 def load_params(path: Path = PARAMS) -> dict:
+    """params/biped.toml; [model] full_model names the full model's description, whose
+    Takenaka Sec. 2.1 constants (m_pend, h, I_wheel, C_wheel, g) and total mass (scenario.m_total)
+    the reference computes itself (verify/reference/planar.py, independent of derive/)."""
     with open(path, "rb") as f:
-        return tomllib.load(f)
+        p = tomllib.load(f)
+    full = p["model"].get("full_model")
+    if full is not None:
+        from . import planar
+        robot = planar.Robot(Path(path).parent / full)
+        c = planar.simple_constants(robot)
+        p["model"] = {"m_pend": float(c["m_pend"]), "h": float(c["h"]), "I_wheel": float(c["I_wheel"]),
+                      "C_wheel": float(c["C_wheel"]), "g": robot.g}
+        p["scenario"]["m_total"] = float(c["m_total"])
+    return p
 
 
 @dataclass(frozen=True)

@@ -265,33 +265,36 @@ def pseudo_angular_momentum(robot: Robot, q):
                for b in LINKS)
 
 
-def simple_constants(robot: Robot, eps=1e-5):
-    """Takenaka Sec. 2.1 by central differences of the pose map (feet fixed, legs by IK)."""
-    L1 = -robot.bodies["thigh_0"]["points"]["distal"][1]
-    L2 = -robot.bodies["shank_0"]["points"]["distal"][1]
-    fr = robot.frames(robot.q_ref)
+def frame_jacobians(robot: Robot, q):
+    """{body: (3, n)} rates (x', z', theta') of each body frame per unit coordinate rate."""
+    cols = [robot.propagate(q, np.eye(robot.n)[k], np.zeros(robot.n)) for k in range(robot.n)]
+    return {b: np.array([[c[b].v[0], c[b].v[1], c[b].w] for c in cols]).T for b in robot.bodies}
+
+
+def simple_constants(robot: Robot):
+    """Takenaka Sec. 2.1 at the reference (upright) pose, feet held: the legs' rates follow
+    from the feet's frame Jacobians (J_foot q' = 0), the rest from the CoM Jacobians.
+    m_pend = m_total d x_cog/d x_b; the CoG-keeping tilt (d x_b, d z_b) per d theta_b gives
+    C_wheel and, as its angular momentum about the CoG per theta_b', I_wheel; h and x_offset
+    from m_total c = m_pend p_pend + m_sup p_sup + m_swg p_swg with the foot masses at the ankles."""
+    q = robot.q_ref
+    Jf = frame_jacobians(robot, q)
+    Jfeet = np.vstack([Jf["foot_0"], Jf["foot_1"]])          # 6 x 9
+    legs = np.linalg.solve(Jfeet[:, 3:], -Jfeet[:, :3])       # 6 x 3: leg rates per body rate
+    V = np.vstack([np.eye(3), legs])                          # 9 x 3
+    J = robot.jacobians(q)
+    Jcog = sum(robot.bodies[b]["m"] * J[b][0] for b in robot.bodies) / robot.m_total   # 2 x 9
+    Jcb = Jcog @ V
+    m_pend = robot.m_total * Jcb[0, 0]
+    v = np.linalg.solve(Jcb[:, :2], -Jcb[:, 2])
+    tilt = V @ np.array([v[0], v[1], 1.0])
+    c = robot.cog(q)
+    I_wheel = robot.momentum(q, tilt, c)[2]
+    fr = robot.frames(q)
     feet = [fr["foot_0"], fr["foot_1"]]
-
-    def q_of(body):
-        return np.concatenate([body, leg_ik(body, feet[0], L1, L2), leg_ik(body, feet[1], L1, L2)])
-
-    b0 = robot.q_ref[:3]
-    J = np.zeros((9, 3))
-    for k in range(3):
-        e = np.eye(3)[k] * eps
-        J[:, k] = (q_of(b0 + e) - q_of(b0 - e)) / (2 * eps)
-    Jc = np.zeros((2, 3))
-    for k in range(3):
-        e = np.eye(3)[k] * eps
-        Jc[:, k] = (robot.cog(q_of(b0 + e)) - robot.cog(q_of(b0 - e))) / (2 * eps)
-    m_pend = robot.m_total * Jc[0, 0]
-    v = np.linalg.solve(Jc[:, :2], -Jc[:, 2])
-    V = J @ np.array([v[0], v[1], 1.0])
-    c = robot.cog(robot.q_ref)
-    I_wheel = robot.momentum(robot.q_ref, V, c)[2]
     m_foot = 0.5 * (robot.m_total - m_pend)
     z_pend = (robot.m_total * c[1] - m_foot * (feet[0][1] + feet[1][1])) / m_pend
     x_pend = (robot.m_total * c[0] - m_foot * (feet[0][0] + feet[1][0])) / m_pend
-    z_sole = robot.point(robot.q_ref, "foot_0.sole")[1]
+    z_sole = robot.point(q, "foot_0.sole")[1]
     return {"m_total": robot.m_total, "m_pend": m_pend, "m_sup": m_foot, "m_swg": m_foot, "I_wheel": I_wheel,
-            "C_wheel": v[0], "h": z_pend - z_sole, "x_offset": robot.q_ref[0] - x_pend}
+            "C_wheel": v[0], "h": z_pend - z_sole, "x_offset": q[0] - x_pend}

@@ -235,13 +235,13 @@ def test_c_leg_ik(R, precision):
 
 def test_simple_model_constants(R):
     """Takenaka Sec. 2.1: the generated constants (exact derivatives, derive/) equal the
-    reference's central differences of the pose map."""
+    reference (feet-held Jacobians of its own kinematics)."""
     L = lib("double")
     r = ref.simple_constants(R)
     d = {k: float(L.defines[f"BIPED_FULL_{k.upper()}"].strip("()")) for k in r}
     print({k: f"{v:.6g}" for k, v in d.items()})
     for k in r:
-        assert d[k] == pytest.approx(r[k], rel=1e-7, abs=1e-9), k
+        assert d[k] == pytest.approx(r[k], rel=1e-12, abs=1e-14), k
     assert d["m_pend"] + d["m_sup"] + d["m_swg"] == pytest.approx(d["m_total"], rel=1e-15)
     # I_wheel by its definition, on the C: tilt with the CoG kept, the moment per theta_b''
     assert 0 < d["I_wheel"] < sum(b["I"] + b["m"] * 1.0 for b in R.bodies.values())

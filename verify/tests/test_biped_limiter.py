@@ -108,7 +108,10 @@ def test_line_meets_rectangle_changes_pendulum_only():
     """Fig. 9 (a): move along the line of slope h to the nearest boundary point; flywheel unchanged."""
     rg = (-100.0, 100.0, -5.0, 5.0)
     F, M, dMp, dMw = limiter("double", 20.0, 30.0, rg)
-    assert dMw == 0.0 and M == pytest.approx(5.0) and F == pytest.approx(20.0 - 25.0 / H)
+    # M_u + h ((M_max - M_u)/h) may round one ulp above M_max (it did for h = 0.8578 from the
+    # full model, not for h = 0.8): the flywheel change is then that ulp, not exactly 0.
+    assert abs(dMw) <= 4 * np.finfo(float).eps * 30.0
+    assert M == pytest.approx(5.0) and F == pytest.approx(20.0 - 25.0 / H)
 
 
 def test_allowed_ranges_formula():

@@ -12,11 +12,14 @@ from verify.tests.conftest import ROOT, assert_generation_rejected
 GOOD = (ROOT / "params" / "biped.toml").read_text()
 
 BAD = {
-    "missing key": (lambda s: s.replace("m_pend  = 40.0", ""), "model.m_pend", "missing"),
+    "missing key": (lambda s: s.replace('full_model = "biped_full.toml"', ""), "model.full_model", "missing"),
     "unknown key": (lambda s: s.replace("[model]", "[model]\nmass_typo = 3.0", 1), "model.mass_typo", "unknown key"),
-    "zero height": (lambda s: s.replace("h       = 0.80", "h       = 0.0"), "model.h", "out of range"),
-    "negative inertia": (lambda s: s.replace("I_wheel = 3.0", "I_wheel = -3.0"), "model.I_wheel", "out of range"),
-    "NaN": (lambda s: s.replace("T_conv    = 0.2856", "T_conv    = nan"), "control.T_conv", "not finite"),
+    "typed constant": (lambda s: s.replace("[model]", "[model]\nm_pend = 40.0", 1), "model.m_pend", "unknown key"),
+    "no full model": (lambda s: s.replace('full_model = "biped_full.toml"', 'full_model = "nowhere.toml"'),
+                      "model.full_model", "names no file"),
+    "full model wrong type": (lambda s: s.replace('full_model = "biped_full.toml"', "full_model = 3"),
+                              "model.full_model", "wrong type"),
+    "NaN": (lambda s: s.replace("T_conv    = 0.2957", "T_conv    = nan"), "control.T_conv", "not finite"),
     "wrong type": (lambda s: s.replace("w_mu        = 0.3", 'w_mu        = "slippery"'), "limits.w_mu",
                    "wrong type"),
     "float steps": (lambda s: s.replace("max_steps = 256", "max_steps = 25.5"), "control.max_steps",
@@ -38,7 +41,8 @@ def test_bad_parameter_file_is_rejected(tmp_path, name, all_modules):
     mutate, key, reason = BAD[name]
     text = mutate(GOOD)
     assert text != GOOD
-    files = {"biped.toml": text, "wip.toml": (ROOT / "params" / "wip.toml").read_text()}
+    files = {"biped.toml": text, "wip.toml": (ROOT / "params" / "wip.toml").read_text(),
+             "biped_full.toml": (ROOT / "params" / "biped_full.toml").read_text()}
     assert_generation_rejected(tmp_path, files, "biped.toml", key, reason, () if all_modules else ("biped",))
 
 

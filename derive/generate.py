@@ -2,6 +2,9 @@
 
     python -m derive.generate [--params DIR] [--out DIR] [--module wip ...]
 
+Modules: common (ipc_real.h), wip, biped, biped_full (the seven-link full
+model), robots (every other robot description params/<name>.toml).
+
 All texts are rendered in memory first; only if every module succeeds are
 the files written (each atomically), so a bad parameter file leaves
 generated/ untouched.  Exit 2 with a one-line message on bad input.
@@ -47,7 +50,28 @@ def _biped_full(params_dir: Path):
     yield from emit_full.generate_files(params_dir)
 
 
-MODULES = {"common": _common, "wip": _wip, "biped": _biped, "biped_full": _biped_full}
+# Descriptions that a robot-specific module emits (with its generic functions).
+SPECIFIC = {"biped_full.toml": "biped_full"}
+
+
+def _robots(params_dir: Path):
+    """Every other robot description in the parameter folder (a TOML file with a [robot]
+    table, named after its robot.name): the generic planar functions, nothing else."""
+    from .mechanics import description, emit as mech_emit
+    from .params import read_toml
+    for path in sorted(Path(params_dir).glob("*.toml")):
+        if path.name in SPECIFIC or "robot" not in read_toml(path):
+            continue
+        desc = description.load(path)
+        if desc.name != path.stem:
+            raise ParamError(f"{path}: key 'robot.name': value {desc.name!r} is not allowed; "
+                             f"allowed: the file's name, {path.stem!r}")
+        for precision in PRECISIONS.values():
+            for f in mech_emit.files(desc, precision):
+                yield f, path
+
+
+MODULES = {"common": _common, "wip": _wip, "biped": _biped, "biped_full": _biped_full, "robots": _robots}
 
 
 def main(argv=None) -> int:

@@ -110,6 +110,7 @@ class Joint:
     radius: float | None = None
     gear_ratio: float | None = None
     rotor_inertia: float = 0.0
+    origin_point: str | None = None   # the parent point the origin names, if any
 
 
 @dataclass(frozen=True)
@@ -257,6 +258,7 @@ def parse(path: Path, data: dict[str, Any]) -> Description:
                 raise _err(path, f"{pre}.q", c, "is not unique", "a new coordinate name")
             coords.append(c)
         origin = j.get("origin", [0.0, 0.0])
+        origin_point = origin if isinstance(origin, str) else None
         if isinstance(origin, str):
             pts = bodies[parent].points if parent != "world" else {}
             if origin not in pts:
@@ -282,7 +284,8 @@ def parse(path: Path, data: dict[str, Any]) -> Description:
                            "a transmission on a joint of one coordinate")
             gear = check_value(path, f"{pre}.gear_ratio", JOINT_KEYS["gear_ratio"], _required(path, pre, j, "gear_ratio"))
             rotor = check_value(path, f"{pre}.rotor_inertia", JOINT_KEYS["rotor_inertia"], j.get("rotor_inertia", 0.0))
-        joints.append(Joint(jname, parent, child, tuple(types), tuple(qs), origin, damping, radius, gear, rotor or 0.0))
+        joints.append(Joint(jname, parent, child, tuple(types), tuple(qs), origin, damping, radius, gear, rotor or 0.0,
+                            origin_point))
 
     # A tree: every body is the child of exactly one joint, and its parents lead to the world.
     by_child: dict[str, Joint] = {}

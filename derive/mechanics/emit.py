@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..codegen import Arg, EmittedFile, Precision, build_function
+from ..codegen import Arg, EmittedFile, Precision, build_function as _build
 from .description import Description
 from .planar import PlanarModel, model
 
@@ -36,7 +36,7 @@ def _flat(rows):
 def robot_functions(pm: PlanarModel, precision: Precision) -> list:
     d = pm.desc
     p = d.name
-    gv = {pm.g: d.gravity}
+    gv = pm.gravity_subs
     G = lambda e: sp.sympify(e).subs(gv)
     qa = Arg("q", pm.q, "m, rad", f"generalized coordinates ({', '.join(d.coords)})", array=True)
     dqa = Arg("dq", pm.dq, "m/s, rad/s", "q'", array=True)
@@ -45,6 +45,12 @@ def robot_functions(pm: PlanarModel, precision: Precision) -> list:
     xPa = Arg("x_P", [xP], "m", "x of the point P")
     zPa = Arg("z_P", [zP], "m", "z of the point P")
     bodies = [b.name for b in d.bodies]
+    prm = [Arg("prm", [e[0] for e in pm.params], "SI", "physical parameters (run time)",
+               struct=f"{p}_params_t")] if pm.runtime else []
+
+    def build_function(name, summary, equation, inputs, *rest, **kw):
+        return _build(name, summary, equation, prm + list(inputs), *rest, **kw)
+
     fns = [
         build_function(f"{p}_frames", "Pose of every body frame.", "planar forward kinematics",
                        [qa], [Arg("frames", _flat(pm.frames[b] for b in bodies), "m, m, rad",
@@ -104,18 +110,44 @@ def robot_functions(pm: PlanarModel, precision: Precision) -> list:
 
 
 def _one_line(fns):
+    """One statement per line, and no unused temporary: SymPy's cse can leave one whose
+    uses cancelled (seen with symbolic parameters), which -Werror=unused-variable rejects."""
+    import re
     for fn in fns:
-        fn.body = [" ".join(line.split()) for line in fn.body]
+        body = [" ".join(line.split()) for line in fn.body]
+        while True:
+            defs = [re.match(r"const \S+ (_tmp\d+) = ", line) for line in body]
+            text = "\n".join(body)
+            unused = {m.group(1) for m in defs if m and len(re.findall(rf"\b{m.group(1)}\b", text)) == 1}
+            if not unused:
+                break
+            body = [line for line, m in zip(body, defs) if not (m and m.group(1) in unused)]
+        fn.body = body
     return fns
 
 
-def files(desc: Description, precision: Precision, folder: str | None = None) -> list[EmittedFile]:
-    pm = model(desc)
+def params_typedef(pm: PlanarModel, precision: Precision) -> list[str]:
+    """Run-time parameter mode: the struct of every physical parameter, and its default initializer."""
+    p = pm.desc.name
+    fields = "\n".join(f"    ipc_real_t {s}; /**< {doc} [{unit}] */" for s, _, unit, doc in pm.params)
+    init = ", ".join(precision.literal(v) for _, v, _, _ in pm.params)
+    return [f"/** Physical parameters of {pm.desc.path.name}, given at run time. */\n"
+            f"typedef struct {{\n{fields}\n}} {p}_params_t;\n\n"
+            f"/** Initializer with the values of {pm.desc.path.name}. */\n"
+            f"#define {p.upper()}_PARAMS_DEFAULT {{ {init} }}"]
+
+
+def files(desc: Description, precision: Precision, folder: str | None = None,
+          runtime: bool = False) -> list[EmittedFile]:
+    """``runtime``: the physical parameters are a struct argument instead of folded numbers."""
+    pm = model(desc, runtime)
     p = desc.name
     fns = _one_line(robot_functions(pm, precision))
     ctx = {"precision": precision, "source": "derive/mechanics/planar.py", "p": p, "P": p.upper(),
            "n": pm.n, "nu": len(pm.u), "functions": fns, "coords": desc.coords,
-           "floating": desc.floating, "robot": desc, "lit": precision.literal}
+           "floating": desc.floating, "robot": desc, "lit": precision.literal, "runtime": runtime,
+           "typedefs": params_typedef(pm, precision) if runtime else [],
+           "prm_decl": f"const {p}_params_t *prm, " if runtime else "", "prm": "prm, " if runtime else ""}
     d = f"{precision.name}/{folder or p}"
     return [EmittedFile(f"{d}/{p}.h", "mechanics/robot.h.jinja", {**ctx, "guard": f"{p.upper()}_H"}),
             EmittedFile(f"{d}/{p}.c", "mechanics/robot.c.jinja", {**ctx, "header": f"{p}.h"})]

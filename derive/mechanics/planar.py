@@ -67,6 +67,9 @@ class PlanarModel:
     D: sp.Expr
     com_acc: dict      # body -> (x'', z'') in terms of q, q', q''
     theta_acc: dict    # body -> theta''
+    mass: dict         # body -> mass (a number, or a symbol in run-time parameter mode)
+    inertia: dict      # body -> pitch inertia
+    params: list       # run-time parameter mode: [(symbol, value, unit, doc)], else []
 
     @property
     def n(self) -> int:
@@ -76,19 +79,28 @@ class PlanarModel:
     def h(self) -> sp.Matrix:
         return self.h_velocity + self.h_gravity + self.h_damping
 
+    @property
+    def runtime(self) -> bool:
+        return bool(self.params)
+
+    @property
+    def gravity_subs(self) -> dict:
+        """{g: value} when the parameters are folded in; nothing in run-time parameter mode."""
+        return {} if self.runtime else {self.g: self.desc.gravity}
+
     def subs_gravity(self, e):
-        return e.subs(self.g, self.desc.gravity) if hasattr(e, "subs") else e
+        return e.subs(self.gravity_subs) if hasattr(e, "subs") else e
 
     # --- whole body -----------------------------------------------------------------
     @property
-    def m_total(self) -> float:
-        return sum(b.mass for b in self.desc.bodies)
+    def m_total(self):
+        return sum(self.mass[b.name] for b in self.desc.bodies)
 
     def com(self):
         """Whole-body CoM (x, z) [m]."""
         m = self.m_total
-        xs = sum(b.mass * self.coms[b.name][0] for b in self.desc.bodies) / m
-        zs = sum(b.mass * self.coms[b.name][1] for b in self.desc.bodies) / m
+        xs = sum(self.mass[b.name] * self.coms[b.name][0] for b in self.desc.bodies) / m
+        zs = sum(self.mass[b.name] * self.coms[b.name][1] for b in self.desc.bodies) / m
         return xs, zs
 
     def com_velocity(self, body):
@@ -99,7 +111,7 @@ class PlanarModel:
 
     def linear_momentum(self):
         """(p_x, p_z) [kg m/s]."""
-        vs = [(b.mass, self.com_velocity(b.name)) for b in self.desc.bodies]
+        vs = [(self.mass[b.name], self.com_velocity(b.name)) for b in self.desc.bodies]
         return sum(m * v[0] for m, v in vs), sum(m * v[1] for m, v in vs)
 
     def angular_momentum(self, xP, zP):
@@ -109,7 +121,7 @@ class PlanarModel:
         for b in self.desc.bodies:
             x, z = self.coms[b.name]
             vx, vz = self.com_velocity(b.name)
-            L += b.mass * ((z - zP) * vx - (x - xP) * vz) + b.inertia * self.theta_rate(b.name)
+            L += self.mass[b.name] * ((z - zP) * vx - (x - xP) * vz) + self.inertia[b.name] * self.theta_rate(b.name)
         return L
 
     def ground_reaction(self, xP, zP):
@@ -118,9 +130,10 @@ class PlanarModel:
         for b in self.desc.bodies:
             x, z = self.coms[b.name]
             ax, az = self.com_acc[b.name]
-            Fx += b.mass * ax
-            Fz += b.mass * (az + self.g)
-            Mp += b.mass * ((z - zP) * ax - (x - xP) * (az + self.g)) + b.inertia * self.theta_acc[b.name]
+            m = self.mass[b.name]
+            Fx += m * ax
+            Fz += m * (az + self.g)
+            Mp += m * ((z - zP) * ax - (x - xP) * (az + self.g)) + self.inertia[b.name] * self.theta_acc[b.name]
         return Fx, Fz, Mp
 
     def inverse_dynamics(self) -> sp.Matrix:
@@ -131,19 +144,54 @@ class PlanarModel:
         return self.T + self.U
 
 
-def build(desc: Description) -> PlanarModel:
-    """Derive the model of ``desc`` (no simplify(): expressions stay as built; emitters CSE them)."""
+def build(desc: Description, runtime: bool = False) -> PlanarModel:
+    """Derive the model of ``desc`` (no simplify(): expressions stay as built; emitters CSE them).
+
+    ``runtime``: every physical parameter becomes a symbol (recorded in ``params`` with its
+    value, unit and meaning) instead of a number, for C that takes them at run time."""
+    params = []
+
+    def P(name, value, unit, doc):
+        if not runtime:
+            return value
+        sym = sp.Symbol(name, real=True)
+        params.append((sym, float(value), unit, doc))
+        return sym
     q = sp.symbols(desc.coords, real=True)
     q = list(q) if isinstance(q, (list, tuple)) else [q]
     dq = [sp.Symbol(f"d{c}", real=True) for c in desc.coords]
     ddq = [sp.Symbol(f"dd{c}", real=True) for c in desc.coords]
     qmap = dict(zip(desc.coords, q))
     g = sp.Symbol("g", positive=True)
+    if runtime:
+        params.append((g, desc.gravity, "m/s^2", "gravity"))
+    mass, inertia, com, pts = {}, {}, {}, {}
+    for b in desc.bodies:
+        mass[b.name] = P(f"{b.name}_mass", b.mass, "kg", f"mass of {b.name}")
+        inertia[b.name] = P(f"{b.name}_inertia", b.inertia, "kg m^2", f"pitch inertia of {b.name} about its CoM")
+        com[b.name] = (P(f"{b.name}_com_x", b.com[0], "m", f"CoM of {b.name}, x in its frame"),
+                       P(f"{b.name}_com_z", b.com[1], "m", f"CoM of {b.name}, z in its frame"))
+        pts[b.name] = {}
+        for pn, pv in b.points.items():
+            if not runtime:
+                pts[b.name][pn] = pv
+            elif pn == "distal" and b.length is not None:
+                pts[b.name][pn] = (0, -P(f"{b.name}_length", b.length, "m", f"length of {b.name}"))
+            else:
+                pts[b.name][pn] = (P(f"{b.name}_{pn}_x", pv[0], "m", f"point {pn} of {b.name}, x"),
+                                   P(f"{b.name}_{pn}_z", pv[1], "m", f"point {pn} of {b.name}, z"))
 
     frames = {"world": (sp.Integer(0), sp.Integer(0), sp.Integer(0))}
     for j in desc.joints:
         x, z, th = frames[j.parent]
-        ox, oz = rotate(th, j.origin)
+        if runtime and j.origin_point is not None:
+            origin = pts[j.parent][j.origin_point]
+        elif runtime:
+            origin = (P(f"{j.name}_origin_x", j.origin[0], "m", f"joint {j.name} in its parent frame, x"),
+                      P(f"{j.name}_origin_z", j.origin[1], "m", f"joint {j.name} in its parent frame, z"))
+        else:
+            origin = j.origin
+        ox, oz = rotate(th, origin)
         x, z = x + ox, z + oz
         for t, c in zip(j.types, j.coords):
             qc = qmap[c]
@@ -156,7 +204,7 @@ def build(desc: Description) -> PlanarModel:
                 dx, dz = rotate(th, (0, qc))
                 x, z = x + dx, z + dz
             elif t == "wheel":      # rolling without slip on z = 0: travel r q, pitch q
-                x, th = x + j.radius * qc, th + qc
+                x, th = x + P(f"{j.name}_radius", j.radius, "m", f"wheel radius of {j.name}") * qc, th + qc
         frames[j.child] = (x, z, th)
     del frames["world"]
 
@@ -165,8 +213,8 @@ def build(desc: Description) -> PlanarModel:
         ax, az = rotate(th, a)
         return (x + ax, z + az)
 
-    coms = {b.name: at(b.name, b.com) for b in desc.bodies}
-    points = {f"{b.name}.{p}": at(b.name, v) for b in desc.bodies for p, v in b.points.items()}
+    coms = {b.name: at(b.name, com[b.name]) for b in desc.bodies}
+    points = {f"{b.name}.{p}": at(b.name, v) for b in desc.bodies for p, v in pts[b.name].items()}
 
     n = len(q)
     dqv = sp.Matrix(dq)
@@ -183,42 +231,56 @@ def build(desc: Description) -> PlanarModel:
         wt = (Jt * dqv)[0]
         bias_c = vc.jacobian(q) * dqv          # Jc' q'
         bias_t = (sp.Matrix([wt]).jacobian(q) * dqv)[0]
-        M += b.mass * Jc.T * Jc + b.inertia * Jt.T * Jt
-        hv += b.mass * Jc.T * bias_c + b.inertia * Jt.T * bias_t
-        hg += b.mass * g * Jc[1, :].T
-        T += sp.Rational(1, 2) * (b.mass * (vc.T * vc)[0] + b.inertia * wt ** 2)
-        U += b.mass * g * c[1]
+        mb, Ib = mass[b.name], inertia[b.name]
+        M += mb * Jc.T * Jc + Ib * Jt.T * Jt
+        hv += mb * Jc.T * bias_c + Ib * Jt.T * bias_t
+        hg += mb * g * Jc[1, :].T
+        T += sp.Rational(1, 2) * (mb * (vc.T * vc)[0] + Ib * wt ** 2)
+        U += mb * g * c[1]
         acc = Jc * sp.Matrix(ddq) + bias_c
         com_acc[b.name] = (acc[0], acc[1])
         theta_acc[b.name] = (Jt * sp.Matrix(ddq))[0] + bias_t
     D = 0
     hd = sp.zeros(n, 1)
+    gear = {}
     for j in desc.joints:
-        for c, cd in zip(j.coords, j.damping):
+        for k, (c, cd) in enumerate(zip(j.coords, j.damping)):
             i = desc.coords.index(c)
-            D += sp.Rational(1, 2) * sp.Float(cd) * dq[i] ** 2 if cd else 0
-            hd[i] += sp.Float(cd) * dq[i] if cd else 0
-        if j.gear_ratio is not None and j.rotor_inertia:
+            if runtime:
+                cd = P(f"{j.name}_damping" + (f"_{k}" if len(j.coords) > 1 else ""), cd,
+                       "N m s/rad or N s/m", f"viscous damping of {c}")
+            elif cd:
+                cd = sp.Float(cd)
+            D += sp.Rational(1, 2) * cd * dq[i] ** 2 if cd else 0
+            hd[i] += cd * dq[i] if cd else 0
+        if j.gear_ratio is not None and (j.rotor_inertia or runtime):
             i = desc.coords.index(j.coords[0])
-            Ir = sp.Float(j.rotor_inertia) * sp.Float(j.gear_ratio) ** 2
+            if runtime:
+                gear[j.coords[0]] = P(f"{j.name}_gear_ratio", j.gear_ratio, "-", f"transmission ratio of {j.name}")
+                Ir = P(f"{j.name}_rotor_inertia", j.rotor_inertia, "kg m^2",
+                       f"rotor inertia of {j.name}, Kimura (7)") * gear[j.coords[0]] ** 2
+            else:
+                Ir = sp.Float(j.rotor_inertia) * sp.Float(j.gear_ratio) ** 2
             M[i, i] += Ir                                    # Kimura (7)
             T += sp.Rational(1, 2) * Ir * dq[i] ** 2
+        elif j.gear_ratio is not None and runtime:
+            gear[j.coords[0]] = P(f"{j.name}_gear_ratio", j.gear_ratio, "-", f"transmission ratio of {j.name}")
     u = [sp.Symbol(f"u_{a.name}", real=True) for a in desc.actuators]
     B = sp.zeros(n, len(u))
     for k, a in enumerate(desc.actuators):
-        B[desc.coords.index(a.coord), k] = sp.Float(a.gain)
+        B[desc.coords.index(a.coord), k] = gear.get(a.coord, 1) if runtime else sp.Float(a.gain)
     return PlanarModel(desc, q, dq, ddq, u, g, frames, coms, points, M, hv, hg, hd, B, T, U, D,
-                       com_acc, theta_acc)
+                       com_acc, theta_acc, mass, inertia, params)
 
 
 _CACHE: dict = {}
 
 
-def model(desc: Description) -> PlanarModel:
-    """The derived model of ``desc``, built once per description."""
-    key = repr(desc)
+def model(desc: Description, runtime: bool = False) -> PlanarModel:
+    """The derived model of ``desc``, built once per description (and parameter mode)."""
+    key = (repr(desc), runtime)
     if key not in _CACHE:
-        _CACHE[key] = build(desc)
+        _CACHE[key] = build(desc, runtime)
     return _CACHE[key]
 
 

@@ -52,6 +52,16 @@ class CFunction:
     status_type: str | None = None   # None: the function returns void
     ok_status: str = ""
     prelude: list[str] = field(default_factory=list)
+    # Checked after the body has computed the outputs into locals, before any
+    # output is written: (C condition that is an error, status, what it means).
+    checks: list[tuple[str, str, str]] = field(default_factory=list)
+    stores: list[str] = field(default_factory=list)   # output writes after the checks
+    guard_docs: dict = field(default_factory=dict)     # guard condition -> its meaning, for the docstring
+
+    @property
+    def errors(self) -> list[tuple[str, str]]:
+        """(status, when) of every error return, for the docstring."""
+        return [(st, self.guard_docs.get(cond, cond)) for cond, st in self.guards] + [(st, doc) for _, st, doc in self.checks]
 
     @property
     def return_type(self) -> str:
@@ -77,20 +87,50 @@ def _symbol_names(inputs: list[Arg]) -> dict:
     return names
 
 
+def finite_condition(values: Sequence[str], zero: str) -> str:
+    """C condition that is true when one of ``values`` is NaN or infinite.
+
+    ``x - x`` is 0 for finite x and NaN for inf and NaN, and the NaNs survive
+    the sum: one subtraction per value, one addition per extra value and one
+    comparison, no libm call, no branch per value.  (Compilers keep it unless
+    told that no value is ever infinite or NaN: not under -ffast-math.)
+    """
+    total = " + ".join(f"({v} - {v})" for v in values)
+    return f"!({total} == {zero})"
+
+
+class CAbs(sp.Function):
+    """|x| that SymPy never rewrites (Abs of a positive symbol would become the
+    symbol): for run-time guards, where a parameter may hold any value."""
+    nargs = 1
+
+
 def build_function(name: str, summary: str, equation: str, inputs: list[Arg], outputs: list[Arg],
                    precision: Precision, ctype: str, notes: Sequence[str] = (),
-                   guards: Sequence[tuple[str, str]] = (), status: tuple[str, str] | None = None,
-                   prelude: Sequence[tuple[sp.Symbol, str]] = ()) -> CFunction:
+                   guards: Sequence[tuple] = (), status: tuple[str, str] | None = None,
+                   prelude: Sequence[tuple[sp.Symbol, str]] = (),
+                   finite_status: str | None = None) -> CFunction:
     """CSE and print the outputs of one function.  Deterministic: same input, same text.
 
     ``prelude`` defines local symbols by raw C expressions (e.g. a clamped
-    normalized time) before the CSE'd body; ``guards`` are checked before
-    anything is computed and return their status: each is ``(cond, status)``
-    with ``cond`` a C condition that means an error, or a SymPy relation that
-    must hold (printed as ``!(relation)``, so NaN fails it too); ``status`` is
-    ``(C type, OK macro)`` for a function that returns a status.
+    normalized time) before the CSE'd body.  ``guards`` are ``(cond, status)``
+    pairs (or ``(cond, status, meaning)`` for the docstring): ``cond`` is either a C condition that means an error (checked
+    before anything is computed) or a SymPy relation that must hold (printed
+    as ``!(relation)``, so NaN fails it too), which joins the outputs in one
+    CSE -- a guard on a denominator shares its terms with the body -- and is
+    checked after the body, before any output is written.  ``status`` is
+    ``(C type, OK macro)`` for a function that returns a status;
+    ``finite_status`` is the status returned when an output is not finite
+    (NaN or inf), so that such a function never returns OK with one.
     """
+    if (guards or finite_status) and status is None:
+        raise ValueError(f"{name}: guards need a status type")
+    early = [(g[0], g[1]) for g in guards if isinstance(g[0], str)]
+    early_docs = {g[0]: g[2] for g in guards if isinstance(g[0], str) and len(g) > 2}
+    late = [(g[0], g[1]) for g in guards if not isinstance(g[0], str)]
     exprs = [sp.sympify(e) for a in outputs for e in a.entries]
+    n_out = len(exprs)
+    exprs += [side for c, _ in late for side in (c.lhs, c.rhs)]
     allowed = {s for a in inputs for s in a.entries} | {s for s, _ in prelude}
     free = set().union(*(e.free_symbols for e in exprs)) if exprs else set()
     if not free <= allowed:
@@ -104,17 +144,26 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
         names[t] = str(t)
     printer = CPrinter(precision, names)
     body = [f"const {ctype} {t} = {printer.doprint(e)};" for t, e in replacements]
-    k = 0
-    for a in outputs:
-        for i in range(a.size):
-            target = f"{a.name}[{i}]" if a.array else f"*{a.name}"
-            body.append(f"{target} = {printer.doprint(reduced[k])};")
-            k += 1
+    targets = [f"{a.name}[{i}]" if a.array else f"*{a.name}" for a in outputs for i in range(a.size)]
+    stores = []
+    if status is None:
+        body += [f"{tg} = {printer.doprint(e)};" for tg, e in zip(targets, reduced[:n_out])]
+    else:
+        # Outputs into locals first: on an error return they stay unwritten.
+        for k, (tg, e) in enumerate(zip(targets, reduced[:n_out])):
+            body.append(f"const {ctype} _out{k} = {printer.doprint(e)};")
+            stores.append(f"{tg} = _out{k};")
+    checks = []
+    for k, (c, st) in enumerate(late):
+        lhs, rhs = reduced[n_out + 2 * k], reduced[n_out + 2 * k + 1]
+        rel = type(c)(lhs, rhs, evaluate=False)
+        checks.append((f"!({printer.doprint(rel)})", st, f"!({CPrinter(precision, _symbol_names(inputs)).doprint(c)})"))
+    if finite_status and n_out:
+        checks.append((finite_condition([f"_out{k}" for k in range(n_out)], precision.literal(0.0)),
+                       finite_status, "an output is not finite (NaN or inf; outputs unwritten)"))
     ops = sum(sp.count_ops(e) for _, e in replacements) + sum(sp.count_ops(e) for e in reduced)
-    if guards and status is None:
-        raise ValueError(f"{name}: guards need a status type")
-    guards = [(c if isinstance(c, str) else f"!({printer.doprint(c)})", st) for c, st in guards]
     return CFunction(name, summary, equation, inputs, outputs, body, int(ops), ctype, list(notes),
-                     guards=list(guards), status_type=status[0] if status else None,
+                     guards=list(early), guard_docs=early_docs, status_type=status[0] if status else None,
                      ok_status=status[1] if status else "",
-                     prelude=[f"const {ctype} {sym} = {c};" for sym, c in prelude])
+                     prelude=[f"const {ctype} {sym} = {c};" for sym, c in prelude],
+                     checks=checks, stores=stores)

@@ -57,6 +57,9 @@ class CPrinter(C99CodePrinter):
             return self.symbol_names[expr]
         return super()._print_Symbol(expr)
 
+    def _print_CAbs(self, expr):
+        return f"fabs{self._func_suffix(real)}({self._print(expr.args[0])})"
+
     def _print_Float(self, expr):
         return self.precision.literal(float(expr))
 

@@ -21,12 +21,13 @@ import sympy as sp
 
 from . import trajectory as traj
 from . import kimura as m
-from ..codegen import Arg, CPrinter, EmittedFile, Precision, build_function
+from ..codegen import Arg, CAbs, CPrinter, finite_condition, EmittedFile, Precision, build_function
 from ..params import ParamError
-from .params import WipParams
+from .params import SCHEMA, WipParams
 
 STATUS = "int"
 OK = "WIP_OK"
+NUMERIC = "WIP_ERR_NUMERIC"   # an output would be NaN or inf
 DENOMINATOR_MARGIN = 0.05   # of its upright value: keep (19)/(21) well conditioned
 
 
@@ -44,6 +45,56 @@ def check_domain(params: WipParams) -> None:
             f"{params.path}: key 'control.psi_domain': value {limit!r} is out of range; allowed: "
             f"<= {allowed:.4f} [rad] (alpha + beta cos psi of (21) must stay >= {DENOMINATOR_MARGIN:g} "
             f"of its upright value)")
+
+
+def run_time_domain() -> sp.Rel:
+    """alpha + beta cos(psi) >= margin (alpha + |beta|), for parameters given at run time.
+
+    The margin is relative to the largest |alpha + beta cos psi| over psi, so
+    that it is positive (and a zero denominator fails) for any parameter set
+    with alpha + |beta| > 0, also where l_g < 0 makes alpha + beta small or
+    negative; a zero struct leaves 0 >= 0, whose NaN output the finite check
+    catches.
+    """
+    den = m.inverse_dynamics_denominator()
+    c = sp.cos(m.psi)
+    beta = den.expand().coeff(c)
+    alpha = sp.simplify(den.expand() - beta * c)
+    assert sp.simplify(alpha + beta * c - den) == 0 and not alpha.has(m.psi)
+    return sp.GreaterThan(alpha + beta * c, DENOMINATOR_MARGIN * (alpha + CAbs(beta)))
+
+
+def params_check_function(precision: Precision) -> object:
+    """wip_model_params_check: the rules of params/wip.toml [plant] (derive/wip/params.py SCHEMA), in C.
+
+    One call per parameter set, before the _params kernels use it: every field
+    finite and inside the schema's bounds (what derive.generate would reject
+    in the parameter file), and the derived constants of (19)-(20) finite.
+    """
+    zero = precision.literal(0.0)
+    schema = SCHEMA["plant"]
+    conds = []
+    for sym in m.PARAMETERS:
+        key = schema[str(sym)]
+        f = f"mp->{sym}"
+        op = ">" if key.exclusive_min else ">="
+        c = f"{f} {op} {precision.literal(key.minimum)}" if key.minimum is not None else ""
+        if key.maximum is not None:
+            c += f" && {f} <= {precision.literal(key.maximum)}"
+        conds.append(f"({c}) && ({f} - {f} == {zero})" if c else f"({f} - {f} == {zero})")
+    struct = Arg("mp", list(m.PARAMETERS), "SI", "physical parameters (Kimura Table 2)", struct="wip_model_params_t")
+    names = {sym: f"mp->{sym}" for sym in m.PARAMETERS}
+    derived = CPrinter(precision, names).doprint(m.alpha + m.beta + m.delta + m.epsilon + m.k_2)
+    return build_function(
+        "wip_model_params_check", "Check a run-time parameter set once, before the _params kernels use it.",
+        "Kimura Table 2 (the schema of params/wip.toml [plant])", [struct], [], precision, "ipc_real_t",
+        notes=["Rejects what the generator rejects in params/wip.toml: a field that is NaN, infinite or",
+               "outside its range, and parameters whose derived constants alpha + beta + delta + epsilon",
+               "+ k_2 of (19)-(20) overflow.  Ranges:",
+               *[f"  {k}: {v.allowed()}" for k, v in schema.items()]],
+        guards=[("!(" + " && ".join(conds) + ")", "WIP_ERR_ARGUMENT", "a field is out of range or not finite"),
+                (finite_condition([f"({derived})"], zero), "WIP_ERR_ARGUMENT", "a derived constant overflows")],
+        status=(STATUS, OK))
 
 
 def _fold(expr, values):
@@ -82,10 +133,10 @@ def dynamics_functions(params: WipParams, precision: Precision, folded: bool = T
         domain_note = [f"Valid for |psi| <= WIP_PSI_DOMAIN = {domain:g} rad, where the denominator",
                        "alpha + beta cos(psi) stays away from zero."]
     else:
-        den = m.inverse_dynamics_denominator()
-        guard = [(sp.GreaterThan(den, DENOMINATOR_MARGIN * den.subs(m.psi, 0)), "WIP_ERR_DOMAIN")]
-        domain_note = [f"Valid where alpha + beta cos(psi) >= {DENOMINATOR_MARGIN:g} (alpha + beta), checked",
-                       "at run time for the given parameters."]
+        guard = [(run_time_domain(), "WIP_ERR_DOMAIN")]
+        domain_note = [f"Valid where alpha + beta cos(psi) >= {DENOMINATOR_MARGIN:g} (alpha + |beta|), checked",
+                       "at run time for the given parameters (|beta|: a zero denominator fails it",
+                       "whatever the sign of l_g); check the struct once with wip_model_params_check."]
     st = (STATUS, OK)
     qa = Arg("q", [m.psi, m.theta_w], "rad", "(psi, theta_w): body inclination, wheel angle", array=True)
     dqa = Arg("dq", [m.dpsi, m.dtheta_w], "rad/s", "(psi', theta_w')", array=True)
@@ -105,14 +156,14 @@ def dynamics_functions(params: WipParams, precision: Precision, folded: bool = T
              Arg("dtheta_w", [m.dtheta_w], "rad/s", "theta_w'"),
              Arg("ddpsi", [m.ddpsi], "rad/s^2", "desired psi'' (q''* of (18))")],
             [Arg("tau_w", [_fold(m.inverse_dynamics(), values)], "N m", "wheel torque")],
-            precision, ct, guards=guard, status=st, notes=domain_note),
+            precision, ct, guards=guard, status=st, notes=domain_note, finite_status=NUMERIC),
         build_function(
             "wip_constraint" + suffix, "Trajectory constraint: theta_w'' that a psi motion forces (tau_w eliminated).",
             "Kimura (19)",
             extra + [Arg("psi", [m.psi], "rad", "body inclination"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
              Arg("ddpsi", [m.ddpsi], "rad/s^2", "psi''")],
             [Arg("ddtheta_w", [_fold(m.constraint_theta_w_dd(), values)], "rad/s^2", "theta_w''")],
-            precision, ct, guards=guard, status=st,
+            precision, ct, guards=guard, status=st, finite_status=NUMERIC,
             notes=["Same denominator alpha + beta cos(psi) as (21), same domain."]),
         build_function(
             "wip_generalized_forces" + suffix, "Generalized forces Q = M(q) q'' + P(q, q') (left side of (13)-(14)).",
@@ -156,8 +207,9 @@ def trajectory_functions(precision: Precision) -> list:
              Arg("t_f", [traj.t_f], "s", "stand-up time, > 0")],
             [Arg("psi", outs, "rad, rad/s, rad/s^2", "(psi, psi', psi'')", array=True)],
             precision, ct, guards=[("!(t_f > " + zero + ") || isnan(t)", "WIP_ERR_ARGUMENT")],
-            status=(STATUS, OK), prelude=[(traj.s, clamp)],
-            notes=["s = t / t_f clamped to [0, 1]: psi_0 before the start, upright after t_f."]))
+            status=(STATUS, OK), prelude=[(traj.s, clamp)], finite_status=NUMERIC,
+            notes=["s = t / t_f clamped to [0, 1]: psi_0 before the start, upright after t_f.",
+                   "A t_f so small that psi'' overflows, or a non-finite psi_0, gives WIP_ERR_NUMERIC."]))
     return fns
 
 
@@ -168,7 +220,7 @@ def params_defines(params: WipParams, precision: Precision) -> list:
         ("WIP_OK", "0", "success"),
         ("WIP_ERR_DOMAIN", "1", "|psi| beyond WIP_PSI_DOMAIN: (19)/(21) not evaluated"),
         ("WIP_ERR_ARGUMENT", "2", "bad argument (t_f <= 0, NaN time, unknown order)"),
-        ("WIP_ERR_NUMERIC", "3", "non-finite torque: the controller latches it, motors off"),
+        ("WIP_ERR_NUMERIC", "3", "non-finite result (outputs unwritten); the controller latches it, motors off"),
         *[(f"WIP_{k.upper()}", L(v), f"plant.{k}, Kimura Table 2") for k, v in p.items()],
         ("WIP_K_P", L(c["K_p"]), "control.K_p [1/s^2], Kimura (18)"),
         ("WIP_K_V", L(c["K_v"]), "control.K_v [1/s], Kimura (18)"),
@@ -192,7 +244,7 @@ def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
     check_domain(params)
     common = {"precision": precision, "source": "derive/wip/kimura.py"}
     dyn = dynamics_functions(params, precision)
-    dyn_rt = dynamics_functions(params, precision, folded=False)
+    dyn_rt = [params_check_function(precision)] + dynamics_functions(params, precision, folded=False)
     trj = trajectory_functions(precision)
     d = f"{precision.name}/wip"
     return [

@@ -115,6 +115,9 @@ int main(int argc, char **argv)
                          "--scale NAME=FACTOR (NAME of Kimura Table 2, FACTOR > 0), --motor-lag number >= 0");
         }
     }
+    if (wip_model_params_check(&truth) != WIP_OK) {   /* once per parameter set */
+        return usage("--scale gives a robot outside the ranges of params/wip.toml [plant]");
+    }
     char tmp[4096];
     if (snprintf(tmp, sizeof tmp, "%s.tmp", out) >= (int)sizeof tmp) {
         return usage("output path too long");

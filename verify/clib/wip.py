@@ -47,7 +47,7 @@ def cdef(precision: str) -> str:
     return "\n".join(parts)
 
 
-STATUS = {"WIP_OK": 0, "WIP_ERR_DOMAIN": 1, "WIP_ERR_ARGUMENT": 2}
+STATUS = {"WIP_OK": 0, "WIP_ERR_DOMAIN": 1, "WIP_ERR_ARGUMENT": 2, "WIP_ERR_NUMERIC": 3}
 
 
 class WipLib:

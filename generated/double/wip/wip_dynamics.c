@@ -28,7 +28,11 @@ int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_
     const ipc_real_t _tmp0 = 0.0216*cos(psi);
     const ipc_real_t _tmp1 = sin(psi);
     const ipc_real_t _tmp2 = _tmp0 - 0.0036;
-    *tau_w = (0.061026048000000006*_tmp1 + _tmp2*(-0.0216*_tmp1*(dpsi*dpsi) - 0.01*dpsi + 0.01*dtheta_w) + ddpsi*((_tmp2*_tmp2) - 0.001230336) - 0.000144*dpsi + 0.000144*dtheta_w)/(_tmp0 + 0.0108);
+    const ipc_real_t _out0 = (0.061026048000000006*_tmp1 + _tmp2*(-0.0216*_tmp1*(dpsi*dpsi) - 0.01*dpsi + 0.01*dtheta_w) + ddpsi*((_tmp2*_tmp2) - 0.001230336) - 0.000144*dpsi + 0.000144*dtheta_w)/(_tmp0 + 0.0108);
+    if (!((_out0 - _out0) == 0.0)) {
+        return WIP_ERR_NUMERIC;
+    }
+    *tau_w = _out0;
     return WIP_OK;
 }
 
@@ -39,7 +43,11 @@ int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t
     }
     const ipc_real_t _tmp0 = 0.0216*cos(psi);
     const ipc_real_t _tmp1 = sin(psi);
-    *ddtheta_w = (0.0216*_tmp1*(dpsi*dpsi) + 4.23792*_tmp1 - ddpsi*(_tmp0 + 0.08184))/(_tmp0 + 0.0108);
+    const ipc_real_t _out0 = (0.0216*_tmp1*(dpsi*dpsi) + 4.23792*_tmp1 - ddpsi*(_tmp0 + 0.08184))/(_tmp0 + 0.0108);
+    if (!((_out0 - _out0) == 0.0)) {
+        return WIP_ERR_NUMERIC;
+    }
+    *ddtheta_w = _out0;
     return WIP_OK;
 }
 

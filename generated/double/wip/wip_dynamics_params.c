@@ -8,6 +8,17 @@
 
 #include "wip_dynamics_params.h"
 
+int wip_model_params_check(const wip_model_params_t *mp)
+{
+    if (!((mp->M_g > 0.0) && (mp->M_g - mp->M_g == 0.0) && (mp->m_w > 0.0) && (mp->m_w - mp->m_w == 0.0) && (mp->l_g > 0.0) && (mp->l_g - mp->l_g == 0.0) && (mp->r_w > 0.0) && (mp->r_w - mp->r_w == 0.0) && (mp->I_yy > 0.0) && (mp->I_yy - mp->I_yy == 0.0) && (mp->I_wa > 0.0) && (mp->I_wa - mp->I_wa == 0.0) && (mp->I_ra >= 0.0) && (mp->I_ra - mp->I_ra == 0.0) && (mp->gamma > 0.0) && (mp->gamma - mp->gamma == 0.0) && (mp->c_w >= 0.0) && (mp->c_w - mp->c_w == 0.0) && (mp->g > 0.0) && (mp->g - mp->g == 0.0))) {
+        return WIP_ERR_ARGUMENT;
+    }
+    if (!(((mp->I_ra*(mp->gamma*mp->gamma) + mp->I_wa + mp->I_yy + mp->M_g*mp->g*mp->l_g + mp->M_g*(mp->l_g*mp->l_g) + mp->M_g*mp->l_g*mp->r_w + (mp->r_w*mp->r_w)*(mp->M_g + mp->m_w)) - (mp->I_ra*(mp->gamma*mp->gamma) + mp->I_wa + mp->I_yy + mp->M_g*mp->g*mp->l_g + mp->M_g*(mp->l_g*mp->l_g) + mp->M_g*mp->l_g*mp->r_w + (mp->r_w*mp->r_w)*(mp->M_g + mp->m_w))) == 0.0)) {
+        return WIP_ERR_ARGUMENT;
+    }
+    return WIP_OK;
+}
+
 void wip_forward_dynamics_params(const wip_model_params_t *mp, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2])
 {
     const ipc_real_t _tmp0 = mp->I_ra*(mp->gamma*mp->gamma);
@@ -32,35 +43,49 @@ void wip_forward_dynamics_params(const wip_model_params_t *mp, const ipc_real_t 
 
 int wip_inverse_dynamics_params(const wip_model_params_t *mp, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w)
 {
-    if (!(mp->I_wa + mp->M_g*mp->l_g*mp->r_w*cos(psi) + mp->M_g*(mp->r_w*mp->r_w) + mp->m_w*(mp->r_w*mp->r_w) >= 0.05*mp->I_wa + 0.05*mp->M_g*mp->l_g*mp->r_w + 0.05*mp->M_g*(mp->r_w*mp->r_w) + 0.05*mp->m_w*(mp->r_w*mp->r_w))) {
-        return WIP_ERR_DOMAIN;
-    }
     const ipc_real_t _tmp0 = cos(psi);
     const ipc_real_t _tmp1 = mp->M_g*mp->l_g;
     const ipc_real_t _tmp2 = _tmp1*mp->r_w;
     const ipc_real_t _tmp3 = (mp->r_w*mp->r_w);
-    const ipc_real_t _tmp4 = mp->I_wa + mp->M_g*_tmp3 + _tmp3*mp->m_w;
-    const ipc_real_t _tmp5 = mp->I_ra*(mp->gamma*mp->gamma);
-    const ipc_real_t _tmp6 = mp->M_g*_tmp0*mp->l_g*mp->r_w - _tmp5;
-    const ipc_real_t _tmp7 = mp->c_w*dpsi;
-    const ipc_real_t _tmp8 = mp->c_w*dtheta_w;
-    const ipc_real_t _tmp9 = sin(psi);
-    const ipc_real_t _tmp10 = _tmp4 + _tmp5;
-    *tau_w = (-_tmp10*(-_tmp1*_tmp9*mp->g + _tmp7 - _tmp8) + _tmp6*(-_tmp2*_tmp9*(dpsi*dpsi) - _tmp7 + _tmp8) + ddpsi*(-_tmp10*(mp->I_yy + mp->M_g*(mp->l_g*mp->l_g) + _tmp5) + (_tmp6*_tmp6)))/(_tmp0*_tmp2 + _tmp4);
+    const ipc_real_t _tmp4 = mp->M_g*_tmp3;
+    const ipc_real_t _tmp5 = _tmp3*mp->m_w;
+    const ipc_real_t _tmp6 = mp->I_wa + _tmp4 + _tmp5;
+    const ipc_real_t _tmp7 = _tmp0*_tmp2 + _tmp6;
+    const ipc_real_t _tmp8 = mp->I_ra*(mp->gamma*mp->gamma);
+    const ipc_real_t _tmp9 = mp->M_g*_tmp0*mp->l_g*mp->r_w - _tmp8;
+    const ipc_real_t _tmp10 = mp->c_w*dpsi;
+    const ipc_real_t _tmp11 = mp->c_w*dtheta_w;
+    const ipc_real_t _tmp12 = sin(psi);
+    const ipc_real_t _tmp13 = _tmp6 + _tmp8;
+    const ipc_real_t _out0 = (-_tmp13*(-_tmp1*_tmp12*mp->g + _tmp10 - _tmp11) + _tmp9*(-_tmp10 + _tmp11 - _tmp12*_tmp2*(dpsi*dpsi)) + ddpsi*(-_tmp13*(mp->I_yy + mp->M_g*(mp->l_g*mp->l_g) + _tmp8) + (_tmp9*_tmp9)))/_tmp7;
+    if (!(_tmp7 >= 0.05*mp->I_wa + 0.05*_tmp4 + 0.05*_tmp5 + 0.05*fabs(_tmp2))) {
+        return WIP_ERR_DOMAIN;
+    }
+    if (!((_out0 - _out0) == 0.0)) {
+        return WIP_ERR_NUMERIC;
+    }
+    *tau_w = _out0;
     return WIP_OK;
 }
 
 int wip_constraint_params(const wip_model_params_t *mp, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t ddpsi, ipc_real_t *ddtheta_w)
 {
-    if (!(mp->I_wa + mp->M_g*mp->l_g*mp->r_w*cos(psi) + mp->M_g*(mp->r_w*mp->r_w) + mp->m_w*(mp->r_w*mp->r_w) >= 0.05*mp->I_wa + 0.05*mp->M_g*mp->l_g*mp->r_w + 0.05*mp->M_g*(mp->r_w*mp->r_w) + 0.05*mp->m_w*(mp->r_w*mp->r_w))) {
+    const ipc_real_t _tmp0 = (mp->r_w*mp->r_w);
+    const ipc_real_t _tmp1 = mp->M_g*_tmp0;
+    const ipc_real_t _tmp2 = _tmp0*mp->m_w;
+    const ipc_real_t _tmp3 = mp->M_g*mp->l_g;
+    const ipc_real_t _tmp4 = _tmp3*mp->r_w;
+    const ipc_real_t _tmp5 = _tmp4*cos(psi);
+    const ipc_real_t _tmp6 = mp->I_wa + _tmp1 + _tmp2 + _tmp5;
+    const ipc_real_t _tmp7 = sin(psi);
+    const ipc_real_t _out0 = (_tmp3*_tmp7*mp->g + _tmp4*_tmp7*(dpsi*dpsi) - ddpsi*(mp->I_yy + mp->M_g*(mp->l_g*mp->l_g) + _tmp5))/_tmp6;
+    if (!(_tmp6 >= 0.05*mp->I_wa + 0.05*_tmp1 + 0.05*_tmp2 + 0.05*fabs(_tmp4))) {
         return WIP_ERR_DOMAIN;
     }
-    const ipc_real_t _tmp0 = (mp->r_w*mp->r_w);
-    const ipc_real_t _tmp1 = mp->M_g*mp->l_g;
-    const ipc_real_t _tmp2 = _tmp1*mp->r_w;
-    const ipc_real_t _tmp3 = _tmp2*cos(psi);
-    const ipc_real_t _tmp4 = sin(psi);
-    *ddtheta_w = (_tmp1*_tmp4*mp->g + _tmp2*_tmp4*(dpsi*dpsi) - ddpsi*(mp->I_yy + mp->M_g*(mp->l_g*mp->l_g) + _tmp3))/(mp->I_wa + mp->M_g*_tmp0 + _tmp0*mp->m_w + _tmp3);
+    if (!((_out0 - _out0) == 0.0)) {
+        return WIP_ERR_NUMERIC;
+    }
+    *ddtheta_w = _out0;
     return WIP_OK;
 }
 

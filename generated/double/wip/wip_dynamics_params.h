@@ -30,6 +30,31 @@ typedef struct {
 #define WIP_MODEL_PARAMS_DEFAULT { WIP_M_G, WIP_M_W, WIP_L_G, WIP_R_W, WIP_I_YY, WIP_I_WA, WIP_I_RA, WIP_GAMMA, WIP_C_W, WIP_G }
 
 /**
+ * Check a run-time parameter set once, before the _params kernels use it.
+ * Paper: Kimura Table 2 (the schema of params/wip.toml [plant]).
+ * Rejects what the generator rejects in params/wip.toml: a field that is NaN, infinite or
+ * outside its range, and parameters whose derived constants alpha + beta + delta + epsilon
+ * + k_2 of (19)-(20) overflow.  Ranges:
+ *   M_g: a finite number > 0 [kg]
+ *   m_w: a finite number > 0 [kg]
+ *   l_g: a finite number > 0 [m]
+ *   r_w: a finite number > 0 [m]
+ *   I_yy: a finite number > 0 [kg m^2]
+ *   I_wa: a finite number > 0 [kg m^2]
+ *   I_ra: a finite number >= 0 [kg m^2]
+ *   gamma: a finite number > 0 [-]
+ *   c_w: a finite number >= 0 [N m s/rad]
+ *   g: a finite number > 0 [m/s^2]
+ *
+ * @param[in]  mp physical parameters (Kimura Table 2) [SI]
+ * @return WIP_OK, WIP_ERR_ARGUMENT if a field is out of range or not finite, WIP_ERR_ARGUMENT if a derived constant overflows
+ *         (outputs are then left unwritten)
+ *
+ * Total ops: 0
+ */
+int wip_model_params_check(const wip_model_params_t *mp);
+
+/**
  * Forward dynamics q'' = M(q)^-1 (Q - P(q, q')), Q = (-tau_w, tau_w).
  * Paper: Kimura (13)-(14) in the matrix form (20), solved for q''.
  * M(q) is positive definite for every psi: no domain limit.
@@ -47,8 +72,9 @@ void wip_forward_dynamics_params(const wip_model_params_t *mp, const ipc_real_t 
 /**
  * Inverse dynamics for computed-torque control: tau_w from psi'' (theta_w'' eliminated).
  * Paper: Kimura (21).
- * Valid where alpha + beta cos(psi) >= 0.05 (alpha + beta), checked
- * at run time for the given parameters.
+ * Valid where alpha + beta cos(psi) >= 0.05 (alpha + |beta|), checked
+ * at run time for the given parameters (|beta|: a zero denominator fails it
+ * whatever the sign of l_g); check the struct once with wip_model_params_check.
  *
  * @param[in]  mp physical parameters (Kimura Table 2) [SI]
  * @param[in]  psi body inclination [rad]
@@ -56,10 +82,10 @@ void wip_forward_dynamics_params(const wip_model_params_t *mp, const ipc_real_t 
  * @param[in]  dtheta_w theta_w' [rad/s]
  * @param[in]  ddpsi desired psi'' (q''* of (18)) [rad/s^2]
  * @param[out] tau_w wheel torque [N m]
- * @return WIP_OK, WIP_ERR_DOMAIN if !(mp->I_wa + mp->M_g*mp->l_g*mp->r_w*cos(psi) + mp->M_g*(mp->r_w*mp->r_w) + mp->m_w*(mp->r_w*mp->r_w) >= 0.05*mp->I_wa + 0.05*mp->M_g*mp->l_g*mp->r_w + 0.05*mp->M_g*(mp->r_w*mp->r_w) + 0.05*mp->m_w*(mp->r_w*mp->r_w))
+ * @return WIP_OK, WIP_ERR_DOMAIN if !(mp->I_wa + mp->M_g*mp->l_g*mp->r_w*cos(psi) + mp->M_g*(mp->r_w*mp->r_w) + mp->m_w*(mp->r_w*mp->r_w) >= 0.05*mp->I_wa + 0.05*mp->M_g*(mp->r_w*mp->r_w) + 0.05*mp->m_w*(mp->r_w*mp->r_w) + 0.05*fabs(mp->M_g*mp->l_g*mp->r_w)), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 42
+ * Total ops: 50
  */
 int wip_inverse_dynamics_params(const wip_model_params_t *mp, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
 
@@ -73,10 +99,10 @@ int wip_inverse_dynamics_params(const wip_model_params_t *mp, const ipc_real_t p
  * @param[in]  dpsi psi' [rad/s]
  * @param[in]  ddpsi psi'' [rad/s^2]
  * @param[out] ddtheta_w theta_w'' [rad/s^2]
- * @return WIP_OK, WIP_ERR_DOMAIN if !(mp->I_wa + mp->M_g*mp->l_g*mp->r_w*cos(psi) + mp->M_g*(mp->r_w*mp->r_w) + mp->m_w*(mp->r_w*mp->r_w) >= 0.05*mp->I_wa + 0.05*mp->M_g*mp->l_g*mp->r_w + 0.05*mp->M_g*(mp->r_w*mp->r_w) + 0.05*mp->m_w*(mp->r_w*mp->r_w))
+ * @return WIP_OK, WIP_ERR_DOMAIN if !(mp->I_wa + mp->M_g*mp->l_g*mp->r_w*cos(psi) + mp->M_g*(mp->r_w*mp->r_w) + mp->m_w*(mp->r_w*mp->r_w) >= 0.05*mp->I_wa + 0.05*mp->M_g*(mp->r_w*mp->r_w) + 0.05*mp->m_w*(mp->r_w*mp->r_w) + 0.05*fabs(mp->M_g*mp->l_g*mp->r_w)), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 24
+ * Total ops: 32
  */
 int wip_constraint_params(const wip_model_params_t *mp, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t ddpsi, ipc_real_t *ddtheta_w);
 

@@ -13,7 +13,7 @@
 #define WIP_OK 0 /* success */
 #define WIP_ERR_DOMAIN 1 /* |psi| beyond WIP_PSI_DOMAIN: (19)/(21) not evaluated */
 #define WIP_ERR_ARGUMENT 2 /* bad argument (t_f <= 0, NaN time, unknown order) */
-#define WIP_ERR_NUMERIC 3 /* non-finite torque: the controller latches it, motors off */
+#define WIP_ERR_NUMERIC 3 /* non-finite result (outputs unwritten); the controller latches it, motors off */
 #define WIP_M_G 3.6 /* plant.M_g, Kimura Table 2 */
 #define WIP_M_W 0.48 /* plant.m_w, Kimura Table 2 */
 #define WIP_L_G 0.12 /* plant.l_g, Kimura Table 2 */

@@ -16,12 +16,13 @@
  * Stand-up reference of order 5: psi(t), psi'(t), psi''(t), held at the ends.
  * Paper: Kimura (22), solved for psi, psi', psi'' given at 0 and t_f.
  * s = t / t_f clamped to [0, 1]: psi_0 before the start, upright after t_f.
+ * A t_f so small that psi'' overflows, or a non-finite psi_0, gives WIP_ERR_NUMERIC.
  *
  * @param[in]  t time since the start of the stand-up [s]
  * @param[in]  psi_0 seated angle measured at the start [rad]
  * @param[in]  t_f stand-up time, > 0 [s]
  * @param[out] psi[3] (psi, psi', psi'') [rad, rad/s, rad/s^2]
- * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0) || isnan(t)
+ * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0) || isnan(t), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
  * Total ops: 24
@@ -32,12 +33,13 @@ int wip_trajectory_order5(const ipc_real_t t, const ipc_real_t psi_0, const ipc_
  * Stand-up reference of order 6: psi(t), psi'(t), psi''(t), held at the ends.
  * Paper: Kimura (23)-(27): (22)'s conditions plus integral_0^tf psi dt = 0 (26).
  * s = t / t_f clamped to [0, 1]: psi_0 before the start, upright after t_f.
+ * A t_f so small that psi'' overflows, or a non-finite psi_0, gives WIP_ERR_NUMERIC.
  *
  * @param[in]  t time since the start of the stand-up [s]
  * @param[in]  psi_0 seated angle measured at the start [rad]
  * @param[in]  t_f stand-up time, > 0 [s]
  * @param[out] psi[3] (psi, psi', psi'') [rad, rad/s, rad/s^2]
- * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0) || isnan(t)
+ * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0) || isnan(t), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
  * Total ops: 30

@@ -28,7 +28,11 @@ int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_
     const ipc_real_t _tmp0 = 0.0216f*cosf(psi);
     const ipc_real_t _tmp1 = sinf(psi);
     const ipc_real_t _tmp2 = _tmp0 - 0.0036f;
-    *tau_w = (0.061026048f*_tmp1 + _tmp2*(-0.0216f*_tmp1*(dpsi*dpsi) - 0.01f*dpsi + 0.01f*dtheta_w) + ddpsi*((_tmp2*_tmp2) - 0.001230336f) - 0.000144f*dpsi + 0.000144f*dtheta_w)/(_tmp0 + 0.0108f);
+    const ipc_real_t _out0 = (0.061026048f*_tmp1 + _tmp2*(-0.0216f*_tmp1*(dpsi*dpsi) - 0.01f*dpsi + 0.01f*dtheta_w) + ddpsi*((_tmp2*_tmp2) - 0.001230336f) - 0.000144f*dpsi + 0.000144f*dtheta_w)/(_tmp0 + 0.0108f);
+    if (!((_out0 - _out0) == 0.0f)) {
+        return WIP_ERR_NUMERIC;
+    }
+    *tau_w = _out0;
     return WIP_OK;
 }
 
@@ -39,7 +43,11 @@ int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t
     }
     const ipc_real_t _tmp0 = 0.0216f*cosf(psi);
     const ipc_real_t _tmp1 = sinf(psi);
-    *ddtheta_w = (0.0216f*_tmp1*(dpsi*dpsi) + 4.23792f*_tmp1 - ddpsi*(_tmp0 + 0.08184f))/(_tmp0 + 0.0108f);
+    const ipc_real_t _out0 = (0.0216f*_tmp1*(dpsi*dpsi) + 4.23792f*_tmp1 - ddpsi*(_tmp0 + 0.08184f))/(_tmp0 + 0.0108f);
+    if (!((_out0 - _out0) == 0.0f)) {
+        return WIP_ERR_NUMERIC;
+    }
+    *ddtheta_w = _out0;
     return WIP_OK;
 }
 

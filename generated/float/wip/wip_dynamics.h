@@ -37,7 +37,7 @@ void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const i
  * @param[in]  dtheta_w theta_w' [rad/s]
  * @param[in]  ddpsi desired psi'' (q''* of (18)) [rad/s^2]
  * @param[out] tau_w wheel torque [N m]
- * @return WIP_OK, WIP_ERR_DOMAIN if !(fabsf(psi) <= WIP_PSI_DOMAIN)
+ * @return WIP_OK, WIP_ERR_DOMAIN if !(fabsf(psi) <= WIP_PSI_DOMAIN), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
  * Total ops: 24
@@ -53,7 +53,7 @@ int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_
  * @param[in]  dpsi psi' [rad/s]
  * @param[in]  ddpsi psi'' [rad/s^2]
  * @param[out] ddtheta_w theta_w'' [rad/s^2]
- * @return WIP_OK, WIP_ERR_DOMAIN if !(fabsf(psi) <= WIP_PSI_DOMAIN)
+ * @return WIP_OK, WIP_ERR_DOMAIN if !(fabsf(psi) <= WIP_PSI_DOMAIN), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
  * Total ops: 13

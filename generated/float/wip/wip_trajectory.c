@@ -14,9 +14,15 @@ int wip_trajectory_order5(const ipc_real_t t, const ipc_real_t psi_0, const ipc_
         return WIP_ERR_ARGUMENT;
     }
     const ipc_real_t s = (t <= 0.0f) ? 0.0f : ((t >= t_f) ? 1.0f : t / t_f);
-    psi[0] = psi_0*((s*s*s)*(s*(15 - 6*s) - 10) + 1);
-    psi[1] = psi_0*(s*s)*(s*(60 - 30*s) - 30)/t_f;
-    psi[2] = psi_0*s*(s*(180 - 120*s) - 60)/(t_f*t_f);
+    const ipc_real_t _out0 = psi_0*((s*s*s)*(s*(15 - 6*s) - 10) + 1);
+    const ipc_real_t _out1 = psi_0*(s*s)*(s*(60 - 30*s) - 30)/t_f;
+    const ipc_real_t _out2 = psi_0*s*(s*(180 - 120*s) - 60)/(t_f*t_f);
+    if (!((_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2) == 0.0f)) {
+        return WIP_ERR_NUMERIC;
+    }
+    psi[0] = _out0;
+    psi[1] = _out1;
+    psi[2] = _out2;
     return WIP_OK;
 }
 
@@ -26,8 +32,14 @@ int wip_trajectory_order6(const ipc_real_t t, const ipc_real_t psi_0, const ipc_
         return WIP_ERR_ARGUMENT;
     }
     const ipc_real_t s = (t <= 0.0f) ? 0.0f : ((t >= t_f) ? 1.0f : t / t_f);
-    psi[0] = psi_0*((s*s*s)*(s*(s*(70*s - 216) + 225) - 80) + 1);
-    psi[1] = psi_0*(s*s)*(s*(s*(420*s - 1080) + 900) - 240)/t_f;
-    psi[2] = psi_0*s*(s*(s*(2100*s - 4320) + 2700) - 480)/(t_f*t_f);
+    const ipc_real_t _out0 = psi_0*((s*s*s)*(s*(s*(70*s - 216) + 225) - 80) + 1);
+    const ipc_real_t _out1 = psi_0*(s*s)*(s*(s*(420*s - 1080) + 900) - 240)/t_f;
+    const ipc_real_t _out2 = psi_0*s*(s*(s*(2100*s - 4320) + 2700) - 480)/(t_f*t_f);
+    if (!((_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2) == 0.0f)) {
+        return WIP_ERR_NUMERIC;
+    }
+    psi[0] = _out0;
+    psi[1] = _out1;
+    psi[2] = _out2;
     return WIP_OK;
 }

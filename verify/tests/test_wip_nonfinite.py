@@ -1,0 +1,148 @@
+"""Issue 9 item 5: no generated WIP kernel returns OK with a non-finite output.
+
+Each case is one that returned WIP_OK with inf or NaN before the emitter's
+guards (derive/codegen/cfunction.py: finite check of the outputs, the
+run-time domain test relative to alpha + |beta|) and the run-time parameter
+check (wip_model_params_check).  On every error the output must stay unwritten.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from verify.clib.wip import STATUS, WipLib
+from verify.reference import wip as R
+from verify.tests.conftest import build_target
+
+OK, DOMAIN, ARG, NUM = (STATUS[k] for k in ("WIP_OK", "WIP_ERR_DOMAIN", "WIP_ERR_ARGUMENT", "WIP_ERR_NUMERIC"))
+NAN, INF = float("nan"), float("inf")
+SENTINEL = 12345.0
+FIELDS = ("M_g", "m_w", "l_g", "r_w", "I_yy", "I_wa", "I_ra", "gamma", "c_w", "g")
+
+
+@pytest.fixture(scope="module", params=["double", "float"])
+def lib(request):
+    return WipLib(request.param, build_target(f"build/{request.param}/libwip.so"))
+
+
+def call(lib, name, *args, n=1):
+    """Status and the output buffer, pre-filled with a sentinel (unwritten on error)."""
+    o = lib.ffi.new(f"ipc_real_t[{n}]", [SENTINEL] * n)
+    st = getattr(lib.lib, name)(*args, o)
+    return st, list(o)
+
+
+def assert_error_unwritten(st, out, status):
+    assert st == status, (st, out)
+    assert out == [SENTINEL] * len(out)
+
+
+def assert_never_ok_nonfinite(st, out):
+    assert st != OK or all(math.isfinite(v) for v in out), (st, out)
+    if st != OK:
+        assert out == [SENTINEL] * len(out)
+
+
+@pytest.mark.parametrize("dpsi, dth", [(NAN, 0.2), (0.1, INF), (0.1, -INF), (INF, 0.0), (0.0, NAN)])
+def test_dynamics_non_finite_rates(lib, dpsi, dth):
+    st, out = call(lib, "wip_inverse_dynamics", 0.1, dpsi, dth, 1.0)
+    assert_error_unwritten(st, out, NUM)
+    if math.isfinite(dpsi):
+        return
+    st, out = call(lib, "wip_constraint", 0.1, dpsi, 1.0)
+    assert_error_unwritten(st, out, NUM)
+
+
+def test_float_overflowing_rate(lib):
+    """dpsi = 1e20 is finite, dpsi^2 overflows float: NUMERIC there, a finite torque in double."""
+    st, out = call(lib, "wip_inverse_dynamics", 0.1, 1e20, 0.0, 1.0)
+    st2, out2 = call(lib, "wip_constraint", 0.1, 1e20, 1.0)
+    if lib.precision == "float":
+        assert_error_unwritten(st, out, NUM)
+        assert_error_unwritten(st2, out2, NUM)
+    else:
+        assert st == OK and math.isfinite(out[0]) and st2 == OK and math.isfinite(out2[0])
+
+
+@pytest.mark.parametrize("order", [5, 6])
+def test_trajectory_tiny_t_f_and_bad_psi_0(lib, order):
+    name = f"wip_trajectory_order{order}"
+    tiny = 1e-170 if lib.precision == "double" else 1e-30
+    if lib.precision == "float":
+        tiny = float(np.float32(tiny))   # a positive normal/denormal float, t_f^2 underflows
+    for t in (0.0, 0.5 * tiny, tiny, 1.0):
+        st, out = call(lib, name, t, -0.3, tiny, n=3)
+        assert_never_ok_nonfinite(st, out)
+    st, out = call(lib, name, 2 * tiny, -0.3, tiny, n=3)
+    assert_error_unwritten(st, out, NUM)          # t >= t_f: psi'' = psi_0 * 0 / 0
+    for psi_0 in (NAN, INF, -INF):
+        for t in (-1.0, 0.2, 0.7):
+            st, out = call(lib, name, t, psi_0, 0.5, n=3)
+            assert_error_unwritten(st, out, NUM)
+    # An ordinary call is still an ordinary result (accuracy: test_wip_c.py):
+    st, out = call(lib, name, 0.3, -0.3, 1.0, n=3)
+    assert st == OK and out == pytest.approx(list(R.trajectory(order, 0.3, -0.3, 1.0)), rel=1e-4)
+
+
+def _params(lib, **over):
+    p = R.load_params()
+    mp = lib.model_params(p)
+    for k, v in over.items():
+        setattr(mp, k, v)
+    return mp
+
+
+@pytest.mark.parametrize("case", ["zero", "l_g_negative", "I_yy_nan"])
+def test_params_kernels_hostile_struct(lib, case):
+    if case == "zero":
+        mp = lib.ffi.new("wip_model_params_t *")
+    elif case == "l_g_negative":
+        mp = _params(lib, l_g=-0.12)
+    else:
+        mp = _params(lib, I_yy=NAN)
+    assert lib.lib.wip_model_params_check(mp) == ARG
+    for psi in (0.0, math.pi / 3, 0.3, -1.0):
+        st, out = call(lib, "wip_inverse_dynamics_params", mp, psi, 0.1, 0.2, 0.3)
+        assert_never_ok_nonfinite(st, out)
+        st, out = call(lib, "wip_constraint_params", mp, psi, 0.1, 0.3)
+        assert_never_ok_nonfinite(st, out)
+
+
+def test_l_g_negative_zero_denominator_is_a_domain_error(lib):
+    """With l_g = -0.12, alpha + beta cos(pi/3) = 0 for these parameters: (21) is singular there.
+    The old test (>= 5 % of alpha + beta, which is negative here) accepted it."""
+    p = R.load_params()
+    beta = p.M_g * p.r_w * -0.12
+    assert abs(p.alpha + beta * math.cos(math.pi / 3)) < 1e-12 * p.alpha
+    mp = _params(lib, l_g=-0.12)
+    st, out = call(lib, "wip_inverse_dynamics_params", mp, math.pi / 3, 0.1, 0.2, 0.3)
+    assert_error_unwritten(st, out, DOMAIN)
+    st, out = call(lib, "wip_constraint_params", mp, math.pi / 3, 0.1, 0.3)
+    assert_error_unwritten(st, out, DOMAIN)
+
+
+def test_params_check_accepts_the_file_and_rejects_each_bad_field(lib):
+    p = R.load_params()
+    assert lib.lib.wip_model_params_check(lib.model_params(p)) == OK
+    zero_ok = {"I_ra", "c_w"}    # nonnegative in derive/wip/params.py SCHEMA
+    for name in FIELDS:
+        for bad in (NAN, INF, -INF, -1.0, 0.0):
+            if bad == 0.0 and name in zero_ok:
+                assert lib.lib.wip_model_params_check(_params(lib, **{name: 0.0})) == OK
+                continue
+            assert lib.lib.wip_model_params_check(_params(lib, **{name: bad})) == ARG, (name, bad)
+    big = 1e200 if lib.precision == "double" else 1e30
+    assert lib.lib.wip_model_params_check(_params(lib, M_g=big, l_g=big)) == ARG   # alpha, beta overflow
+
+
+def test_valid_params_kernels_unchanged(lib):
+    """The guards do not change an in-domain result: run-time and folded kernels agree."""
+    mp = _params(lib)
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        psi, dpsi, dth, ddpsi = rng.uniform(-1.0, 1.0), rng.uniform(-5, 5), rng.uniform(-20, 20), rng.uniform(-50, 50)
+        st1, a = call(lib, "wip_inverse_dynamics_params", mp, psi, dpsi, dth, ddpsi)
+        st2, b = call(lib, "wip_inverse_dynamics", psi, dpsi, dth, ddpsi)
+        assert st1 == st2 == OK
+        tol = 1e-12 if lib.precision == "double" else 1e-4
+        assert a[0] == pytest.approx(b[0], rel=tol, abs=tol)

@@ -197,6 +197,7 @@ def params_defines(p: BipedParams, precision: Precision) -> list:
         ("BIPED_OK", "0", "success"),
         ("BIPED_ERR_ARGUMENT", "1", "bad argument (null pointer, gait length out of range, NaN)"),
         ("BIPED_ERR_PLAN", "2", "phi_cyc has no real eigenvalues lambda_p < 1 < lambda_q (29)"),
+        ("BIPED_ERR_DIVERGED", "3", "request not met: state beyond its bounds or a non-finite result; latched"),
         ("BIPED_MAX_STEPS", f"{c['max_steps']}", "control.max_steps: capacity of a planned gait"),
         *[(f"BIPED_{n.upper()}", L(mo[n]), f"model.{n}, Takenaka Sec. 3") for n in mo],
         ("BIPED_DT", L(c["dt"]), "control.dt [s]"),
@@ -209,6 +210,8 @@ def params_defines(p: BipedParams, precision: Precision) -> list:
         ("BIPED_KD_WHEEL", L(k["kd_wheel"]), "flywheel PD, 2 zeta I_wheel omega [N m s/rad]"),
         ("BIPED_W_MU", L(li["w_mu"]), "limits.w_mu, Sec. 4.2"),
         ("BIPED_ZMP_MARGIN", L(li["zmp_margin"]), "limits.zmp_margin [m]"),
+        ("BIPED_X_PEND_MAX", L(li["x_pend_max"]), "limits.x_pend_max [m], bound of |x_pend|"),
+        ("BIPED_THETA_WHEEL_MAX", L(li["theta_wheel_max"]), "limits.theta_wheel_max [rad], bound of |theta_wheel|"),
         ("BIPED_Z_SERIES", L(m.Z_SERIES), "|w2 dt^2| up to which (24) uses the series"),
     ]
 

@@ -31,6 +31,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "limits": {
         "w_mu": nonnegative("-", "w * mu of the horizontal force limit, Sec. 4.2", maximum=2.0),
         "zmp_margin": nonnegative("m", "allowed ZMP margin inside the support polygon"),
+        "x_pend_max": positive("m", "bound of |x_pend|: beyond it the loop latches BIPED_ERR_DIVERGED"),
+        "theta_wheel_max": positive("rad", "bound of |theta_wheel|: beyond it the loop latches BIPED_ERR_DIVERGED",
+                                    maximum=3.2),
     },
     "scenario": {
         "T_stance": positive("s", "stance phase of a running step"),

@@ -49,55 +49,51 @@ static int finite_all(const ipc_real_t *v, int32_t n)
     return 1;
 }
 
-void biped_comp_default_config(biped_comp_config_t *cfg)
+/* An allowed range [lo, hi]: no NaN, lo <= hi, and not empty at infinity
+ * (lo < +inf, hi > -inf); lo = -inf or hi = +inf is "no limit" (Sec. 4.1, 4.2). */
+static int range_ok(ipc_real_t lo, ipc_real_t hi)
 {
-    cfg->m_pend = BIPED_M_PEND;
-    cfg->h = BIPED_H;
-    cfg->g = BIPED_G;
-    cfg->I_wheel = BIPED_I_WHEEL;
-    cfg->C_wheel = BIPED_C_WHEEL;
-    cfg->dt = BIPED_DT;
-    cfg->T_conv = BIPED_T_CONV;
-    cfg->T_target = BIPED_T_TARGET;
-    cfg->kp_wheel = BIPED_KP_WHEEL;
-    cfg->kd_wheel = BIPED_KD_WHEEL;
-    cfg->K_M = BIPED_K_M;
-    cfg->F_bias_current = 0;
+    return lo <= hi && lo < (ipc_real_t)HUGE_VAL && hi > -(ipc_real_t)HUGE_VAL;
 }
 
-int biped_comp_init(biped_comp_t *st, int32_t mode, const biped_comp_config_t *cfg)
+/* z = w2 dt^2 of (24) inside the loop's domain (see BIPED_COMP_Z_MAX). */
+static int ddz_ok(const biped_comp_config_t *c, ipc_real_t ddz)
 {
-    if (st == NULL || cfg == NULL || (mode != BIPED_MODE_FF && mode != BIPED_MODE_FB)) {
-        return BIPED_ERR_ARGUMENT;
+    const ipc_real_t z = (c->g + ddz) / c->h * c->dt * c->dt;
+    return isfinite(ddz) && IPC_FABS(z) <= BIPED_COMP_Z_MAX;
+}
+
+static void zero_plan(biped_gait_plan_t *p)
+{
+    p->n = 0;
+    for (int32_t j = 0; j < BIPED_MAX_STEPS; ++j) {
+        p->ddz[j] = IPC_REAL(0.0);
+        p->r[j][0] = IPC_REAL(0.0);
+        p->r[j][1] = IPC_REAL(0.0);
+        p->alpha_still[j] = IPC_REAL(0.0);
+        p->K_x[j] = IPC_REAL(0.0);
+        p->K_v[j] = IPC_REAL(0.0);
     }
-    {
-        const ipc_real_t pos[] = {cfg->m_pend, cfg->h, cfg->g, cfg->I_wheel, cfg->dt, cfg->T_conv, cfg->T_target};
-        const ipc_real_t nonneg[] = {cfg->kp_wheel, cfg->kd_wheel, cfg->K_M};
-        if (!finite_all(pos, 7) || !finite_all(nonneg, 3) || !isfinite(cfg->C_wheel)
-            || (cfg->F_bias_current != 0 && cfg->F_bias_current != 1)) {
-            return BIPED_ERR_ARGUMENT;
-        }
-        for (int i = 0; i < 7; ++i) {
-            if (!(pos[i] > IPC_REAL(0.0))) {
-                return BIPED_ERR_ARGUMENT;
-            }
-        }
-        for (int i = 0; i < 3; ++i) {
-            if (!(nonneg[i] >= IPC_REAL(0.0))) {
-                return BIPED_ERR_ARGUMENT;
-            }
-        }
-    }
-    st->cfg = *cfg;
-    st->inv_hm = IPC_REAL(1.0) / (cfg->h * cfg->m_pend);
-    st->decay = IPC_EXP(-cfg->dt / cfg->T_conv);
-    st->lpf_a = IPC_EXP(-cfg->dt / cfg->T_target);
-    st->mode = mode;
+    p->r[BIPED_MAX_STEPS][0] = IPC_REAL(0.0);
+    p->r[BIPED_MAX_STEPS][1] = IPC_REAL(0.0);
+}
+
+/* Every field to a defined value (configuration all 0, no plan, states 0), so
+ * that nothing a later call reads depends on what the memory held before. */
+static void reset_state(biped_comp_t *st)
+{
+    const biped_comp_config_t zero_cfg = {0};
+    st->cfg = zero_cfg;
+    st->inv_hm = IPC_REAL(0.0);
+    st->decay = IPC_REAL(0.0);
+    st->lpf_a = IPC_REAL(0.0);
+    st->mode = BIPED_MODE_FF;
     st->planned = 0;
     st->k = 0;
     st->active = 0;
-    st->curr.n = 0;
-    st->cyc.n = 0;
+    st->fault = BIPED_OK;
+    zero_plan(&st->curr);
+    zero_plan(&st->cyc);
     st->lambda_p = IPC_REAL(0.0);
     st->lambda_q = IPC_REAL(0.0);
     st->gamma_p = IPC_REAL(0.0);
@@ -110,7 +106,86 @@ int biped_comp_init(biped_comp_t *st, int32_t mode, const biped_comp_config_t *c
     st->integral = IPC_REAL(0.0);
     st->F_bias_prev = IPC_REAL(0.0);
     st->F_pend_prev = IPC_REAL(0.0);
+    st->x_pend_max = IPC_REAL(0.0);
+    st->v_pend_max = IPC_REAL(0.0);
+    st->theta_wheel_max = IPC_REAL(0.0);
+    st->omega_wheel_max = IPC_REAL(0.0);
     st->steps = 0u;
+}
+
+void biped_comp_default_config(biped_comp_config_t *cfg)
+{
+    if (cfg == NULL) {
+        return;
+    }
+    cfg->m_pend = BIPED_M_PEND;
+    cfg->h = BIPED_H;
+    cfg->g = BIPED_G;
+    cfg->I_wheel = BIPED_I_WHEEL;
+    cfg->C_wheel = BIPED_C_WHEEL;
+    cfg->dt = BIPED_DT;
+    cfg->T_conv = BIPED_T_CONV;
+    cfg->T_target = BIPED_T_TARGET;
+    cfg->kp_wheel = BIPED_KP_WHEEL;
+    cfg->kd_wheel = BIPED_KD_WHEEL;
+    cfg->K_M = BIPED_K_M;
+    cfg->x_pend_max = BIPED_X_PEND_MAX;
+    cfg->theta_wheel_max = BIPED_THETA_WHEEL_MAX;
+    cfg->F_bias_current = 0;
+}
+
+static int config_ok(int32_t mode, const biped_comp_config_t *cfg)
+{
+    const ipc_real_t pos[] = {cfg->m_pend, cfg->h, cfg->g, cfg->I_wheel, cfg->dt, cfg->T_conv, cfg->T_target,
+                              cfg->x_pend_max, cfg->theta_wheel_max};
+    const ipc_real_t nonneg[] = {cfg->kp_wheel, cfg->kd_wheel, cfg->K_M};
+    const int32_t n_pos = (int32_t)(sizeof pos / sizeof pos[0]);
+    const int32_t n_nonneg = (int32_t)(sizeof nonneg / sizeof nonneg[0]);
+    if ((mode != BIPED_MODE_FF && mode != BIPED_MODE_FB) || !finite_all(pos, n_pos)
+        || !finite_all(nonneg, n_nonneg) || !isfinite(cfg->C_wheel)
+        || (cfg->F_bias_current != 0 && cfg->F_bias_current != 1)) {
+        return 0;
+    }
+    for (int32_t i = 0; i < n_pos; ++i) {
+        if (!(pos[i] > IPC_REAL(0.0))) {
+            return 0;
+        }
+    }
+    for (int32_t i = 0; i < n_nonneg; ++i) {
+        if (!(nonneg[i] >= IPC_REAL(0.0))) {
+            return 0;
+        }
+    }
+    /* derived constants must be usable: 1/(h m_pend) finite and > 0, the rate bounds finite */
+    {
+        const ipc_real_t inv_hm = IPC_REAL(1.0) / (cfg->h * cfg->m_pend);
+        if (!isfinite(inv_hm) || !(inv_hm > IPC_REAL(0.0)) || !isfinite(cfg->x_pend_max / cfg->dt)
+            || !isfinite(cfg->theta_wheel_max / cfg->dt) || !isfinite(cfg->g / cfg->h)) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+int biped_comp_init(biped_comp_t *st, int32_t mode, const biped_comp_config_t *cfg)
+{
+    if (st == NULL) {
+        return BIPED_ERR_ARGUMENT;
+    }
+    reset_state(st);
+    if (cfg == NULL || !config_ok(mode, cfg)) {
+        st->fault = BIPED_ERR_ARGUMENT;   /* latched until a successful init */
+        return BIPED_ERR_ARGUMENT;
+    }
+    st->cfg = *cfg;
+    st->inv_hm = IPC_REAL(1.0) / (cfg->h * cfg->m_pend);
+    st->decay = IPC_EXP(-cfg->dt / cfg->T_conv);
+    st->lpf_a = IPC_EXP(-cfg->dt / cfg->T_target);
+    st->mode = mode;
+    st->x_pend_max = cfg->x_pend_max;
+    st->v_pend_max = cfg->x_pend_max / cfg->dt;
+    st->theta_wheel_max = cfg->theta_wheel_max;
+    st->omega_wheel_max = cfg->theta_wheel_max / cfg->dt;
     return BIPED_OK;
 }
 
@@ -129,7 +204,8 @@ static int plan_table(const biped_comp_t *st, biped_gait_plan_t *p, const ipc_re
         biped_zoh((c->g + ddz[j]) / c->h, c->dt, st->inv_hm, A, B);
         biped_row_step(p->r[j + 1], A, p->r[j]);
         biped_gains(p->r[j], p->r[j + 1], B, st->decay, &p->alpha_still[j], &p->K_x[j], &p->K_v[j]);
-        if (!isfinite(p->alpha_still[j]) || !isfinite(p->K_x[j]) || !isfinite(p->K_v[j])) {
+        if (!isfinite(p->alpha_still[j]) || !isfinite(p->K_x[j]) || !isfinite(p->K_v[j])
+            || !finite_all(p->r[j], 2)) {
             return BIPED_ERR_PLAN;
         }
     }
@@ -141,9 +217,25 @@ int biped_comp_plan(biped_comp_t *st, const ipc_real_t *ddz_curr, int32_t n_curr
 {
     ipc_real_t phi[4] = {IPC_REAL(1.0), IPC_REAL(0.0), IPC_REAL(0.0), IPC_REAL(1.0)};
     ipc_real_t A[4], B[2], next[4], lam[2], gam[2], disc;
-    if (st == NULL || ddz_curr == NULL || ddz_cyc == NULL || n_curr < 1 || n_curr > BIPED_MAX_STEPS
-        || n_cyc < 1 || n_cyc > BIPED_MAX_STEPS || !finite_all(ddz_curr, n_curr) || !finite_all(ddz_cyc, n_cyc)) {
+    if (st == NULL) {
         return BIPED_ERR_ARGUMENT;
+    }
+    if (st->fault != BIPED_OK) {
+        return st->fault;   /* latched (bad init or divergence): only biped_comp_init clears it */
+    }
+    if (ddz_curr == NULL || ddz_cyc == NULL || n_curr < 1 || n_curr > BIPED_MAX_STEPS
+        || n_cyc < 1 || n_cyc > BIPED_MAX_STEPS) {
+        return BIPED_ERR_ARGUMENT;
+    }
+    for (int32_t j = 0; j < n_curr; ++j) {
+        if (!ddz_ok(&st->cfg, ddz_curr[j])) {
+            return BIPED_ERR_ARGUMENT;
+        }
+    }
+    for (int32_t j = 0; j < n_cyc; ++j) {
+        if (!ddz_ok(&st->cfg, ddz_cyc[j])) {
+            return BIPED_ERR_ARGUMENT;
+        }
     }
     st->planned = 0;
     /* phi_cyc(k_E, 0) = A(k_E - 1) ... A(0), Takenaka (27)-(28) */
@@ -156,7 +248,7 @@ int biped_comp_plan(biped_comp_t *st, const ipc_real_t *ddz_curr, int32_t n_curr
     }
     biped_cyc_eigen(phi, lam, gam, &disc);   /* Takenaka (29)-(34) */
     if (!(disc > IPC_REAL(0.0)) || !(lam[0] < IPC_REAL(1.0)) || !(lam[1] > IPC_REAL(1.0))
-        || !isfinite(gam[1])) {
+        || !finite_all(lam, 2) || !finite_all(gam, 2) || !isfinite(disc)) {
         return BIPED_ERR_PLAN;
     }
     st->lambda_p = lam[0];
@@ -183,9 +275,20 @@ void biped_comp_pose(const biped_comp_t *st, ipc_real_t x_body, ipc_real_t theta
                      ipc_real_t *x_body_mdfd, ipc_real_t *theta_body_mdfd)
 {
     ipc_real_t x_wheel;
+    if (st == NULL || x_body_mdfd == NULL || theta_body_mdfd == NULL) {
+        return;
+    }
     biped_wheel_shift(st->theta_wheel, st->cfg.C_wheel, &x_wheel);   /* (7) */
     *x_body_mdfd = x_body + st->x_pend + x_wheel;             /* (9) with (7) */
     *theta_body_mdfd = theta_body + st->theta_wheel;
+}
+
+/* The inputs of one cycle inside the documented domain (biped_comp.h). */
+static int input_ok(const biped_comp_t *st, const biped_comp_input_t *in)
+{
+    const ipc_real_t v[] = {in->x_zmp, in->F_z, in->ddz_pend, in->x_body, in->theta_body, in->M_full, in->F_full};
+    return finite_all(v, (int32_t)(sizeof v / sizeof v[0])) && ddz_ok(&st->cfg, in->ddz_pend)
+           && range_ok(in->F_min, in->F_max) && range_ok(in->M_min, in->M_max);
 }
 
 int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_output_t *out)
@@ -193,23 +296,25 @@ int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_o
     const biped_comp_output_t zero = {0};
     const biped_comp_config_t *c;
     const biped_gait_plan_t *plan;
+    biped_comp_output_t o = {0};
     ipc_real_t A[4], B[2], range[4], lim[4], wheel[2], wheel_next[2];
     ipc_real_t M_pend_stab, M_wheel_stab, M_pend_stab_ltd, M_wheel_stab_ltd, M_pend, F_pend, x_next, v_next;
+    ipc_real_t lpf_next, integral_next, F_bias_next;
     int32_t k;
     if (out == NULL) {
         return BIPED_ERR_ARGUMENT;
     }
     *out = zero;
     out->status = BIPED_ERR_ARGUMENT;
-    if (st == NULL || in == NULL || !st->planned) {
+    if (st == NULL) {
         return out->status;
     }
-    {
-        const ipc_real_t v[] = {in->x_zmp, in->F_z, in->ddz_pend, in->x_body, in->theta_body, in->M_full, in->F_full};
-        if (!finite_all(v, (int32_t)(sizeof v / sizeof v[0])) || !(in->F_min <= in->F_max)
-            || !(in->M_min <= in->M_max)) {
-            return out->status;
-        }
+    if (st->fault != BIPED_OK) {
+        out->status = st->fault;   /* latched: state frozen, outputs 0 */
+        return out->status;
+    }
+    if (in == NULL || !st->planned || !input_ok(st, in)) {
+        return out->status;        /* not latched, state unchanged */
     }
     c = &st->cfg;
     plan = st->active ? &st->cyc : &st->curr;
@@ -219,23 +324,24 @@ int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_o
     biped_zoh((c->g + in->ddz_pend) / c->h, c->dt, st->inv_hm, A, B);
 
     /* 2. modified pose, (9) and (7) */
-    biped_comp_pose(st, in->x_body, in->theta_body, &out->x_body_mdfd, &out->theta_body_mdfd);
-    out->x_zmp = in->x_zmp;
+    biped_comp_pose(st, in->x_body, in->theta_body, &o.x_body_mdfd, &o.theta_body_mdfd);
+    o.x_zmp = in->x_zmp;
 
     /* 3. target position, Fig. 18 */
-    biped_target_lpf(st->lpf, st->mode == BIPED_MODE_FF ? in->M_full : st->integral, st->lpf_a, &st->lpf);
-    out->x_target = st->lpf / (c->m_pend * c->g);
+    biped_target_lpf(st->lpf, st->mode == BIPED_MODE_FF ? in->M_full : st->integral, st->lpf_a, &lpf_next);
+    o.x_target = lpf_next / (c->m_pend * c->g);
 
     /* 4. stabilization moments, App. B (43)-(44) and Sec. 4.3 */
-    out->K_x = plan->K_x[k];
-    out->K_v = plan->K_v[k];
-    out->alpha_still = plan->alpha_still[k];
-    M_pend_stab = -out->K_x * (st->x_pend - out->x_target) - out->K_v * st->v_pend;
+    o.K_x = plan->K_x[k];
+    o.K_v = plan->K_v[k];
+    o.alpha_still = plan->alpha_still[k];
+    M_pend_stab = -o.K_x * (st->x_pend - o.x_target) - o.K_v * st->v_pend;
     wheel[0] = st->theta_wheel;
     wheel[1] = st->omega_wheel;
     biped_wheel_stab(wheel, c->kp_wheel, c->kd_wheel, &M_wheel_stab);
 
-    /* 5. limiter-distributor, Fig. 8, (14), (19), Sec. 4.4 */
+    /* 5. limiter-distributor, Fig. 8, (14), (19), Sec. 4.4.  input_ok() has
+     * checked the ranges: biped_limiter_2d cannot (it takes NaN for "none"). */
     if (in->F_z > IPC_REAL(0.0)) {
         range[0] = in->F_min;
         range[1] = in->F_max;
@@ -247,74 +353,104 @@ int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_o
     if (c->F_bias_current && st->mode == BIPED_MODE_FF) {
         /* this cycle's non-feedthrough part of (12): F_full + F_pend with M_pend = -M_full */
         biped_pend_force(st->x_pend, in->ddz_pend, -in->M_full, c->m_pend, c->h, c->g, &F_pend);
-        out->F_bias_pred = in->F_full + F_pend;
+        o.F_bias_pred = in->F_full + F_pend;
     } else {
-        out->F_bias_pred = st->F_bias_prev;   /* z^-1 F_bias, (14) */
+        o.F_bias_pred = st->F_bias_prev;   /* z^-1 F_bias, (14) */
     }
-    out->F_total_unltd = M_pend_stab / c->h + out->F_bias_pred;
-    out->M_total_unltd = M_pend_stab + M_wheel_stab;
-    biped_limiter_2d(out->F_total_unltd, out->M_total_unltd, range, c->h, lim);
-    out->F_total_ltd = lim[0];
-    out->M_total_ltd = lim[1];
-    out->limited = (lim[2] != IPC_REAL(0.0) || lim[3] != IPC_REAL(0.0)) ? 1 : 0;
+    o.F_total_unltd = M_pend_stab / c->h + o.F_bias_pred;
+    o.M_total_unltd = M_pend_stab + M_wheel_stab;
+    biped_limiter_2d(o.F_total_unltd, o.M_total_unltd, range, c->h, lim);
+    o.F_total_ltd = lim[0];
+    o.M_total_ltd = lim[1];
+    o.limited = (lim[2] != IPC_REAL(0.0) || lim[3] != IPC_REAL(0.0)) ? 1 : 0;
     M_pend_stab_ltd = M_pend_stab + lim[2];
     M_wheel_stab_ltd = M_wheel_stab + lim[3];
-    out->M_mdfd = lim[1];
+    o.M_mdfd = lim[1];
 
     /* 6. moments on the models, (8)/(16) and (17); FB: (20) */
+    integral_next = st->integral;
     if (st->mode == BIPED_MODE_FF) {
         M_pend = -in->M_full + M_pend_stab_ltd;
-        out->M_err = IPC_REAL(0.0);
+        o.M_err = IPC_REAL(0.0);
     } else {
-        out->M_err = in->M_full - out->M_mdfd;
-        st->integral += c->K_M * c->dt * out->M_err;
-        M_pend = -st->integral + M_pend_stab_ltd;
+        o.M_err = in->M_full - o.M_mdfd;
+        integral_next += c->K_M * c->dt * o.M_err;
+        M_pend = -integral_next + M_pend_stab_ltd;
     }
 
     /* 7. forces, (5), (12)-(13) */
     biped_pend_force(st->x_pend, in->ddz_pend, M_pend, c->m_pend, c->h, c->g, &F_pend);
-    out->F_mdfd = in->F_full + F_pend;
+    o.F_mdfd = in->F_full + F_pend;
     if (st->mode == BIPED_MODE_FB) {
-        out->F_mdfd -= st->F_pend_prev;
+        o.F_mdfd -= st->F_pend_prev;
     }
-    st->F_bias_prev = out->F_mdfd - M_pend_stab_ltd / c->h;
-    st->F_pend_prev = F_pend;
+    F_bias_next = o.F_mdfd - M_pend_stab_ltd / c->h;
 
-    out->M_pend = M_pend;
-    out->M_wheel = M_wheel_stab_ltd;
-    out->F_pend = F_pend;
-    out->M_pend_stab = M_pend_stab;
-    out->M_wheel_stab = M_wheel_stab;
-    out->M_pend_stab_ltd = M_pend_stab_ltd;
-    out->M_wheel_stab_ltd = M_wheel_stab_ltd;
-    out->x_pend = st->x_pend;
-    out->v_pend = st->v_pend;
-    out->theta_wheel = st->theta_wheel;
-    out->omega_wheel = st->omega_wheel;
-    out->q_E = plan->r[k][0] * st->x_pend + plan->r[k][1] * st->v_pend;   /* (37) */
+    o.M_pend = M_pend;
+    o.M_wheel = M_wheel_stab_ltd;
+    o.F_pend = F_pend;
+    o.M_pend_stab = M_pend_stab;
+    o.M_wheel_stab = M_wheel_stab;
+    o.M_pend_stab_ltd = M_pend_stab_ltd;
+    o.M_wheel_stab_ltd = M_wheel_stab_ltd;
+    o.x_pend = st->x_pend;
+    o.v_pend = st->v_pend;
+    o.theta_wheel = st->theta_wheel;
+    o.omega_wheel = st->omega_wheel;
+    o.q_E = plan->r[k][0] * st->x_pend + plan->r[k][1] * st->v_pend;   /* (37) */
 
     /* 8. state update, (24) and (6) */
     x_next = A[0] * st->x_pend + A[1] * st->v_pend + B[0] * M_pend;
     v_next = A[2] * st->x_pend + A[3] * st->v_pend + B[1] * M_pend;
+    biped_wheel_step(wheel, M_wheel_stab_ltd, c->I_wheel, c->dt, wheel_next);
+    o.q_E_next = plan->r[k + 1][0] * x_next + plan->r[k + 1][1] * v_next;   /* (38) */
+
+    /* 9. the request could not be met (BIPED_ERR_DIVERGED, see biped_comp.h):
+     * the next state would leave its bounds, or a result is not finite.
+     * Nothing is committed; the fault stays latched until biped_comp_init. */
+    {
+        const ipc_real_t next[] = {x_next, v_next, wheel_next[0], wheel_next[1], lpf_next, integral_next,
+                                   F_bias_next, F_pend};
+        const ipc_real_t outs[] = {o.x_body_mdfd, o.theta_body_mdfd, o.F_mdfd, o.M_mdfd, o.M_pend_stab,
+                                   o.M_wheel_stab, o.F_total_unltd, o.M_total_unltd, o.F_total_ltd,
+                                   o.M_total_ltd, o.F_bias_pred, o.x_target, o.q_E, o.q_E_next, o.M_err,
+                                   o.M_pend, o.M_wheel, o.M_pend_stab_ltd, o.M_wheel_stab_ltd};
+        if (!finite_all(next, (int32_t)(sizeof next / sizeof next[0]))
+            || !finite_all(outs, (int32_t)(sizeof outs / sizeof outs[0]))
+            || !finite_all(lim, 4) || !(IPC_FABS(x_next) <= st->x_pend_max)
+            || !(IPC_FABS(v_next) <= st->v_pend_max) || !(IPC_FABS(wheel_next[0]) <= st->theta_wheel_max)
+            || !(IPC_FABS(wheel_next[1]) <= st->omega_wheel_max)) {
+            st->fault = BIPED_ERR_DIVERGED;
+            out->status = BIPED_ERR_DIVERGED;
+            return out->status;
+        }
+    }
+
+    /* commit */
     st->x_pend = x_next;
     st->v_pend = v_next;
-    biped_wheel_step(wheel, M_wheel_stab_ltd, c->I_wheel, c->dt, wheel_next);
     st->theta_wheel = wheel_next[0];
     st->omega_wheel = wheel_next[1];
-    out->q_E_next = plan->r[k + 1][0] * x_next + plan->r[k + 1][1] * v_next;   /* (38) */
-
+    st->lpf = lpf_next;
+    st->integral = integral_next;
+    st->F_bias_prev = F_bias_next;
+    st->F_pend_prev = F_pend;
     st->k = k + 1;
     if (st->k >= plan->n) {
         st->k = 0;
         st->active = 1;
     }
-    st->steps += 1u;
-    out->status = BIPED_OK;
+    st->steps += 1u;   /* wraps after 2^32 cycles; nothing depends on it */
+    o.status = BIPED_OK;
+    *out = o;
     return out->status;
 }
 
 void biped_comp_sizes(size_t sizes[4])
 {
+    if (sizes == NULL) {
+        return;
+    }
     sizes[3] = sizeof(biped_comp_config_t);
     sizes[0] = sizeof(biped_comp_t);
     sizes[1] = sizeof(biped_comp_input_t);

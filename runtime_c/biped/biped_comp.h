@@ -27,6 +27,33 @@
  *
  * Choices where the paper's block diagrams are missing (Figs. 7, 8, 10, 18)
  * are listed in docs/biped.md and in biped_comp.c.
+ *
+ * Errors (status codes of biped_params.h):
+ *   BIPED_ERR_ARGUMENT  an argument outside its domain (below, per function);
+ *                       nothing changes in the state, except after a failed
+ *                       biped_comp_init, which latches it (see there).
+ *   BIPED_ERR_PLAN      biped_comp_plan found no usable eigen-decomposition.
+ *   BIPED_ERR_DIVERGED  the request cannot be met: this cycle's next state
+ *                       would leave its bounds (|x_pend| <= cfg.x_pend_max,
+ *                       |x_pend'| <= cfg.x_pend_max / dt, |theta_wheel| <=
+ *                       cfg.theta_wheel_max, |theta_wheel'| <= cfg.theta_wheel_max / dt)
+ *                       or one of its results would not be finite.  This is
+ *                       what happens when the allowed ranges cannot absorb the
+ *                       dynamics error for long (e.g. a target ZMP outside the
+ *                       allowed band: moment range [50, 60] N m with no moment
+ *                       to balance): the limited pendulum (Sec. 4.4) is pushed
+ *                       away and the flywheel winds up.  The loop does not
+ *                       saturate the pendulum (a saturated pendulum would no
+ *                       longer produce the moments the modified gait claims);
+ *                       it stops: the cycle is not committed, the state keeps
+ *                       the last good cycle (inside the bounds, finite), the
+ *                       fault is latched in st->fault, and every later
+ *                       biped_comp_step and biped_comp_plan returns
+ *                       BIPED_ERR_DIVERGED with all outputs 0 until
+ *                       biped_comp_init.  The caller (gait generator) must
+ *                       then re-plan a gait the ranges can carry.
+ * A biped_comp_step that returns BIPED_OK has every output finite and the
+ * state inside the bounds above.
  */
 #ifndef BIPED_COMP_H
 #define BIPED_COMP_H
@@ -54,6 +81,8 @@ typedef struct {
     ipc_real_t kp_wheel;   /**< flywheel PD position gain, N m/rad (Sec. 4.3) */
     ipc_real_t kd_wheel;   /**< flywheel PD rate gain, N m s/rad */
     ipc_real_t K_M;        /**< FB integral gain, 1/s (Sec. 4.5) */
+    ipc_real_t x_pend_max; /**< bound of |x_pend|, m (default limits.x_pend_max); |x_pend'| <= x_pend_max / dt */
+    ipc_real_t theta_wheel_max; /**< bound of |theta_wheel|, rad (limits.theta_wheel_max); rate <= it / dt */
     int32_t F_bias_current; /**< 0 (default, the paper's (14)): predict the non-feedthrough part of
                                  F_mdfd by last cycle's z^-1 F_bias; 1 (FF only, not in the paper):
                                  use this cycle's, F_full + m_pend w2 x_pend - M_full/h, which the FF
@@ -80,6 +109,7 @@ typedef struct {
     int32_t planned;          /**< 1 once biped_comp_plan succeeded */
     int32_t k;                /**< sample index in the active gait */
     int32_t active;           /**< 0: the current gait, 1: the periodic gait (after the current one ended) */
+    int32_t fault;            /**< BIPED_OK, or the latched error (bad init, BIPED_ERR_DIVERGED) */
     biped_gait_plan_t curr;   /**< current gait ("今回歩容") */
     biped_gait_plan_t cyc;    /**< periodic gait ("定常歩容") that follows it */
     ipc_real_t lambda_p, lambda_q;  /**< eigenvalues of phi_cyc, (29) */
@@ -90,8 +120,18 @@ typedef struct {
     ipc_real_t integral;      /**< FB: integral of K_M M_err, N m (Sec. 4.5) */
     ipc_real_t F_bias_prev;   /**< z^-1 F_bias of (14), N */
     ipc_real_t F_pend_prev;   /**< FB: F_pend of the previous cycle, N */
-    uint32_t steps;           /**< cycles done */
+    ipc_real_t x_pend_max, v_pend_max;           /**< state bounds from cfg (see BIPED_ERR_DIVERGED) */
+    ipc_real_t theta_wheel_max, omega_wheel_max;
+    uint32_t steps;           /**< cycles done (wraps after 2^32; nothing depends on it) */
 } biped_comp_t;
+
+/**
+ * Domain of z = w2 dt^2 = (g + z_pend'') dt^2 / h in the loop (plan and step):
+ * |z| <= 100, i.e. the pendulum's time constant is at least dt / 10, far
+ * beyond any gait (default: |g + z_pend''| <= 3.2e6 m/s^2); inside it (24)
+ * is finite (|A| <= cosh 10).  Outside: BIPED_ERR_ARGUMENT.
+ */
+#define BIPED_COMP_Z_MAX IPC_REAL(100.0)
 
 /** Inputs of one cycle. */
 typedef struct {
@@ -102,8 +142,9 @@ typedef struct {
     ipc_real_t theta_body;    /**< approximate body inclination, rad */
     ipc_real_t M_full;        /**< FF: full-model moment of the approximate gait about the target ZMP; FB: of the modified pose, N m */
     ipc_real_t F_full;        /**< the same for the horizontal force, N */
-    ipc_real_t F_min, F_max;  /**< allowed horizontal force, N (see biped_allowed_ranges) */
-    ipc_real_t M_min, M_max;  /**< allowed moment about the target ZMP, N m */
+    ipc_real_t F_min, F_max;  /**< allowed horizontal force, N (see biped_allowed_ranges); F_min <= F_max,
+                                   F_min = -inf / F_max = +inf for "no limit" (Sec. 4.1, 4.2), F_min < +inf, F_max > -inf */
+    ipc_real_t M_min, M_max;  /**< allowed moment about the target ZMP, N m; the same rules */
 } biped_comp_input_t;
 
 /** Outputs of one cycle, with the internal signals a log wants. */
@@ -131,17 +172,27 @@ typedef struct {
     ipc_real_t q_E_next;          /**< q_{k+1}^E of the next state with the same gait's r(k+1) (38) */
     ipc_real_t M_err;             /**< FB: M_full - M_mdfd (20); FF: 0 */
     int32_t limited;              /**< 1 if the limiter changed its input */
-    int32_t status;               /**< BIPED_OK, or an error code (outputs then 0) */
+    int32_t status;               /**< BIPED_OK (every field finite), or an error code (every other field 0) */
 } biped_comp_output_t;
 
-/** The defaults of params/biped.toml (the BIPED_* constants of biped_params.h). */
+/** The defaults of params/biped.toml (the BIPED_* constants of biped_params.h).  cfg == NULL: nothing. */
 void biped_comp_default_config(biped_comp_config_t *cfg);
 
 /**
  * Reset a stage with its model constants and gains: states 0, no plan.
- * @param cfg model and gains; m_pend, h, g, I_wheel, dt, T_conv, T_target > 0,
- *            kp_wheel, kd_wheel, K_M >= 0, all finite
- * @return BIPED_OK or BIPED_ERR_ARGUMENT
+ * Every field of *st is written, so what the memory held before does not
+ * matter: the results of later calls are bit for bit the same.
+ * @param mode BIPED_MODE_FF or BIPED_MODE_FB
+ * @param cfg model and gains; m_pend, h, g, I_wheel, dt, T_conv, T_target,
+ *            x_pend_max, theta_wheel_max > 0, kp_wheel, kd_wheel, K_M >= 0,
+ *            C_wheel any, all finite, with 1/(h m_pend), g/h, x_pend_max/dt,
+ *            theta_wheel_max/dt finite; F_bias_current 0 or 1
+ * @return BIPED_OK, or BIPED_ERR_ARGUMENT (bad mode, NULL cfg, a field outside
+ *         its domain): then *st (st != NULL) is reset to a defined state (all
+ *         fields 0) with st->fault = BIPED_ERR_ARGUMENT latched, so that
+ *         biped_comp_plan and biped_comp_step return BIPED_ERR_ARGUMENT
+ *         (outputs 0) without reading the configuration, until a successful init.
+ *         st == NULL: BIPED_ERR_ARGUMENT, nothing written.
  */
 int biped_comp_init(biped_comp_t *st, int32_t mode, const biped_comp_config_t *cfg);
 
@@ -152,15 +203,24 @@ int biped_comp_init(biped_comp_t *st, int32_t mode, const biped_comp_config_t *c
  * periodic and the current gait (35)/(37), and alpha_still, K_x, K_v per sample
  * ((41), (43)-(44)).  Resets the sample index to the start of the current gait;
  * keeps the states.
- * @param ddz_curr z_pend''(j) of the current gait, n_curr samples
- * @param ddz_cyc  z_pend''(j) of one period of the periodic gait, n_cyc samples
- * @return BIPED_OK, BIPED_ERR_ARGUMENT (n out of 1..BIPED_MAX_STEPS, NaN) or
- *         BIPED_ERR_PLAN (no real eigenvalues lambda_p < 1 < lambda_q)
+ * @param ddz_curr z_pend''(j) of the current gait, n_curr samples, each finite with
+ *                 |z| <= BIPED_COMP_Z_MAX
+ * @param ddz_cyc  z_pend''(j) of one period of the periodic gait, n_cyc samples, the same
+ * @return BIPED_OK; the latched st->fault (nothing changes); BIPED_ERR_ARGUMENT
+ *         (NULL pointer, n out of 1..BIPED_MAX_STEPS, a sample outside its domain:
+ *         nothing changes, a previous plan stays in force); BIPED_ERR_PLAN (no real
+ *         eigenvalues lambda_p < 1 < lambda_q, or a non-finite gain: the stage has no
+ *         plan, steps return BIPED_ERR_ARGUMENT until a successful plan; states kept)
  */
 int biped_comp_plan(biped_comp_t *st, const ipc_real_t *ddz_curr, int32_t n_curr,
                     const ipc_real_t *ddz_cyc, int32_t n_cyc);
 
-/** This cycle's modified body pose, from the state only (for the FB stage's full model). */
+/**
+ * This cycle's modified body pose, from the state only (for the FB stage's full model):
+ * x_body + x_pend + C_wheel theta_wheel (9), (7); theta_body + theta_wheel.
+ * Finite for finite x_body, theta_body (the state is finite and bounded after init).
+ * A NULL pointer: nothing written.  After a latched fault: the pose of the frozen state.
+ */
 void biped_comp_pose(const biped_comp_t *st, ipc_real_t x_body, ipc_real_t theta_body,
                      ipc_real_t *x_body_mdfd, ipc_real_t *theta_body_mdfd);
 
@@ -168,11 +228,17 @@ void biped_comp_pose(const biped_comp_t *st, ipc_real_t x_body, ipc_real_t theta
  * One cycle of the compensation (FF: Sec. 4.1-4.4, (8)-(19); FB: Sec. 4.5, (20)),
  * then the state update (24), (6).  When the current gait's samples are used
  * up, the periodic gait's tables take over (and repeat).
- * @return out->status
+ * Domain: st initialized and planned, every input finite except the range ends
+ * (see biped_comp_input_t), ddz_pend with |z| <= BIPED_COMP_Z_MAX.
+ * @return out->status: BIPED_OK (every output finite, the new state inside its
+ *         bounds); BIPED_ERR_ARGUMENT (out == NULL: nothing written; st or in NULL,
+ *         not planned, an input outside its domain: outputs 0, state unchanged,
+ *         not latched); the latched st->fault (outputs 0, state frozen);
+ *         BIPED_ERR_DIVERGED (see above: outputs 0, not committed, latched)
  */
 int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_output_t *out);
 
-/** sizeof biped_comp_t, _input_t, _output_t, _config_t: for FFI checks. */
+/** sizeof biped_comp_t, _input_t, _output_t, _config_t: for FFI checks.  NULL: nothing. */
 void biped_comp_sizes(size_t sizes[4]);
 
 #endif /* BIPED_COMP_H */

@@ -22,7 +22,8 @@ OUTPUT_REAL = ["x_body_mdfd", "theta_body_mdfd", "x_zmp", "F_mdfd", "M_mdfd", "M
                "x_pend", "v_pend", "theta_wheel", "omega_wheel", "K_x", "K_v", "alpha_still",
                "q_E", "q_E_next", "M_err"]
 
-CONFIG_FIELDS = ["m_pend", "h", "g", "I_wheel", "C_wheel", "dt", "T_conv", "T_target", "kp_wheel", "kd_wheel", "K_M"]
+CONFIG_FIELDS = ["m_pend", "h", "g", "I_wheel", "C_wheel", "dt", "T_conv", "T_target", "kp_wheel", "kd_wheel", "K_M",
+                 "x_pend_max", "theta_wheel_max"]
 
 CDEF = """
 typedef {ctype} ipc_real_t;
@@ -41,12 +42,13 @@ typedef struct {{
 typedef struct {{
     biped_comp_config_t cfg;
     ipc_real_t inv_hm, decay, lpf_a;
-    int32_t mode, planned, k, active;
+    int32_t mode, planned, k, active, fault;
     biped_gait_plan_t curr;
     biped_gait_plan_t cyc;
     ipc_real_t lambda_p, lambda_q, gamma_p, gamma_q;
     ipc_real_t x_pend, v_pend, theta_wheel, omega_wheel;
     ipc_real_t lpf, integral, F_bias_prev, F_pend_prev;
+    ipc_real_t x_pend_max, v_pend_max, theta_wheel_max, omega_wheel_max;
     uint32_t steps;
 }} biped_comp_t;
 typedef struct {{

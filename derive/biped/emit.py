@@ -42,7 +42,50 @@ def constants(p: BipedParams) -> dict[str, float]:
     }
 
 
+# Contracts of the void kernels for every input (issue 9): they return no
+# status, so each header states its domain, what comes out outside it, and who
+# checks.  Outside the domain a kernel still writes only its outputs and never
+# traps; the loop (runtime_c/biped/biped_comp.c) validates before and after.
+_OUTSIDE = "Outside: outputs unspecified (NaN, inf or finite); no other effect."
+CONTRACTS = {
+    "biped_zoh_series": ["Domain: w2, inv_hm finite, dt > 0 finite, |w2 dt^2| <= BIPED_Z_SERIES: A, B finite.", _OUTSIDE],
+    "biped_zoh_hyperbolic": ["Domain: w2 > 0, dt > 0, inv_hm finite, w2 dt^2 <= 100: A, B finite",
+                             "(beyond, cosh overflows: inf in float from w2 dt^2 ~ 7.8e3).", _OUTSIDE],
+    "biped_zoh_trigonometric": ["Domain: w2 < 0, dt > 0, inv_hm finite: A, B finite.", _OUTSIDE],
+    "biped_pend_accel": ["Domain: finite inputs, m_pend > 0, h > 0: finite unless the result overflows.", _OUTSIDE],
+    "biped_pend_force": ["Domain: finite inputs, m_pend > 0, h > 0: finite unless the result overflows.", _OUTSIDE],
+    "biped_wheel_step": ["Domain: finite inputs, I_wheel > 0, dt > 0: finite unless the result overflows.", _OUTSIDE],
+    "biped_wheel_stab": ["Domain: finite inputs: finite unless the result overflows; 0 at rest.", _OUTSIDE],
+    "biped_wheel_shift": ["Domain: finite inputs: finite unless the result overflows.", _OUTSIDE],
+    "biped_matmul2": ["Domain: finite inputs: finite unless the result overflows.", _OUTSIDE],
+    "biped_row_step": ["Domain: finite inputs: finite unless the result overflows.", _OUTSIDE],
+    "biped_cyc_eigen": ["Domain: finite phi: disc finite; lambda_pq, gamma_pq meaningful only for disc > 0",
+                        "(else NaN possible) and may be non-finite for a degenerate phi: the caller",
+                        "checks disc, lambda_p < 1 < lambda_q and finiteness (biped_comp_plan does).", _OUTSIDE],
+    "biped_gains": ["Domain: finite inputs with r_k1 B != 0 and r_k (1 0)^T != 0: finite; else a",
+                    "division by zero gives inf/NaN: biped_comp_plan checks every gain.", _OUTSIDE],
+    "biped_limiter_2d": ["Domain: F_unltd, M_unltd finite, h > 0 finite; per range min <= max, no NaN,",
+                         "min < +inf, max > -inf (min = -inf, max = +inf: no limit, Sec. 4.1-4.2): out finite",
+                         "and inside the rectangle.  Outside: unspecified, and it cannot tell: fmin/fmax",
+                         "drop a NaN, so a NaN range end acts as no limit and a NaN input may come out",
+                         "finite.  biped_comp_step rejects such ranges (BIPED_ERR_ARGUMENT) before the",
+                         "call and checks every result after it."],
+    "biped_allowed_ranges": ["Domain: finite inputs, sup_min <= sup_max, w_mu >= 0, margin >= 0: finite,",
+                             "F_min <= 0 <= F_max, M_min <= M_max.  Outside: a NaN F_z is taken as flight",
+                             "(fmax(0, NaN) = 0 gives [0, 0] x [0, 0]); other NaN or inf inputs give NaN or",
+                             "inf ranges.  Check F_z before; biped_comp_step rejects NaN ranges."],
+    "biped_target_lpf": ["Domain: finite y, u and a in [0, 1]: y_next between y and u (to rounding).", _OUTSIDE],
+}
+
+
 def kernel_functions(p: BipedParams, precision: Precision) -> list:
+    fns = _kernel_functions(p, precision)
+    for fn in fns:
+        fn.notes = list(fn.notes) + CONTRACTS[fn.name]   # KeyError: a kernel without a stated contract
+    return fns
+
+
+def _kernel_functions(p: BipedParams, precision: Precision) -> list:
     """The kernels, with the model constants and gains as arguments (runtime configuration;
     params/biped.toml supplies the defaults through biped_params.h)."""
     inv_hm = sp.Symbol("inv_hm", positive=True)

@@ -16,6 +16,8 @@
  * Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.
  * Paper: Takenaka (24), Taylor series in z = w2 dt^2.
  * For |w2 dt^2| <= 1 (incl. w2 = 0, flight); terms to z^10, truncation < 1e-21 relative.
+ * Domain: w2, inv_hm finite, dt > 0 finite, |w2 dt^2| <= BIPED_Z_SERIES: A, B finite.
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
@@ -31,6 +33,9 @@ void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t
  * Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.
  * Paper: Takenaka (24), exact form for w2 > 0.
  * cosh - 1 written as 2 sinh^2(x/2): no cancellation.  Needs w2 > 0.
+ * Domain: w2 > 0, dt > 0, inv_hm finite, w2 dt^2 <= 100: A, B finite
+ * (beyond, cosh overflows: inf in float from w2 dt^2 ~ 7.8e3).
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
@@ -46,6 +51,8 @@ void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_re
  * Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.
  * Paper: Takenaka (24), exact form for w2 < 0.
  * 1 - cos written as 2 sin^2(x/2): no cancellation.  Needs w2 < 0.
+ * Domain: w2 < 0, dt > 0, inv_hm finite: A, B finite.
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
@@ -60,6 +67,8 @@ void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc
 /**
  * Horizontal acceleration of the compensating pendulum.
  * Paper: Takenaka (3).
+ * Domain: finite inputs, m_pend > 0, h > 0: finite unless the result overflows.
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  x_pend pendulum position [m]
  * @param[in]  ddz_pend pendulum vertical acceleration z_pend'' [m/s^2]
@@ -76,6 +85,8 @@ void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const 
 /**
  * Horizontal ground reaction of the compensating pendulum.
  * Paper: Takenaka (5), from (3)-(4).
+ * Domain: finite inputs, m_pend > 0, h > 0: finite unless the result overflows.
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  x_pend pendulum position [m]
  * @param[in]  ddz_pend pendulum vertical acceleration z_pend'' [m/s^2]
@@ -92,6 +103,8 @@ void biped_pend_force(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const 
 /**
  * One period of the flywheel under a held moment.
  * Paper: Takenaka (6), zero-order hold.
+ * Domain: finite inputs, I_wheel > 0, dt > 0: finite unless the result overflows.
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  wheel[2] (theta_wheel, theta_wheel') [rad, rad/s]
  * @param[in]  M_wheel flywheel moment [N m]
@@ -106,6 +119,8 @@ void biped_wheel_step(const ipc_real_t wheel[2], const ipc_real_t M_wheel, const
 /**
  * Flywheel stabilization moment M_wheel_stab: PD driving theta_wheel to 0.
  * Paper: Takenaka Sec. 4.3.
+ * Domain: finite inputs: finite unless the result overflows; 0 at rest.
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  wheel[2] (theta_wheel, theta_wheel') [rad, rad/s]
  * @param[in]  kp_wheel PD position gain (default I_wheel omega^2) [N m/rad]
@@ -119,6 +134,8 @@ void biped_wheel_stab(const ipc_real_t wheel[2], const ipc_real_t kp_wheel, cons
 /**
  * Body shift that keeps the CoG when the body tilts by theta_wheel.
  * Paper: Takenaka (7).
+ * Domain: finite inputs: finite unless the result overflows.
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  theta_wheel flywheel angle [rad]
  * @param[in]  C_wheel shift per tilt [m/rad]
@@ -131,6 +148,8 @@ void biped_wheel_shift(const ipc_real_t theta_wheel, const ipc_real_t C_wheel, i
 /**
  * 2x2 product P A (one factor of a transition product).
  * Paper: Takenaka (26)/(28).
+ * Domain: finite inputs: finite unless the result overflows.
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  P[4] left factor, row-major [-]
  * @param[in]  A[4] A(j), row-major [-]
@@ -143,6 +162,8 @@ void biped_matmul2(const ipc_real_t P[4], const ipc_real_t A[4], ipc_real_t PA[4
 /**
  * Backward recursion r(j) = r(j+1) A(j), r(k) = (0 1) Gamma_cyc^-1 phi_curr(k_E, k).
  * Paper: Takenaka (35)/(37).
+ * Domain: finite inputs: finite unless the result overflows.
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  r_next[2] r(j+1) [-, s]
  * @param[in]  A[4] A(j), row-major [-]
@@ -157,6 +178,10 @@ void biped_row_step(const ipc_real_t r_next[2], const ipc_real_t A[4], ipc_real_
  * Paper: Takenaka (29)-(34).
  * Rows of Gamma_cyc^-1 = [[1, -gamma_p], [1, gamma_q]] are left eigenvectors;
  * the divergent component is q = x_pend + gamma_q x_pend'.
+ * Domain: finite phi: disc finite; lambda_pq, gamma_pq meaningful only for disc > 0
+ * (else NaN possible) and may be non-finite for a degenerate phi: the caller
+ * checks disc, lambda_p < 1 < lambda_q and finiteness (biped_comp_plan does).
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  phi[4] phi_cyc(k_E, 0), row-major [-]
  * @param[out] lambda_pq[2] (lambda_p, lambda_q) [-]
@@ -172,6 +197,9 @@ void biped_cyc_eigen(const ipc_real_t phi[4], ipc_real_t lambda_pq[2], ipc_real_
  * Paper: Takenaka (41), (43)-(44) (derived; printed (44) garbled).
  * M_pend_stab = -K_x (x_pend - x_target) - K_v x_pend' makes
  * q_{k+1}^E = alpha_still(k) e^(-dT/T_conv) q_k^E (42).
+ * Domain: finite inputs with r_k1 B != 0 and r_k (1 0)^T != 0: finite; else a
+ * division by zero gives inf/NaN: biped_comp_plan checks every gain.
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  r_k[2] r(k) = (0 1) Gamma^-1 phi_curr(k_E, k) [-, s]
  * @param[in]  r_k1[2] r(k+1) [-, s]
@@ -191,6 +219,12 @@ void biped_gains(const ipc_real_t r_k[2], const ipc_real_t r_k1[2], const ipc_re
  * Moves along the line of slope h (pendulum moment only) to the nearest point
  * of the rectangle; if that line misses it, changes the flywheel moment as
  * little as possible.  Closed form: see derive/biped/takenaka.py limiter_2d.
+ * Domain: F_unltd, M_unltd finite, h > 0 finite; per range min <= max, no NaN,
+ * min < +inf, max > -inf (min = -inf, max = +inf: no limit, Sec. 4.1-4.2): out finite
+ * and inside the rectangle.  Outside: unspecified, and it cannot tell: fmin/fmax
+ * drop a NaN, so a NaN range end acts as no limit and a NaN input may come out
+ * finite.  biped_comp_step rejects such ranges (BIPED_ERR_ARGUMENT) before the
+ * call and checks every result after it.
  *
  * @param[in]  F_unltd F_total^unltd (14) [N]
  * @param[in]  M_unltd M_total^unltd (19) [N m]
@@ -207,6 +241,10 @@ void biped_limiter_2d(const ipc_real_t F_unltd, const ipc_real_t M_unltd, const 
  * Paper: Takenaka Sec. 4.2 and 4.4.
  * Force: +-w mu F_z; moment: ZMP kept `margin` inside the polygon (M = -F_z dZMP, from (3));
  * F_z <= 0 (flight) gives exactly [0, 0] x [0, 0].
+ * Domain: finite inputs, sup_min <= sup_max, w_mu >= 0, margin >= 0: finite,
+ * F_min <= 0 <= F_max, M_min <= M_max.  Outside: a NaN F_z is taken as flight
+ * (fmax(0, NaN) = 0 gives [0, 0] x [0, 0]); other NaN or inf inputs give NaN or
+ * inf ranges.  Check F_z before; biped_comp_step rejects NaN ranges.
  *
  * @param[in]  F_z vertical ground reaction of the target gait [N]
  * @param[in]  x_zmp target ZMP [m]
@@ -224,6 +262,8 @@ void biped_allowed_ranges(const ipc_real_t F_z, const ipc_real_t x_zmp, const ip
  * First-order low-pass (exact discretization) of the target-position input.
  * Paper: Takenaka Appendix B, Fig. 18.
  * y <- y + (1 - a)(u - y); x_pend^target = y / (m_pend g).
+ * Domain: finite y, u and a in [0, 1]: y_next between y and u (to rounding).
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  y filter state [N m]
  * @param[in]  u input [N m]
@@ -240,6 +280,9 @@ void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, const ipc_real_t a
  * w2 = 0), biped_zoh_hyperbolic (z > 0) or biped_zoh_trigonometric (z < 0).
  * Finite and accurate on both sides of w2 = 0; det A = 1 to rounding.
  * Paper: Takenaka (24).
+ * Domain: w2, inv_hm finite, dt > 0 finite, |w2 dt^2| <= 100 (biped_comp checks
+ * BIPED_COMP_Z_MAX): A, B finite.  Outside: outputs unspecified (NaN, inf or
+ * finite; a NaN w2 takes the trigonometric branch); no other effect.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]

@@ -1,0 +1,329 @@
+/*
+ * WIP contracts: the generated kernels (wip_dynamics.h, wip_dynamics_params.h,
+ * wip_trajectory.h), the controller (wip_controller.h: init, step) and
+ * wip_double_motor.  Public API only.
+ *
+ * Expected failures (FZ_XCHECK, see fuzz.h), named after the issue item that
+ * fixes them and its owner:
+ *   issue9-item5/H11:<fn>:ok-implies-finite   a status function returns WIP_OK
+ *       with a non-finite output (non-finite or huge dpsi/dtheta_w, tiny t_f,
+ *       non-finite psi_0, bad run-time parameters)
+ *   issue9-item5:wip_controller_init:rejects-t_f-inf   init accepts t_f = inf
+ *   issue9-item3/H10:wip_double_motor:in-range-for-every-input   NaN/inf in,
+ *       NaN voltages out
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fuzz.h"
+#include "wip_controller.h"
+#include "wip_dynamics.h"
+#include "wip_dynamics_params.h"
+#include "wip_trajectory.h"
+
+/* "Moderate": finite inputs whose products cannot overflow in this precision. */
+#if IPC_REAL_IS_FLOAT
+#define FZ_MODERATE IPC_REAL(1e6)
+#else
+#define FZ_MODERATE IPC_REAL(1e12)
+#endif
+
+static int moderate(ipc_real_t x)
+{
+    return isfinite(x) && IPC_FABS(x) <= FZ_MODERATE;
+}
+
+static const ipc_real_t psi_edges[] = {WIP_PSI_DOMAIN, -WIP_PSI_DOMAIN, IPC_REAL(0.0), IPC_REAL(1.5707963267948966),
+                                       IPC_REAL(-1.5707963267948966), IPC_REAL(3.141592653589793)};
+
+static void check_status_output(fz_t *f, int st, int err, const ipc_real_t *canary, const ipc_real_t *outv, int n,
+                                int inputs_moderate, const char *xname, const char *contract_untouched)
+{
+    FZ_CHECK(f, st == WIP_OK || st == err, "status is WIP_OK or the documented error");
+    if (st != WIP_OK) {
+        FZ_CHECK(f, memcmp(canary, outv, (size_t)n * sizeof *outv) == 0, contract_untouched);
+    } else if (inputs_moderate) {
+        FZ_CHECK(f, fz_all_finite(outv, n), "WIP_OK with moderate finite inputs gives finite outputs");
+    } else {
+        FZ_XCHECK(f, fz_all_finite(outv, n), xname);
+    }
+}
+
+static void fuzz_dynamics(fz_t *f)
+{
+    const ipc_real_t q[2] = {fz_real(f, IPC_REAL(-3.2), IPC_REAL(3.2), psi_edges, 6),
+                             fz_real(f, IPC_REAL(-1e4), IPC_REAL(1e4), NULL, 0)};
+    const ipc_real_t dq[2] = {fz_real(f, IPC_REAL(-50.0), IPC_REAL(50.0), NULL, 0),
+                              fz_real(f, IPC_REAL(-500.0), IPC_REAL(500.0), NULL, 0)};
+    const ipc_real_t tau = fz_real(f, -WIP_TAU_MAX, WIP_TAU_MAX, NULL, 0);
+    const ipc_real_t ddq_in[2] = {fz_real(f, IPC_REAL(-500.0), IPC_REAL(500.0), NULL, 0),
+                                  fz_real(f, IPC_REAL(-5000.0), IPC_REAL(5000.0), NULL, 0)};
+    const int mod = moderate(q[0]) && moderate(q[1]) && moderate(dq[0]) && moderate(dq[1]) && moderate(tau)
+                    && moderate(ddq_in[0]) && moderate(ddq_in[1]);
+    ipc_real_t ddq[2], Q[2], M[4], E;
+
+    FZ_CALL(f, wip_forward_dynamics);
+    wip_forward_dynamics(q, dq, tau, ddq);
+    FZ_CALL(f, wip_generalized_forces);
+    wip_generalized_forces(q, dq, ddq_in, Q);
+    FZ_CALL(f, wip_mass_matrix);
+    wip_mass_matrix(q, M);
+    FZ_CALL(f, wip_total_energy);
+    wip_total_energy(q, dq, &E);
+    if (mod) {
+        FZ_CHECK(f, fz_all_finite(ddq, 2), "wip_forward_dynamics: finite for finite inputs (no domain limit)");
+        FZ_CHECK(f, fz_all_finite(Q, 2), "wip_generalized_forces: finite for finite inputs");
+        FZ_CHECK(f, fz_all_finite(M, 4), "wip_mass_matrix: finite for finite psi");
+        FZ_CHECK(f, isfinite(E), "wip_total_energy: finite for finite inputs");
+        FZ_CHECK(f, M[1] == M[2] && M[0] > IPC_REAL(0.0) && M[3] > IPC_REAL(0.0),
+                 "wip_mass_matrix: symmetric with a positive diagonal (positive definite)");
+    }
+    if (isfinite(q[0])) {
+        FZ_CHECK(f, fz_all_finite(M, 4) && M[0] * M[3] - M[1] * M[2] > IPC_REAL(0.0),
+                 "wip_mass_matrix: positive definite for every finite psi");
+    }
+
+    /* (21) and (19): domain |psi| <= WIP_PSI_DOMAIN, else WIP_ERR_DOMAIN and *out unwritten */
+    {
+        const ipc_real_t psi = q[0];
+        const ipc_real_t ddpsi = ddq_in[0];
+        const int in_domain = IPC_FABS(psi) <= WIP_PSI_DOMAIN;
+        ipc_real_t canary = fz_real(f, IPC_REAL(-1.0), IPC_REAL(1.0), NULL, 0), tau_w = canary;
+        int st;
+        FZ_CALL(f, wip_inverse_dynamics);
+        st = wip_inverse_dynamics(psi, dq[0], dq[1], ddpsi, &tau_w);
+        FZ_CHECK(f, (st == WIP_OK) == in_domain, "wip_inverse_dynamics: WIP_OK exactly inside |psi| <= WIP_PSI_DOMAIN");
+        check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &tau_w, 1, mod,
+                            "issue9-item5/H11:wip_inverse_dynamics:ok-implies-finite",
+                            "wip_inverse_dynamics: output unwritten on WIP_ERR_DOMAIN");
+        canary = fz_real(f, IPC_REAL(-1.0), IPC_REAL(1.0), NULL, 0);
+        tau_w = canary;
+        FZ_CALL(f, wip_constraint);
+        st = wip_constraint(psi, dq[0], ddpsi, &tau_w);
+        FZ_CHECK(f, (st == WIP_OK) == in_domain, "wip_constraint: WIP_OK exactly inside |psi| <= WIP_PSI_DOMAIN");
+        check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &tau_w, 1, mod,
+                            "issue9-item5/H11:wip_constraint:ok-implies-finite",
+                            "wip_constraint: output unwritten on WIP_ERR_DOMAIN");
+    }
+}
+
+static void fuzz_dynamics_params(fz_t *f)
+{
+    const wip_model_params_t def = WIP_MODEL_PARAMS_DEFAULT;
+    wip_model_params_t mp = def;
+    const int garbage = fz_int(f, 0, 3) == 0;
+    if (garbage) {
+        /* each field: its default, 0, an edge value, or a random value; l_g of either sign */
+        ipc_real_t *p = &mp.M_g;
+        for (int i = 0; i < 10; ++i) {
+            const int64_t c = fz_int(f, 0, 3);
+            ipc_real_t d = (&def.M_g)[i];
+            const ipc_real_t edges[] = {IPC_REAL(0.0), -d, d};
+            p[i] = c == 0 ? d : fz_real(f, IPC_REAL(-2.0) * d, IPC_REAL(2.0) * d, edges, 3);
+        }
+    }
+    {
+        const ipc_real_t q[2] = {fz_real(f, IPC_REAL(-3.2), IPC_REAL(3.2), psi_edges, 6),
+                                 fz_real(f, IPC_REAL(-1e4), IPC_REAL(1e4), NULL, 0)};
+        const ipc_real_t dq[2] = {fz_real(f, IPC_REAL(-50.0), IPC_REAL(50.0), NULL, 0),
+                                  fz_real(f, IPC_REAL(-500.0), IPC_REAL(500.0), NULL, 0)};
+        const ipc_real_t tau = fz_real(f, -WIP_TAU_MAX, WIP_TAU_MAX, NULL, 0);
+        const int mod = !garbage && moderate(q[0]) && moderate(q[1]) && moderate(dq[0]) && moderate(dq[1])
+                        && moderate(tau);
+        ipc_real_t ddq[2], Q[2], M[4], E, out, canary;
+        int st;
+        FZ_CALL(f, wip_forward_dynamics_params);
+        wip_forward_dynamics_params(&mp, q, dq, tau, ddq);
+        FZ_CALL(f, wip_generalized_forces_params);
+        wip_generalized_forces_params(&mp, q, dq, dq, Q);
+        FZ_CALL(f, wip_mass_matrix_params);
+        wip_mass_matrix_params(&mp, q, M);
+        FZ_CALL(f, wip_total_energy_params);
+        wip_total_energy_params(&mp, q, dq, &E);
+        if (mod) {
+            FZ_CHECK(f, fz_all_finite(ddq, 2) && fz_all_finite(Q, 2) && fz_all_finite(M, 4) && isfinite(E),
+                     "_params kernels: finite for finite inputs with the default parameters");
+        }
+        canary = fz_real(f, IPC_REAL(-1.0), IPC_REAL(1.0), NULL, 0);
+        out = canary;
+        FZ_CALL(f, wip_inverse_dynamics_params);
+        st = wip_inverse_dynamics_params(&mp, q[0], dq[0], dq[1], tau, &out);
+        check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &out, 1, mod && IPC_FABS(q[0]) <= WIP_PSI_DOMAIN,
+                            "issue9-item5/H11:wip_inverse_dynamics_params:ok-implies-finite",
+                            "wip_inverse_dynamics_params: output unwritten on WIP_ERR_DOMAIN");
+        canary = fz_real(f, IPC_REAL(-1.0), IPC_REAL(1.0), NULL, 0);
+        out = canary;
+        FZ_CALL(f, wip_constraint_params);
+        st = wip_constraint_params(&mp, q[0], dq[0], tau, &out);
+        check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &out, 1, mod && IPC_FABS(q[0]) <= WIP_PSI_DOMAIN,
+                            "issue9-item5/H11:wip_constraint_params:ok-implies-finite",
+                            "wip_constraint_params: output unwritten on WIP_ERR_DOMAIN");
+    }
+}
+
+static void fuzz_trajectory(fz_t *f)
+{
+    const ipc_real_t tf_edges[] = {IPC_REAL(0.0), WIP_PERIOD, IPC_REAL(1e-3), IPC_REAL(1.0)};
+    const ipc_real_t t_f = fz_real(f, IPC_REAL(0.05), IPC_REAL(5.0), tf_edges, 4);
+    const ipc_real_t t_edges[] = {IPC_REAL(0.0), t_f, IPC_REAL(0.5) * t_f};
+    const ipc_real_t t = fz_real(f, IPC_REAL(-1.0), IPC_REAL(6.0), t_edges, 3);
+    const ipc_real_t psi_0 = fz_real(f, -WIP_PSI_DOMAIN, WIP_PSI_DOMAIN, psi_edges, 6);
+    const int valid = t_f > IPC_REAL(0.0) && !isnan(t);
+    /* the documented domain where finite results are promised today: t_f >= 1 ms, psi_0 finite */
+    const int mod = valid && isfinite(t_f) && t_f >= IPC_REAL(1e-3) && moderate(psi_0);
+    for (int order = 5; order <= 6; ++order) {
+        ipc_real_t canary[3], psi[3];
+        int st;
+        for (int i = 0; i < 3; ++i) {
+            canary[i] = psi[i] = fz_real(f, IPC_REAL(-1.0), IPC_REAL(1.0), NULL, 0);
+        }
+        if (order == 5) {
+            FZ_CALL(f, wip_trajectory_order5);
+            st = wip_trajectory_order5(t, psi_0, t_f, psi);
+        } else {
+            FZ_CALL(f, wip_trajectory_order6);
+            st = wip_trajectory_order6(t, psi_0, t_f, psi);
+        }
+        FZ_CHECK(f, (st == WIP_OK) == valid, "wip_trajectory: WIP_ERR_ARGUMENT exactly for !(t_f > 0) || isnan(t)");
+        check_status_output(f, st, WIP_ERR_ARGUMENT, canary, psi, 3, mod,
+                            order == 5 ? "issue9-item5/H11:wip_trajectory_order5:ok-implies-finite"
+                                       : "issue9-item5/H11:wip_trajectory_order6:ok-implies-finite",
+                            "wip_trajectory: outputs unwritten on WIP_ERR_ARGUMENT");
+        if (st == WIP_OK && mod && t >= t_f) {
+            FZ_CHECK(f, psi[0] == IPC_REAL(0.0) && psi[1] == IPC_REAL(0.0) && psi[2] == IPC_REAL(0.0),
+                     "wip_trajectory: upright and at rest after t_f");
+        }
+        if (st == WIP_OK && mod && t <= IPC_REAL(0.0)) {
+            FZ_CHECK(f, IPC_FABS(psi[0] - psi_0) <= IPC_REAL(1e-6) * (IPC_REAL(1.0) + IPC_FABS(psi_0))
+                            && IPC_FABS(psi[1]) <= IPC_REAL(1e-6) && IPC_FABS(psi[2]) <= IPC_REAL(1e-6),
+                     "wip_trajectory: psi_0 at rest before the start");
+        }
+    }
+}
+
+void fz_wip_kernels(fz_t *f)
+{
+    fuzz_dynamics(f);
+    fuzz_dynamics_params(f);
+    fuzz_trajectory(f);
+}
+
+void fz_wip_double_motor(fz_t *f)
+{
+    const ipc_real_t tau = fz_real(f, IPC_REAL(-2.0) * WIP_TAU_MAX, IPC_REAL(2.0) * WIP_TAU_MAX, NULL, 0);
+    const ipc_real_t speed = fz_real(f, IPC_REAL(-2000.0), IPC_REAL(2000.0), NULL, 0);
+    ipc_real_t v[4];
+    int in_range = 1;
+    FZ_CALL(f, wip_double_motor);
+    wip_double_motor(tau, speed, v);
+    for (int i = 0; i < 4; ++i) {
+        in_range = in_range && isfinite(v[i]) && IPC_FABS(v[i]) <= WIP_V_SUPPLY;
+    }
+    if (isfinite(tau) && isfinite(speed)) {
+        FZ_CHECK(f, in_range, "wip_double_motor: voltages within +-WIP_V_SUPPLY");
+        FZ_CHECK(f, v[0] == v[2] && v[1] == v[3], "wip_double_motor: both wheels get the same voltages");
+    } else {
+        FZ_XCHECK(f, in_range, "issue9-item3/H10:wip_double_motor:in-range-for-every-input");
+    }
+}
+
+static void random_sensors(fz_t *f, wip_sensors_t *in, int32_t enc_base[2])
+{
+    const int64_t kind = fz_int(f, 0, 9);
+    if (kind == 0) {   /* edges */
+        static const int16_t g[] = {INT16_MIN, INT16_MAX, 0, -1, 1};
+        static const int32_t e[] = {INT32_MIN, INT32_MAX, 0, -1, 1};
+        in->gyro = g[fz_int(f, 0, 4)];
+        in->encoder[0] = e[fz_int(f, 0, 4)];
+        in->encoder[1] = e[fz_int(f, 0, 4)];
+    } else if (kind == 1) {   /* anything */
+        in->gyro = (int16_t)fz_u64(f);
+        in->encoder[0] = (int32_t)(uint32_t)fz_u64(f);
+        in->encoder[1] = (int32_t)(uint32_t)fz_u64(f);
+    } else {   /* plausible: small gyro rates, encoders moving a few counts, across the wrap */
+        in->gyro = (int16_t)fz_int(f, -3000, 3000);
+        enc_base[0] = (int32_t)((uint32_t)enc_base[0] + (uint32_t)fz_int(f, -40, 40));
+        enc_base[1] = (int32_t)((uint32_t)enc_base[1] + (uint32_t)fz_int(f, -40, 40));
+        in->encoder[0] = enc_base[0];
+        in->encoder[1] = enc_base[1];
+    }
+}
+
+static void check_output(fz_t *f, const wip_output_t *out, int status)
+{
+    FZ_CHECK(f, out->status == status, "wip_controller_step: returns out->status");
+    for (int i = 0; i < 4; ++i) {
+        FZ_CHECK(f, isfinite(out->voltage[i]) && IPC_FABS(out->voltage[i]) <= WIP_V_SUPPLY,
+                 "wip_controller_step: voltages finite within +-WIP_V_SUPPLY");
+    }
+    FZ_CHECK(f, isfinite(out->tau_w) && IPC_FABS(out->tau_w) <= WIP_TAU_MAX,
+             "wip_controller_step: torque finite within +-WIP_TAU_MAX");
+    if (out->status != WIP_OK) {
+        FZ_CHECK(f, out->tau_w == IPC_REAL(0.0) && out->voltage[0] == IPC_REAL(0.0) && out->voltage[1] == IPC_REAL(0.0)
+                        && out->voltage[2] == IPC_REAL(0.0) && out->voltage[3] == IPC_REAL(0.0),
+                 "wip_controller_step: on error torque and voltages are 0 (motors off)");
+    }
+}
+
+void fz_wip_controller(fz_t *f, int steps)
+{
+    const ipc_real_t seat_edges[] = {-WIP_PSI_DOMAIN, WIP_PSI_DOMAIN, IPC_REAL(-0.253), IPC_REAL(0.0)};
+    const ipc_real_t tf_edges[] = {WIP_PERIOD, IPC_REAL(0.0), IPC_REAL(1.5), IPC_REAL(0.5)};
+    const ipc_real_t psi_seat = fz_real(f, IPC_REAL(-0.4), IPC_REAL(0.0), seat_edges, 4);
+    const ipc_real_t t_f = fz_real(f, IPC_REAL(0.3), IPC_REAL(2.0), tf_edges, 4);
+    const int order = fz_int(f, 0, 7) == 0 ? (int)fz_int(f, -2, 9) : (int)fz_int(f, 5, 6);
+    const int valid = isfinite(psi_seat) && IPC_FABS(psi_seat) <= WIP_PSI_DOMAIN && isfinite(t_f)
+                      && t_f >= WIP_PERIOD && (order == 5 || order == 6);
+    wip_controller_t a, b;
+    wip_controller_t *c = malloc(sizeof *c);   /* never written before init: valgrind sees any read */
+    int32_t enc[2] = {(int32_t)(uint32_t)fz_u64(f), (int32_t)(uint32_t)fz_u64(f)};
+    int st_a, st_b, latched = 0;
+
+    /* the same init over garbage and over zeros: bit for bit the same from then on */
+    fz_garbage(f, &a, sizeof a);
+    memset(&b, 0, sizeof b);
+    FZ_CALL(f, wip_controller_init);
+    st_a = wip_controller_init(&a, psi_seat, t_f, order);
+    FZ_CALL(f, wip_controller_init);
+    st_b = wip_controller_init(&b, psi_seat, t_f, order);
+    FZ_CHECK(f, st_a == st_b, "wip_controller_init: result independent of the memory before");
+    if (c == NULL) {
+        fz_fail(f, __FILE__, __LINE__, "malloc", "out of memory");
+        return;
+    }
+    FZ_CALL(f, wip_controller_init);
+    FZ_CHECK(f, wip_controller_init(c, psi_seat, t_f, order) == st_b, "wip_controller_init: over unwritten memory the same");
+    FZ_CHECK(f, st_a == WIP_OK || st_a == WIP_ERR_ARGUMENT, "wip_controller_init: WIP_OK or WIP_ERR_ARGUMENT");
+    if (isinf(t_f) && t_f > IPC_REAL(0.0)) {
+        FZ_XCHECK(f, st_a != WIP_OK, "issue9-item5:wip_controller_init:rejects-t_f-inf");
+    } else {
+        FZ_CHECK(f, (st_a == WIP_OK) == valid, "wip_controller_init: WIP_OK exactly for a valid seat, t_f, order");
+    }
+    for (int k = 0; k < steps; ++k) {
+        wip_sensors_t in;
+        wip_output_t oa, ob;
+        random_sensors(f, &in, enc);
+        memset(&oa, 0xA5, sizeof oa);
+        memset(&ob, 0xA5, sizeof ob);
+        FZ_CALL(f, wip_controller_step);
+        st_a = wip_controller_step(&a, &in, &oa);
+        FZ_CALL(f, wip_controller_step);
+        st_b = wip_controller_step(&b, &in, &ob);
+        check_output(f, &oa, st_a);
+        FZ_CHECK(f, memcmp(&oa, &ob, sizeof oa) == 0,
+                 "wip_controller_step: bit-identical whatever the state held before init");
+        {
+            wip_output_t oc;
+            memset(&oc, 0xA5, sizeof oc);
+            FZ_CALL(f, wip_controller_step);
+            FZ_CHECK(f, wip_controller_step(c, &in, &oc) == st_b && memcmp(&oc, &ob, sizeof oc) == 0,
+                     "wip_controller_step: bit-identical over unwritten memory before init");
+        }
+        if (latched) {
+            FZ_CHECK(f, st_a != WIP_OK, "wip_controller_step: an error stays latched until init");
+        }
+        latched = latched || st_a != WIP_OK;
+    }
+    free(c);
+}

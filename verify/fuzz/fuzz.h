@@ -99,6 +99,8 @@ void fz_wip_controller(fz_t *f, int steps);
 void fz_wip_double_motor(fz_t *f);
 void fz_biped_kernels(fz_t *f);
 void fz_biped_loop(fz_t *f, int steps);
+void fz_biped_full(fz_t *f);
+void fz_biped_full_model(fz_t *f, const ipc_real_t q[9], const ipc_real_t dq[9], int mod);
 /** Random feasible and infeasible gaits for about `cycles` cycles (the long run). */
 void fz_biped_long_run(fz_t *f, long cycles);
 

@@ -17,12 +17,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0;
     }
     fz_init_bytes(&f, data + 1, size - 1);
-    switch (data[0] % 6u) {
+    switch (data[0] % 7u) {
     case 0: fz_wip_kernels(&f); break;
     case 1: fz_wip_double_motor(&f); break;
     case 2: fz_biped_kernels(&f); break;
     case 3: fz_wip_controller(&f, 64); break;
     case 4: fz_biped_loop(&f, 64); break;
+    case 5: fz_biped_full(&f); break;
     default: fz_wip_kernels(&f); fz_biped_kernels(&f); break;
     }
     return 0;

@@ -3,7 +3,7 @@
  *
  *   fuzz [--seed N] [--rounds N | --seconds S] [--long-cycles N] [--quiet]
  *
- * A round calls each WIP and BIPED kernel once with new values; every 16th
+ * A round calls each WIP, BIPED and BIPED full-model kernel once with new values; every 16th
  * round also runs a controller (200 steps, twin over garbage and zeros) and
  * a BIPED stage (200 cycles, twin).  --long-cycles runs the BIPED loop under
  * random feasible gaits and infeasible requests for that many cycles.
@@ -53,6 +53,7 @@ int main(int argc, char **argv)
             fz_wip_kernels(&f);
             fz_wip_double_motor(&f);
             fz_biped_kernels(&f);
+            fz_biped_full(&f);
             if ((r & 15u) == 0u) {
                 fz_wip_controller(&f, 200);
                 fz_biped_loop(&f, 200);

@@ -3,14 +3,10 @@
  * wip_trajectory.h), the controller (wip_controller.h: init, step) and
  * wip_double_motor.  Public API only.
  *
- * Expected failures (FZ_XCHECK, see fuzz.h), named after the issue item that
- * fixes them and its owner:
- *   issue9-item5/H11:<fn>:ok-implies-finite   a status function returns WIP_OK
- *       with a non-finite output (non-finite or huge dpsi/dtheta_w, tiny t_f,
- *       non-finite psi_0, bad run-time parameters)
- *   issue9-item5:wip_controller_init:rejects-t_f-inf   init accepts t_f = inf
- *   issue9-item3/H10:wip_double_motor:in-range-for-every-input   NaN/inf in,
- *       NaN voltages out
+ * The contracts that issue 9 items 3 and 5 fixed (WIP_OK never with a
+ * non-finite output, wip_double_motor in range for every input, init
+ * rejecting t_f = inf) were expected failures before those fixes landed;
+ * they are plain checks now.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -37,16 +33,16 @@ static int moderate(ipc_real_t x)
 static const ipc_real_t psi_edges[] = {WIP_PSI_DOMAIN, -WIP_PSI_DOMAIN, IPC_REAL(0.0), IPC_REAL(1.5707963267948966),
                                        IPC_REAL(-1.5707963267948966), IPC_REAL(3.141592653589793)};
 
+/* A status kernel: WIP_OK with every output finite, or an error with the outputs unwritten. */
 static void check_status_output(fz_t *f, int st, int err, const ipc_real_t *canary, const ipc_real_t *outv, int n,
-                                int inputs_moderate, const char *xname, const char *contract_untouched)
+                                const char *contract_untouched)
 {
-    FZ_CHECK(f, st == WIP_OK || st == err, "status is WIP_OK or the documented error");
+    FZ_CHECK(f, st == WIP_OK || st == err || st == WIP_ERR_NUMERIC,
+             "status is WIP_OK, the documented error or WIP_ERR_NUMERIC");
     if (st != WIP_OK) {
         FZ_CHECK(f, memcmp(canary, outv, (size_t)n * sizeof *outv) == 0, contract_untouched);
-    } else if (inputs_moderate) {
-        FZ_CHECK(f, fz_all_finite(outv, n), "WIP_OK with moderate finite inputs gives finite outputs");
     } else {
-        FZ_XCHECK(f, fz_all_finite(outv, n), xname);
+        FZ_CHECK(f, fz_all_finite(outv, n), "WIP_OK only with every output finite");
     }
 }
 
@@ -93,18 +89,20 @@ static void fuzz_dynamics(fz_t *f)
         int st;
         FZ_CALL(f, wip_inverse_dynamics);
         st = wip_inverse_dynamics(psi, dq[0], dq[1], ddpsi, &tau_w);
-        FZ_CHECK(f, (st == WIP_OK) == in_domain, "wip_inverse_dynamics: WIP_OK exactly inside |psi| <= WIP_PSI_DOMAIN");
-        check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &tau_w, 1, mod,
-                            "issue9-item5/H11:wip_inverse_dynamics:ok-implies-finite",
-                            "wip_inverse_dynamics: output unwritten on WIP_ERR_DOMAIN");
+        FZ_CHECK(f, (st == WIP_ERR_DOMAIN) == !in_domain,
+                 "wip_inverse_dynamics: WIP_ERR_DOMAIN exactly outside |psi| <= WIP_PSI_DOMAIN");
+        FZ_CHECK(f, !(mod && in_domain) || st == WIP_OK, "wip_inverse_dynamics: WIP_OK for moderate inputs in the domain");
+        check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &tau_w, 1,
+                            "wip_inverse_dynamics: output unwritten on error");
         canary = fz_real(f, IPC_REAL(-1.0), IPC_REAL(1.0), NULL, 0);
         tau_w = canary;
         FZ_CALL(f, wip_constraint);
         st = wip_constraint(psi, dq[0], ddpsi, &tau_w);
-        FZ_CHECK(f, (st == WIP_OK) == in_domain, "wip_constraint: WIP_OK exactly inside |psi| <= WIP_PSI_DOMAIN");
-        check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &tau_w, 1, mod,
-                            "issue9-item5/H11:wip_constraint:ok-implies-finite",
-                            "wip_constraint: output unwritten on WIP_ERR_DOMAIN");
+        FZ_CHECK(f, (st == WIP_ERR_DOMAIN) == !in_domain,
+                 "wip_constraint: WIP_ERR_DOMAIN exactly outside |psi| <= WIP_PSI_DOMAIN");
+        FZ_CHECK(f, !(mod && in_domain) || st == WIP_OK, "wip_constraint: WIP_OK for moderate inputs in the domain");
+        check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &tau_w, 1,
+                            "wip_constraint: output unwritten on error");
     }
 }
 
@@ -122,6 +120,20 @@ static void fuzz_dynamics_params(fz_t *f)
             const ipc_real_t edges[] = {IPC_REAL(0.0), -d, d};
             p[i] = c == 0 ? d : fz_real(f, IPC_REAL(-2.0) * d, IPC_REAL(2.0) * d, edges, 3);
         }
+    }
+    {
+        /* the documented ranges: every field finite, > 0 except I_ra, c_w >= 0 */
+        const ipc_real_t *p = &mp.M_g;
+        int fields_ok = 1, rc;
+        for (int i = 0; i < 10; ++i) {
+            const int may_be_zero = i == 6 || i == 8;   /* I_ra, c_w */
+            fields_ok = fields_ok && isfinite(p[i]) && (may_be_zero ? p[i] >= IPC_REAL(0.0) : p[i] > IPC_REAL(0.0));
+        }
+        FZ_CALL(f, wip_model_params_check);
+        rc = wip_model_params_check(&mp);
+        FZ_CHECK(f, rc == WIP_OK || rc == WIP_ERR_ARGUMENT, "wip_model_params_check: WIP_OK or WIP_ERR_ARGUMENT");
+        FZ_CHECK(f, rc != WIP_OK || fields_ok, "wip_model_params_check: WIP_OK only with every field in its range");
+        FZ_CHECK(f, garbage || rc == WIP_OK, "wip_model_params_check: the defaults pass");
     }
     {
         const ipc_real_t q[2] = {fz_real(f, IPC_REAL(-3.2), IPC_REAL(3.2), psi_edges, 6),
@@ -149,16 +161,18 @@ static void fuzz_dynamics_params(fz_t *f)
         out = canary;
         FZ_CALL(f, wip_inverse_dynamics_params);
         st = wip_inverse_dynamics_params(&mp, q[0], dq[0], dq[1], tau, &out);
-        check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &out, 1, mod && IPC_FABS(q[0]) <= WIP_PSI_DOMAIN,
-                            "issue9-item5/H11:wip_inverse_dynamics_params:ok-implies-finite",
-                            "wip_inverse_dynamics_params: output unwritten on WIP_ERR_DOMAIN");
+        check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &out, 1,
+                            "wip_inverse_dynamics_params: output unwritten on error");
+        FZ_CHECK(f, !(mod && IPC_FABS(q[0]) <= WIP_PSI_DOMAIN) || st == WIP_OK,
+                 "wip_inverse_dynamics_params: WIP_OK for the default parameters and moderate inputs in the domain");
         canary = fz_real(f, IPC_REAL(-1.0), IPC_REAL(1.0), NULL, 0);
         out = canary;
         FZ_CALL(f, wip_constraint_params);
         st = wip_constraint_params(&mp, q[0], dq[0], tau, &out);
-        check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &out, 1, mod && IPC_FABS(q[0]) <= WIP_PSI_DOMAIN,
-                            "issue9-item5/H11:wip_constraint_params:ok-implies-finite",
-                            "wip_constraint_params: output unwritten on WIP_ERR_DOMAIN");
+        check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &out, 1,
+                            "wip_constraint_params: output unwritten on error");
+        FZ_CHECK(f, !(mod && IPC_FABS(q[0]) <= WIP_PSI_DOMAIN) || st == WIP_OK,
+                 "wip_constraint_params: WIP_OK for the default parameters and moderate inputs in the domain");
     }
 }
 
@@ -185,11 +199,9 @@ static void fuzz_trajectory(fz_t *f)
             FZ_CALL(f, wip_trajectory_order6);
             st = wip_trajectory_order6(t, psi_0, t_f, psi);
         }
-        FZ_CHECK(f, (st == WIP_OK) == valid, "wip_trajectory: WIP_ERR_ARGUMENT exactly for !(t_f > 0) || isnan(t)");
-        check_status_output(f, st, WIP_ERR_ARGUMENT, canary, psi, 3, mod,
-                            order == 5 ? "issue9-item5/H11:wip_trajectory_order5:ok-implies-finite"
-                                       : "issue9-item5/H11:wip_trajectory_order6:ok-implies-finite",
-                            "wip_trajectory: outputs unwritten on WIP_ERR_ARGUMENT");
+        FZ_CHECK(f, (st == WIP_ERR_ARGUMENT) == !valid, "wip_trajectory: WIP_ERR_ARGUMENT exactly for !(t_f > 0) || isnan(t)");
+        FZ_CHECK(f, !mod || st == WIP_OK, "wip_trajectory: WIP_OK for t_f >= 1 ms and a finite psi_0");
+        check_status_output(f, st, WIP_ERR_ARGUMENT, canary, psi, 3, "wip_trajectory: outputs unwritten on error");
         if (st == WIP_OK && mod && t >= t_f) {
             FZ_CHECK(f, psi[0] == IPC_REAL(0.0) && psi[1] == IPC_REAL(0.0) && psi[2] == IPC_REAL(0.0),
                      "wip_trajectory: upright and at rest after t_f");
@@ -220,11 +232,10 @@ void fz_wip_double_motor(fz_t *f)
     for (int i = 0; i < 4; ++i) {
         in_range = in_range && isfinite(v[i]) && IPC_FABS(v[i]) <= WIP_V_SUPPLY;
     }
-    if (isfinite(tau) && isfinite(speed)) {
-        FZ_CHECK(f, in_range, "wip_double_motor: voltages within +-WIP_V_SUPPLY");
-        FZ_CHECK(f, v[0] == v[2] && v[1] == v[3], "wip_double_motor: both wheels get the same voltages");
-    } else {
-        FZ_XCHECK(f, in_range, "issue9-item3/H10:wip_double_motor:in-range-for-every-input");
+    FZ_CHECK(f, in_range, "wip_double_motor: voltages finite within +-WIP_V_SUPPLY for every input");
+    FZ_CHECK(f, v[0] == v[2] && v[1] == v[3], "wip_double_motor: both wheels get the same voltages");
+    if (!isfinite(tau) || !isfinite(speed)) {
+        FZ_CHECK(f, v[0] == IPC_REAL(0.0) && v[1] == IPC_REAL(0.0), "wip_double_motor: non-finite input gives 0 V");
     }
 }
 
@@ -269,12 +280,12 @@ static void check_output(fz_t *f, const wip_output_t *out, int status)
 void fz_wip_controller(fz_t *f, int steps)
 {
     const ipc_real_t seat_edges[] = {-WIP_PSI_DOMAIN, WIP_PSI_DOMAIN, IPC_REAL(-0.253), IPC_REAL(0.0)};
-    const ipc_real_t tf_edges[] = {WIP_PERIOD, IPC_REAL(0.0), IPC_REAL(1.5), IPC_REAL(0.5)};
+    const ipc_real_t tf_edges[] = {WIP_PERIOD, IPC_REAL(0.0), IPC_REAL(1.5), WIP_T_F_MAX};
     const ipc_real_t psi_seat = fz_real(f, IPC_REAL(-0.4), IPC_REAL(0.0), seat_edges, 4);
     const ipc_real_t t_f = fz_real(f, IPC_REAL(0.3), IPC_REAL(2.0), tf_edges, 4);
     const int order = fz_int(f, 0, 7) == 0 ? (int)fz_int(f, -2, 9) : (int)fz_int(f, 5, 6);
     const int valid = isfinite(psi_seat) && IPC_FABS(psi_seat) <= WIP_PSI_DOMAIN && isfinite(t_f)
-                      && t_f >= WIP_PERIOD && (order == 5 || order == 6);
+                      && t_f >= WIP_PERIOD && t_f <= WIP_T_F_MAX && (order == 5 || order == 6);
     wip_controller_t a, b;
     wip_controller_t *c = malloc(sizeof *c);   /* never written before init: valgrind sees any read */
     int32_t enc[2] = {(int32_t)(uint32_t)fz_u64(f), (int32_t)(uint32_t)fz_u64(f)};
@@ -295,11 +306,10 @@ void fz_wip_controller(fz_t *f, int steps)
     FZ_CALL(f, wip_controller_init);
     FZ_CHECK(f, wip_controller_init(c, psi_seat, t_f, order) == st_b, "wip_controller_init: over unwritten memory the same");
     FZ_CHECK(f, st_a == WIP_OK || st_a == WIP_ERR_ARGUMENT, "wip_controller_init: WIP_OK or WIP_ERR_ARGUMENT");
-    if (isinf(t_f) && t_f > IPC_REAL(0.0)) {
-        FZ_XCHECK(f, st_a != WIP_OK, "issue9-item5:wip_controller_init:rejects-t_f-inf");
-    } else {
-        FZ_CHECK(f, (st_a == WIP_OK) == valid, "wip_controller_init: WIP_OK exactly for a valid seat, t_f, order");
-    }
+    FZ_CHECK(f, (st_a == WIP_OK) == valid, "wip_controller_init: WIP_OK exactly for a valid seat, t_f, order");
+    FZ_CALL(f, wip_controller_init);
+    FZ_CHECK(f, wip_controller_init(NULL, psi_seat, t_f, order) == WIP_ERR_ARGUMENT,
+             "wip_controller_init(NULL): WIP_ERR_ARGUMENT");
     for (int k = 0; k < steps; ++k) {
         wip_sensors_t in;
         wip_output_t oa, ob;

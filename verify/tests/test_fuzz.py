@@ -19,8 +19,9 @@ from verify.tests.conftest import ROOT, build_target
 PRECISIONS = ("double", "float")
 HEADERS = ["generated/{p}/wip/wip_dynamics.h", "generated/{p}/wip/wip_dynamics_params.h",
            "generated/{p}/wip/wip_trajectory.h", "generated/{p}/biped/biped_kernels.h",
+           "generated/{p}/biped_full/biped_full.h", "generated/{p}/biped_full/biped_full_model.h",
            "runtime_c/wip/wip_controller.h", "runtime_c/biped/biped_comp.h"]
-XFAIL_NAME = re.compile(r"^issue9-item[35](/H1[01])?:[a-z0-9_]+:[a-z0-9_-]+$", re.I)
+XFAIL_NAME = re.compile(r"^issue9(-item[0-9])?/H[0-9]+:[a-z0-9_]+:[a-z0-9_-]+$", re.I)
 
 
 def public_functions(precision):
@@ -28,7 +29,7 @@ def public_functions(precision):
     for h in HEADERS:
         text = (ROOT / h.format(p=precision)).read_text()
         text = re.sub(r"/\*.*?\*/", "", text, flags=re.S)
-        names.update(re.findall(r"^(?:void|int)\s+([a-z_0-9]+)\s*\(", text, flags=re.M))
+        names.update(re.findall(r"^(?:void|int|int32_t)\s+([a-z_0-9]+)\s*\(", text, flags=re.M))
     return names
 
 

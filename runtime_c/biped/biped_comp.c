@@ -283,39 +283,57 @@ void biped_comp_pose(const biped_comp_t *st, ipc_real_t x_body, ipc_real_t theta
     *theta_body_mdfd = theta_body + st->theta_wheel;
 }
 
+/* x * 0: 0 (or -0) for a finite x, NaN for inf or NaN; a sum of these is 0
+ * exactly when every term is finite.  Cheaper than isfinite() per value on a
+ * small FPU (one multiply-add each); exact without -ffast-math, which this
+ * code must not be built with anyway. */
+#define BIPED_NONFINITE(x) ((x) * IPC_REAL(0.0))
+
 /* The inputs of one cycle inside the documented domain (biped_comp.h). */
 static int input_ok(const biped_comp_t *st, const biped_comp_input_t *in)
 {
-    const ipc_real_t v[] = {in->x_zmp, in->F_z, in->ddz_pend, in->x_body, in->theta_body, in->M_full, in->F_full};
-    return finite_all(v, (int32_t)(sizeof v / sizeof v[0])) && ddz_ok(&st->cfg, in->ddz_pend)
-           && range_ok(in->F_min, in->F_max) && range_ok(in->M_min, in->M_max);
+    const ipc_real_t nf = BIPED_NONFINITE(in->x_zmp) + BIPED_NONFINITE(in->F_z) + BIPED_NONFINITE(in->x_body)
+                          + BIPED_NONFINITE(in->theta_body) + BIPED_NONFINITE(in->M_full) + BIPED_NONFINITE(in->F_full);
+    return nf == IPC_REAL(0.0) && ddz_ok(&st->cfg, in->ddz_pend) && range_ok(in->F_min, in->F_max)
+           && range_ok(in->M_min, in->M_max);
 }
+
+static int32_t cycle(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_output_t *out);
 
 int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_output_t *out)
 {
-    const biped_comp_output_t zero = {0};
+    static const biped_comp_output_t zero = {0};
+    int32_t rc;
+    if (out == NULL) {
+        return BIPED_ERR_ARGUMENT;
+    }
+    if (st == NULL) {
+        rc = BIPED_ERR_ARGUMENT;
+    } else if (st->fault != BIPED_OK) {
+        rc = st->fault;              /* latched: state frozen */
+    } else if (in == NULL || !st->planned || !input_ok(st, in)) {
+        rc = BIPED_ERR_ARGUMENT;     /* not latched, state unchanged */
+    } else {
+        rc = cycle(st, in, out);     /* BIPED_OK, or BIPED_ERR_DIVERGED (latched, not committed) */
+    }
+    if (rc != BIPED_OK) {
+        *out = zero;                 /* every output 0 on error */
+        out->status = rc;
+    }
+    return rc;
+}
+
+/* One cycle (see the order at the top of this file); writes *out, commits the
+ * new state only if it is inside its bounds and every result is finite. */
+static int32_t cycle(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_output_t *out)
+{
     const biped_comp_config_t *c;
     const biped_gait_plan_t *plan;
-    biped_comp_output_t o = {0};
+    biped_comp_output_t *const o = out;
     ipc_real_t A[4], B[2], range[4], lim[4], wheel[2], wheel_next[2];
     ipc_real_t M_pend_stab, M_wheel_stab, M_pend_stab_ltd, M_wheel_stab_ltd, M_pend, F_pend, x_next, v_next;
     ipc_real_t lpf_next, integral_next, F_bias_next;
     int32_t k;
-    if (out == NULL) {
-        return BIPED_ERR_ARGUMENT;
-    }
-    *out = zero;
-    out->status = BIPED_ERR_ARGUMENT;
-    if (st == NULL) {
-        return out->status;
-    }
-    if (st->fault != BIPED_OK) {
-        out->status = st->fault;   /* latched: state frozen, outputs 0 */
-        return out->status;
-    }
-    if (in == NULL || !st->planned || !input_ok(st, in)) {
-        return out->status;        /* not latched, state unchanged */
-    }
     c = &st->cfg;
     plan = st->active ? &st->cyc : &st->curr;
     k = st->k;
@@ -324,18 +342,18 @@ int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_o
     biped_zoh((c->g + in->ddz_pend) / c->h, c->dt, st->inv_hm, A, B);
 
     /* 2. modified pose, (9) and (7) */
-    biped_comp_pose(st, in->x_body, in->theta_body, &o.x_body_mdfd, &o.theta_body_mdfd);
-    o.x_zmp = in->x_zmp;
+    biped_comp_pose(st, in->x_body, in->theta_body, &o->x_body_mdfd, &o->theta_body_mdfd);
+    o->x_zmp = in->x_zmp;
 
     /* 3. target position, Fig. 18 */
     biped_target_lpf(st->lpf, st->mode == BIPED_MODE_FF ? in->M_full : st->integral, st->lpf_a, &lpf_next);
-    o.x_target = lpf_next / (c->m_pend * c->g);
+    o->x_target = lpf_next / (c->m_pend * c->g);
 
     /* 4. stabilization moments, App. B (43)-(44) and Sec. 4.3 */
-    o.K_x = plan->K_x[k];
-    o.K_v = plan->K_v[k];
-    o.alpha_still = plan->alpha_still[k];
-    M_pend_stab = -o.K_x * (st->x_pend - o.x_target) - o.K_v * st->v_pend;
+    o->K_x = plan->K_x[k];
+    o->K_v = plan->K_v[k];
+    o->alpha_still = plan->alpha_still[k];
+    M_pend_stab = -o->K_x * (st->x_pend - o->x_target) - o->K_v * st->v_pend;
     wheel[0] = st->theta_wheel;
     wheel[1] = st->omega_wheel;
     biped_wheel_stab(wheel, c->kp_wheel, c->kd_wheel, &M_wheel_stab);
@@ -353,76 +371,75 @@ int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_o
     if (c->F_bias_current && st->mode == BIPED_MODE_FF) {
         /* this cycle's non-feedthrough part of (12): F_full + F_pend with M_pend = -M_full */
         biped_pend_force(st->x_pend, in->ddz_pend, -in->M_full, c->m_pend, c->h, c->g, &F_pend);
-        o.F_bias_pred = in->F_full + F_pend;
+        o->F_bias_pred = in->F_full + F_pend;
     } else {
-        o.F_bias_pred = st->F_bias_prev;   /* z^-1 F_bias, (14) */
+        o->F_bias_pred = st->F_bias_prev;   /* z^-1 F_bias, (14) */
     }
-    o.F_total_unltd = M_pend_stab / c->h + o.F_bias_pred;
-    o.M_total_unltd = M_pend_stab + M_wheel_stab;
-    biped_limiter_2d(o.F_total_unltd, o.M_total_unltd, range, c->h, lim);
-    o.F_total_ltd = lim[0];
-    o.M_total_ltd = lim[1];
-    o.limited = (lim[2] != IPC_REAL(0.0) || lim[3] != IPC_REAL(0.0)) ? 1 : 0;
+    o->F_total_unltd = M_pend_stab / c->h + o->F_bias_pred;
+    o->M_total_unltd = M_pend_stab + M_wheel_stab;
+    biped_limiter_2d(o->F_total_unltd, o->M_total_unltd, range, c->h, lim);
+    o->F_total_ltd = lim[0];
+    o->M_total_ltd = lim[1];
+    o->limited = (lim[2] != IPC_REAL(0.0) || lim[3] != IPC_REAL(0.0)) ? 1 : 0;
     M_pend_stab_ltd = M_pend_stab + lim[2];
     M_wheel_stab_ltd = M_wheel_stab + lim[3];
-    o.M_mdfd = lim[1];
+    o->M_mdfd = lim[1];
 
     /* 6. moments on the models, (8)/(16) and (17); FB: (20) */
     integral_next = st->integral;
     if (st->mode == BIPED_MODE_FF) {
         M_pend = -in->M_full + M_pend_stab_ltd;
-        o.M_err = IPC_REAL(0.0);
+        o->M_err = IPC_REAL(0.0);
     } else {
-        o.M_err = in->M_full - o.M_mdfd;
-        integral_next += c->K_M * c->dt * o.M_err;
+        o->M_err = in->M_full - o->M_mdfd;
+        integral_next += c->K_M * c->dt * o->M_err;
         M_pend = -integral_next + M_pend_stab_ltd;
     }
 
     /* 7. forces, (5), (12)-(13) */
     biped_pend_force(st->x_pend, in->ddz_pend, M_pend, c->m_pend, c->h, c->g, &F_pend);
-    o.F_mdfd = in->F_full + F_pend;
+    o->F_mdfd = in->F_full + F_pend;
     if (st->mode == BIPED_MODE_FB) {
-        o.F_mdfd -= st->F_pend_prev;
+        o->F_mdfd -= st->F_pend_prev;
     }
-    F_bias_next = o.F_mdfd - M_pend_stab_ltd / c->h;
+    F_bias_next = o->F_mdfd - M_pend_stab_ltd / c->h;
 
-    o.M_pend = M_pend;
-    o.M_wheel = M_wheel_stab_ltd;
-    o.F_pend = F_pend;
-    o.M_pend_stab = M_pend_stab;
-    o.M_wheel_stab = M_wheel_stab;
-    o.M_pend_stab_ltd = M_pend_stab_ltd;
-    o.M_wheel_stab_ltd = M_wheel_stab_ltd;
-    o.x_pend = st->x_pend;
-    o.v_pend = st->v_pend;
-    o.theta_wheel = st->theta_wheel;
-    o.omega_wheel = st->omega_wheel;
-    o.q_E = plan->r[k][0] * st->x_pend + plan->r[k][1] * st->v_pend;   /* (37) */
+    o->M_pend = M_pend;
+    o->M_wheel = M_wheel_stab_ltd;
+    o->F_pend = F_pend;
+    o->M_pend_stab = M_pend_stab;
+    o->M_wheel_stab = M_wheel_stab;
+    o->M_pend_stab_ltd = M_pend_stab_ltd;
+    o->M_wheel_stab_ltd = M_wheel_stab_ltd;
+    o->x_pend = st->x_pend;
+    o->v_pend = st->v_pend;
+    o->theta_wheel = st->theta_wheel;
+    o->omega_wheel = st->omega_wheel;
+    o->q_E = plan->r[k][0] * st->x_pend + plan->r[k][1] * st->v_pend;   /* (37) */
 
     /* 8. state update, (24) and (6) */
     x_next = A[0] * st->x_pend + A[1] * st->v_pend + B[0] * M_pend;
     v_next = A[2] * st->x_pend + A[3] * st->v_pend + B[1] * M_pend;
     biped_wheel_step(wheel, M_wheel_stab_ltd, c->I_wheel, c->dt, wheel_next);
-    o.q_E_next = plan->r[k + 1][0] * x_next + plan->r[k + 1][1] * v_next;   /* (38) */
+    o->q_E_next = plan->r[k + 1][0] * x_next + plan->r[k + 1][1] * v_next;   /* (38) */
 
     /* 9. the request could not be met (BIPED_ERR_DIVERGED, see biped_comp.h):
      * the next state would leave its bounds, or a result is not finite.
      * Nothing is committed; the fault stays latched until biped_comp_init. */
     {
-        const ipc_real_t next[] = {x_next, v_next, wheel_next[0], wheel_next[1], lpf_next, integral_next,
-                                   F_bias_next, F_pend};
-        const ipc_real_t outs[] = {o.x_body_mdfd, o.theta_body_mdfd, o.F_mdfd, o.M_mdfd, o.M_pend_stab,
-                                   o.M_wheel_stab, o.F_total_unltd, o.M_total_unltd, o.F_total_ltd,
-                                   o.M_total_ltd, o.F_bias_pred, o.x_target, o.q_E, o.q_E_next, o.M_err,
-                                   o.M_pend, o.M_wheel, o.M_pend_stab_ltd, o.M_wheel_stab_ltd};
-        if (!finite_all(next, (int32_t)(sizeof next / sizeof next[0]))
-            || !finite_all(outs, (int32_t)(sizeof outs / sizeof outs[0]))
-            || !finite_all(lim, 4) || !(IPC_FABS(x_next) <= st->x_pend_max)
-            || !(IPC_FABS(v_next) <= st->v_pend_max) || !(IPC_FABS(wheel_next[0]) <= st->theta_wheel_max)
-            || !(IPC_FABS(wheel_next[1]) <= st->omega_wheel_max)) {
+        /* the bound tests also fail for NaN and inf; every other result of the cycle */
+        const ipc_real_t nf = BIPED_NONFINITE(lpf_next) + BIPED_NONFINITE(integral_next)
+            + BIPED_NONFINITE(F_bias_next) + BIPED_NONFINITE(F_pend) + BIPED_NONFINITE(o->x_body_mdfd)
+            + BIPED_NONFINITE(o->theta_body_mdfd) + BIPED_NONFINITE(o->F_mdfd) + BIPED_NONFINITE(o->M_mdfd)
+            + BIPED_NONFINITE(o->M_pend_stab) + BIPED_NONFINITE(o->M_wheel_stab) + BIPED_NONFINITE(o->F_total_unltd)
+            + BIPED_NONFINITE(o->M_total_unltd) + BIPED_NONFINITE(o->F_total_ltd) + BIPED_NONFINITE(o->M_total_ltd)
+            + BIPED_NONFINITE(o->F_bias_pred) + BIPED_NONFINITE(o->x_target) + BIPED_NONFINITE(o->q_E)
+            + BIPED_NONFINITE(o->q_E_next) + BIPED_NONFINITE(o->M_err) + BIPED_NONFINITE(o->M_pend)
+            + BIPED_NONFINITE(o->M_wheel) + BIPED_NONFINITE(o->M_pend_stab_ltd) + BIPED_NONFINITE(o->M_wheel_stab_ltd);
+        if (!(nf == IPC_REAL(0.0)) || !(IPC_FABS(x_next) <= st->x_pend_max) || !(IPC_FABS(v_next) <= st->v_pend_max)
+            || !(IPC_FABS(wheel_next[0]) <= st->theta_wheel_max) || !(IPC_FABS(wheel_next[1]) <= st->omega_wheel_max)) {
             st->fault = BIPED_ERR_DIVERGED;
-            out->status = BIPED_ERR_DIVERGED;
-            return out->status;
+            return BIPED_ERR_DIVERGED;
         }
     }
 
@@ -441,9 +458,8 @@ int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_o
         st->active = 1;
     }
     st->steps += 1u;   /* wraps after 2^32 cycles; nothing depends on it */
-    o.status = BIPED_OK;
-    *out = o;
-    return out->status;
+    o->status = BIPED_OK;
+    return BIPED_OK;
 }
 
 void biped_comp_sizes(size_t sizes[4])

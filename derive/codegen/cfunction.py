@@ -13,6 +13,7 @@ from typing import Sequence
 import sympy as sp
 
 from .cprinter import CPrinter, Precision
+from .structure import factor_numeric, topological
 
 
 @dataclass
@@ -30,6 +31,7 @@ class Arg:
     doc: str
     array: bool = False
     struct: str | None = None
+    fields: Sequence[str] = ()   # an output struct: the member written by each entry
 
     @property
     def size(self) -> int:
@@ -57,6 +59,7 @@ class CFunction:
     checks: list[tuple[str, str, str]] = field(default_factory=list)
     stores: list[str] = field(default_factory=list)   # output writes after the checks
     guard_docs: dict = field(default_factory=dict)     # guard condition -> its meaning, for the docstring
+    on_error: list[str] = field(default_factory=list)  # statements run before every error return
 
     @property
     def errors(self) -> list[tuple[str, str]]:
@@ -75,7 +78,10 @@ class CFunction:
             else:
                 parts.append(f"const {self.ctype} {a.name}[{a.size}]" if a.array else f"const {self.ctype} {a.name}")
         for a in self.outputs:
-            parts.append(f"{self.ctype} {a.name}[{a.size}]" if a.array else f"{self.ctype} *{a.name}")
+            if a.struct:
+                parts.append(f"{a.struct} *{a.name}")
+            else:
+                parts.append(f"{self.ctype} {a.name}[{a.size}]" if a.array else f"{self.ctype} *{a.name}")
         return ", ".join(parts)
 
 
@@ -109,7 +115,9 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
                    precision: Precision, ctype: str, notes: Sequence[str] = (),
                    guards: Sequence[tuple] = (), status: tuple[str, str] | None = None,
                    prelude: Sequence[tuple[sp.Symbol, str]] = (),
-                   finite_status: str | None = None) -> CFunction:
+                   finite_status: str | None = None,
+                   intermediates: Sequence[tuple[sp.Symbol, sp.Expr]] = (),
+                   derived=None, on_error: Sequence[str] = ()) -> CFunction:
     """CSE and print the outputs of one function.  Deterministic: same input, same text.
 
     ``prelude`` defines local symbols by raw C expressions (e.g. a clamped
@@ -122,6 +130,18 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
     ``(C type, OK macro)`` for a function that returns a status;
     ``finite_status`` is the status returned when an output is not finite
     (NaN or inf), so that such a function never returns OK with one.
+
+    ``intermediates`` are named subexpressions ``(symbol, expression)`` that
+    the outputs may use (see derive/codegen/structure.py): they keep the
+    structure of the mechanics that expanding would lose.  Every expression
+    then has its folded numeric coefficients collected (``factor_numeric``)
+    and all of them share one CSE; the definitions are emitted in dependency
+    order, unused ones dropped.
+
+    ``derived`` (a derive.codegen.derived.DerivedSet) moves every
+    parameter-only part of the expressions into the module's model struct,
+    computed once per parameter set by its prepare function.  ``on_error``
+    statements run before each error return (e.g. a defined output state).
     """
     if (guards or finite_status) and status is None:
         raise ValueError(f"{name}: guards need a status type")
@@ -131,20 +151,42 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
     exprs = [sp.sympify(e) for a in outputs for e in a.entries]
     n_out = len(exprs)
     exprs += [side for c, _ in late for side in (c.lhs, c.rhs)]
-    allowed = {s for a in inputs for s in a.entries} | {s for s, _ in prelude}
-    free = set().union(*(e.free_symbols for e in exprs)) if exprs else set()
+    hoist = derived.hoist if derived is not None else (lambda e: e)
+    inline: dict = {}
+    inter = []
+    for sym, e in intermediates:        # numbers and plain symbols are not worth a name
+        e = hoist(sp.sympify(e).xreplace(inline))
+        if e.is_Number or e.is_Symbol:
+            inline[sym] = e
+        else:
+            inter.append((sym, e))
+    exprs = [hoist(e.xreplace(inline)) for e in exprs]
+    allowed = {s for a in inputs for s in a.entries} | {s for s, _ in prelude} | {s for s, _ in inter}
+    if derived is not None:
+        allowed |= set(derived.fields.values())
+    free = set().union(*(e.free_symbols for e in exprs + [e for _, e in inter])) if exprs else set()
     if not free <= allowed:
         raise ValueError(f"{name}: outputs depend on symbols that are not inputs: {sorted(map(str, free - allowed))}")
+    groups, collected = factor_numeric([e for _, e in inter] + exprs,
+                                       constants=set(derived.fields.values()) if derived is not None else ())
+    defs_in = groups + [(s, e) for (s, _), e in zip(inter, collected)]
+    exprs = collected[len(inter):]
     tmps = sp.numbered_symbols("_tmp")
-    replacements, reduced = sp.cse(exprs, symbols=tmps, order="canonical")
+    replacements, reduced = sp.cse([e for _, e in defs_in] + exprs, symbols=tmps, order="canonical")
+    defs = list(replacements) + [(s, e) for (s, _), e in zip(defs_in, reduced)]
+    reduced = reduced[len(defs_in):]
+    defs = topological(defs, reduced)
     names = _symbol_names(inputs)
+    if derived is not None:
+        names.update(derived.names())
     for sym, _ in prelude:
         names[sym] = str(sym)
-    for t, _ in replacements:
+    for t, _ in defs:
         names[t] = str(t)
     printer = CPrinter(precision, names)
-    body = [f"const {ctype} {t} = {printer.doprint(e)};" for t, e in replacements]
-    targets = [f"{a.name}[{i}]" if a.array else f"*{a.name}" for a in outputs for i in range(a.size)]
+    body = [f"const {ctype} {t} = {printer.doprint(e)};" for t, e in defs]
+    targets = [f"{a.name}->{a.fields[i]}" if a.struct else f"{a.name}[{i}]" if a.array else f"*{a.name}"
+               for a in outputs for i in range(a.size)]
     stores = []
     if status is None:
         body += [f"{tg} = {printer.doprint(e)};" for tg, e in zip(targets, reduced[:n_out])]
@@ -157,13 +199,13 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
     for k, (c, st) in enumerate(late):
         lhs, rhs = reduced[n_out + 2 * k], reduced[n_out + 2 * k + 1]
         rel = type(c)(lhs, rhs, evaluate=False)
-        checks.append((f"!({printer.doprint(rel)})", st, f"!({CPrinter(precision, _symbol_names(inputs)).doprint(c)})"))
+        checks.append((f"!({printer.doprint(rel)})", st, f"!({CPrinter(precision, names).doprint(c)})"))
     if finite_status and n_out:
         checks.append((finite_condition([f"_out{k}" for k in range(n_out)], precision.literal(0.0)),
                        finite_status, "an output is not finite (NaN or inf; outputs unwritten)"))
-    ops = sum(sp.count_ops(e) for _, e in replacements) + sum(sp.count_ops(e) for e in reduced)
+    ops = sum(sp.count_ops(e) for _, e in defs) + sum(sp.count_ops(e) for e in reduced)
     return CFunction(name, summary, equation, inputs, outputs, body, int(ops), ctype, list(notes),
                      guards=list(early), guard_docs=early_docs, status_type=status[0] if status else None,
                      ok_status=status[1] if status else "",
                      prelude=[f"const {ctype} {sym} = {c};" for sym, c in prelude],
-                     checks=checks, stores=stores)
+                     checks=checks, stores=stores, on_error=list(on_error))

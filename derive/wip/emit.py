@@ -21,7 +21,9 @@ import sympy as sp
 
 from . import trajectory as traj
 from . import kimura as m
-from ..codegen import Arg, CAbs, CPrinter, finite_condition, EmittedFile, Precision, build_function
+from ..codegen.structure import forward_derivatives, solve_linear
+from ..codegen.derived import DerivedSet
+from ..codegen import Arg, CAbs, CPrinter, EmittedFile, Precision, build_function
 from ..params import ParamError
 from .params import SCHEMA, WipParams
 
@@ -64,12 +66,16 @@ def run_time_domain() -> sp.Rel:
     return sp.GreaterThan(alpha + beta * c, DENOMINATOR_MARGIN * (alpha + CAbs(beta)))
 
 
-def params_check_function(precision: Precision) -> object:
-    """wip_model_params_check: the rules of params/wip.toml [plant] (derive/wip/params.py SCHEMA), in C.
+def prepare_function(precision: Precision, derived: DerivedSet):
+    """wip_model_prepare: validate a run-time parameter set once and compute its derived constants.
 
-    One call per parameter set, before the _params kernels use it: every field
-    finite and inside the schema's bounds (what derive.generate would reject
-    in the parameter file), and the derived constants of (19)-(20) finite.
+    The one validation function of the run-time struct: every field finite
+    and inside the bounds of params/wip.toml [plant] (derive/wip/params.py
+    SCHEMA, what derive.generate rejects in the file), and every derived
+    constant finite; then the fields of wip_model_t (products and sums of
+    Kimura (19)-(20), the domain floor of (21)) that the _params kernels read.
+    On error every field of the model is NaN: each kernel then refuses or
+    returns NaN, never a number from an unchecked robot.
     """
     zero = precision.literal(0.0)
     schema = SCHEMA["plant"]
@@ -83,18 +89,56 @@ def params_check_function(precision: Precision) -> object:
             c += f" && {f} <= {precision.literal(key.maximum)}"
         conds.append(f"({c}) && ({f} - {f} == {zero})" if c else f"({f} - {f} == {zero})")
     struct = Arg("mp", list(m.PARAMETERS), "SI", "physical parameters (Kimura Table 2)", struct="wip_model_params_t")
-    names = {sym: f"mp->{sym}" for sym in m.PARAMETERS}
-    derived = CPrinter(precision, names).doprint(m.alpha + m.beta + m.delta + m.epsilon + m.k_2)
+    fields = derived.field_expressions()
+    out = Arg("model", [e for _, e in fields], "SI", "derived constants for the _params kernels",
+              struct="wip_model_t", fields=[s.name[1:] for s, _ in fields])
     return build_function(
-        "wip_model_params_check", "Check a run-time parameter set once, before the _params kernels use it.",
-        "Kimura Table 2 (the schema of params/wip.toml [plant])", [struct], [], precision, "ipc_real_t",
-        notes=["Rejects what the generator rejects in params/wip.toml: a field that is NaN, infinite or",
-               "outside its range, and parameters whose derived constants alpha + beta + delta + epsilon",
-               "+ k_2 of (19)-(20) overflow.  Ranges:",
+        "wip_model_prepare", "Check a run-time parameter set once and compute the constants the _params kernels use.",
+        "Kimura Table 2 (the schema of params/wip.toml [plant]), (19)-(21)", [struct], [out], precision, "ipc_real_t",
+        notes=["Call once per parameter set (not per step).  Rejects what the generator rejects in",
+               "params/wip.toml: a field that is NaN, infinite or outside its range; and a set whose",
+               "derived constants overflow.  On error every field of *model is NaN.  Ranges:",
                *[f"  {k}: {v.allowed()}" for k, v in schema.items()]],
-        guards=[("!(" + " && ".join(conds) + ")", "WIP_ERR_ARGUMENT", "a field is out of range or not finite"),
-                (finite_condition([f"({derived})"], zero), "WIP_ERR_ARGUMENT", "a derived constant overflows")],
-        status=(STATUS, OK))
+        guards=[("!(" + " && ".join(conds) + ")", "WIP_ERR_ARGUMENT", "a field is out of range or not finite")],
+        status=(STATUS, OK), finite_status="WIP_ERR_ARGUMENT",
+        on_error=[f"model->{s.name[1:]} = (ipc_real_t)NAN;" for s, _ in fields])
+
+
+def state_jacobians() -> tuple[list, list]:
+    """A = df/dx (4x4, row-major), B = df/dtau_w (4) of x' = f(x, tau_w), x = (psi, theta_w, psi', theta_w').
+
+    f = (q', M^-1 (Q - P)): the forward dynamics of (20), differentiated
+    symbolically (the linearization of an LQR balancing controller, at any
+    state, not only upright).
+    """
+    x = [m.psi, m.theta_w, m.dpsi, m.dtheta_w]
+    rhs = [m.dpsi, m.dtheta_w, *m.forward_dynamics()]
+    A = [sp.diff(r, v) for r in rhs for v in x]
+    B = [sp.diff(r, m.tau_w) for r in rhs]
+    return A, B
+
+
+def structured_dynamics(values: dict) -> dict:
+    """Forward dynamics, (21) and the Jacobians over named intermediates (derive/codegen/structure.py).
+
+    The entries of M(q) and P(q, q') of (20) stay named, q'' = adj(M) (Q - P) / det M
+    reuses them (det from d11, d12, d22, not from sin^2; one reciprocal), (21)
+    is written over d12, p1, p2, and A, B differentiate through the same
+    intermediates.  Each is checked against the flat derivation of kimura.py.
+    Returns {name: (intermediates, outputs)}.
+    """
+    Mm = m.mass_matrix().xreplace(values)
+    P = m.bias_forces().xreplace(values)
+    fd_defs, fd = solve_linear(Mm, list(m.GENERALIZED_FORCE - P), prefix="_m")
+    d12, p1, p2 = sp.symbols("_d12 _p1 _p2", real=True)
+    d11, d22 = Mm[0, 0], Mm[1, 1]
+    id_defs = [(d12, Mm[0, 1]), (p1, P[0]), (p2, P[1])]
+    tau = ((d12**2 - d11 * d22) * m.ddpsi + p2 * d12 - p1 * d22) / (d12 + d22)     # Kimura (21)
+    x = [m.psi, m.theta_w, m.dpsi, m.dtheta_w]
+    ab_defs, jac = forward_derivatives(fd_defs, fd, x + [m.tau_w], prefix="_j")
+    A = [0, 0, 1, 0, 0, 0, 0, 1] + [jac[i][j] for i in range(2) for j in range(4)]
+    B = [0, 0, jac[0][4], jac[1][4]]
+    return {"fd": (fd_defs, fd), "id": (id_defs, [tau]), "ab": (fd_defs + ab_defs, A + B)}
 
 
 def _fold(expr, values):
@@ -119,15 +163,17 @@ def params_struct() -> str:
             f"#define WIP_MODEL_PARAMS_DEFAULT {{ {init} }}")
 
 
-def dynamics_functions(params: WipParams, precision: Precision, folded: bool = True) -> list:
-    """The dynamics functions; ``folded=False`` keeps the parameters symbolic (a struct input)."""
+def dynamics_functions(params: WipParams, precision: Precision, folded: bool = True,
+                       derived: DerivedSet | None = None) -> list:
+    """The dynamics functions; ``folded=False`` keeps the parameters symbolic: the kernels then read
+    the derived constants of ``derived`` (a wip_model_t filled once by wip_model_prepare)."""
     ct = "ipc_real_t"
     values = m.parameter_values(params.plant) if folded else {}
     pr = CPrinter(precision)
     domain = params.control["psi_domain"]
     suffix = "" if folded else "_params"
-    extra = [] if folded else [Arg("mp", list(m.PARAMETERS), "SI", "physical parameters (Kimura Table 2)",
-                                   struct="wip_model_params_t")]
+    extra = [] if folded else [Arg("model", list(m.PARAMETERS), "SI",
+                                   "constants of a parameter set, from wip_model_prepare", struct="wip_model_t")]
     if folded:
         guard = [(f"!({pr.doprint(sp.Abs(m.psi))} <= WIP_PSI_DOMAIN)", "WIP_ERR_DOMAIN")]
         domain_note = [f"Valid for |psi| <= WIP_PSI_DOMAIN = {domain:g} rad, where the denominator",
@@ -136,28 +182,33 @@ def dynamics_functions(params: WipParams, precision: Precision, folded: bool = T
         guard = [(run_time_domain(), "WIP_ERR_DOMAIN")]
         domain_note = [f"Valid where alpha + beta cos(psi) >= {DENOMINATOR_MARGIN:g} (alpha + |beta|), checked",
                        "at run time for the given parameters (|beta|: a zero denominator fails it",
-                       "whatever the sign of l_g); check the struct once with wip_model_params_check."]
+                       "whatever the sign of l_g); the model comes from wip_model_prepare (once)."]
     st = (STATUS, OK)
     qa = Arg("q", [m.psi, m.theta_w], "rad", "(psi, theta_w): body inclination, wheel angle", array=True)
     dqa = Arg("dq", [m.dpsi, m.dtheta_w], "rad/s", "(psi', theta_w')", array=True)
     Mm = m.mass_matrix()
+    sd = structured_dynamics(values)
+
+    def bf(*args, **kw):
+        return build_function(*args, derived=derived, **kw)
     fns = [
-        build_function(
+        bf(
             "wip_forward_dynamics" + suffix, "Forward dynamics q'' = M(q)^-1 (Q - P(q, q')), Q = (-tau_w, tau_w).",
             "Kimura (13)-(14) in the matrix form (20), solved for q''",
             extra + [qa, dqa, Arg("tau_w", [m.tau_w], "N m", "motor torque on the wheel (body gets -tau_w)")],
-            [Arg("ddq", [_fold(e, values) for e in m.forward_dynamics()], "rad/s^2", "(psi'', theta_w'')",
-                 array=True)],
-            precision, ct, notes=["M(q) is positive definite for every psi: no domain limit."]),
-        build_function(
+            [Arg("ddq", sd["fd"][1], "rad/s^2", "(psi'', theta_w'')", array=True)],
+            precision, ct, notes=["M(q) is positive definite for every psi: no domain limit."],
+            intermediates=sd["fd"][0]),
+        bf(
             "wip_inverse_dynamics" + suffix, "Inverse dynamics for computed-torque control: tau_w from psi'' (theta_w'' eliminated).",
             "Kimura (21)",
             extra + [Arg("psi", [m.psi], "rad", "body inclination"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
              Arg("dtheta_w", [m.dtheta_w], "rad/s", "theta_w'"),
              Arg("ddpsi", [m.ddpsi], "rad/s^2", "desired psi'' (q''* of (18))")],
-            [Arg("tau_w", [_fold(m.inverse_dynamics(), values)], "N m", "wheel torque")],
-            precision, ct, guards=guard, status=st, notes=domain_note, finite_status=NUMERIC),
-        build_function(
+            [Arg("tau_w", sd["id"][1], "N m", "wheel torque")],
+            precision, ct, guards=guard, status=st, notes=domain_note, finite_status=NUMERIC,
+            intermediates=sd["id"][0]),
+        bf(
             "wip_constraint" + suffix, "Trajectory constraint: theta_w'' that a psi motion forces (tau_w eliminated).",
             "Kimura (19)",
             extra + [Arg("psi", [m.psi], "rad", "body inclination"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
@@ -165,19 +216,28 @@ def dynamics_functions(params: WipParams, precision: Precision, folded: bool = T
             [Arg("ddtheta_w", [_fold(m.constraint_theta_w_dd(), values)], "rad/s^2", "theta_w''")],
             precision, ct, guards=guard, status=st, finite_status=NUMERIC,
             notes=["Same denominator alpha + beta cos(psi) as (21), same domain."]),
-        build_function(
+        bf(
+            "wip_linearization" + suffix, "State-space Jacobians A = df/dx, B = df/dtau_w of x' = f(x, tau_w) at a state.",
+            "Kimura (20) solved for q'' (as wip_forward_dynamics), differentiated",
+            extra + [qa, dqa, Arg("tau_w", [m.tau_w], "N m", "motor torque on the wheel (body gets -tau_w)")],
+            [Arg("A", sd["ab"][1][:16], "1/s, 1/s^2", "df/dx, row-major, x = (psi, theta_w, psi', theta_w')",
+                 array=True),
+             Arg("B", sd["ab"][1][16:], "1/(kg m^2 s)", "df/dtau_w", array=True)],
+            precision, ct, notes=["Defined for every psi (M(q) is positive definite)."],
+            intermediates=sd["ab"][0]),
+        bf(
             "wip_generalized_forces" + suffix, "Generalized forces Q = M(q) q'' + P(q, q') (left side of (13)-(14)).",
             "Kimura (15)/(20)",
             extra + [qa, dqa, Arg("ddq", [m.ddpsi, m.ddtheta_w], "rad/s^2", "(psi'', theta_w'')", array=True)],
             [Arg("Q", [_fold(e, values) for e in m.euler_lagrange()], "N m", "(Q_psi, Q_theta_w) = (-tau_w, tau_w)",
                  array=True)],
             precision, ct),
-        build_function(
+        bf(
             "wip_mass_matrix" + suffix, "Mass matrix M(q), row-major [d11 d12; d21 d22].", "Kimura (20)",
             extra + [qa], [Arg("M", [_fold(Mm[i, j], values) for i in range(2) for j in range(2)], "kg m^2",
                        "mass matrix, row-major", array=True)],
             precision, ct),
-        build_function(
+        bf(
             "wip_total_energy" + suffix, "Total energy T + U = T_g + T_w + U_g.", "Kimura (8)-(10)",
             extra + [qa, dqa], [Arg("energy", [_fold(m.total_energy(), values)], "J", "kinetic plus potential energy")],
             precision, ct),
@@ -244,7 +304,9 @@ def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
     check_domain(params)
     common = {"precision": precision, "source": "derive/wip/kimura.py"}
     dyn = dynamics_functions(params, precision)
-    dyn_rt = [params_check_function(precision)] + dynamics_functions(params, precision, folded=False)
+    ds = DerivedSet(m.PARAMETERS, "wip_model_t")
+    dyn_rt = dynamics_functions(params, precision, folded=False, derived=ds)
+    dyn_rt = [prepare_function(precision, ds)] + dyn_rt
     trj = trajectory_functions(precision)
     d = f"{precision.name}/wip"
     return [
@@ -261,7 +323,9 @@ def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
         EmittedFile(f"{d}/wip_dynamics_params.h", "common/module.h.jinja",
                     {**common, "guard": "WIP_DYNAMICS_PARAMS_H", "includes": ["wip_params.h"], "functions": dyn_rt,
                      "description": "WIP dynamics with the physical parameters given at run time (not folded).",
-                     "defines": [], "typedefs": [params_struct()]}),
+                     "defines": [], "typedefs": [params_struct(), ds.typedef(
+                         precision, "Constants of one parameter set (fields: the expressions in the raw "
+                         "parameters), filled by wip_model_prepare; read by the _params kernels.")]}),
         EmittedFile(f"{d}/wip_dynamics_params.c", "common/module.c.jinja",
                     {**common, "header": "wip_dynamics_params.h", "functions": dyn_rt}),
         EmittedFile(f"{d}/wip_trajectory.h", "common/module.h.jinja",

@@ -30,4 +30,13 @@ typedef float ipc_real_t;
 #define IPC_FMIN fminf
 #define IPC_FMAX fmaxf
 
+/* The generated functions are defined `IPC_INLINE`: C99 `inline` with the
+ * headers' plain declarations, so each stays one external definition, and a
+ * firmware that includes a generated .c into its own translation unit lets
+ * the compiler inline it there (no call, no spill of the arguments around the
+ * sin/cos call).  Compile with -DIPC_INLINE= to drop the hint. */
+#ifndef IPC_INLINE
+#define IPC_INLINE inline
+#endif
+
 #endif /* IPC_REAL_H */

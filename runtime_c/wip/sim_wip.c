@@ -115,7 +115,8 @@ int main(int argc, char **argv)
                          "--scale NAME=FACTOR (NAME of Kimura Table 2, FACTOR > 0), --motor-lag number >= 0");
         }
     }
-    if (wip_model_params_check(&truth) != WIP_OK) {   /* once per parameter set */
+    wip_model_t checked;
+    if (wip_model_prepare(&truth, &checked) != WIP_OK) {   /* the plant model prepares it once, too */
         return usage("--scale gives a robot outside the ranges of params/wip.toml [plant]");
     }
     char tmp[4096];

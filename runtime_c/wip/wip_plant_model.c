@@ -7,7 +7,7 @@ static void derivative(const wip_plant_model_t *m, const ipc_real_t y[5], ipc_re
     const ipc_real_t tau = (m->motor_lag > IPC_REAL(0.0)) ? y[4] : tau_cmd;
     dy[0] = y[2];
     dy[1] = y[3];
-    wip_forward_dynamics_params(&m->params, &y[0], &y[2], tau, &dy[2]);
+    wip_forward_dynamics_params(&m->model, &y[0], &y[2], tau, &dy[2]);
     dy[4] = (m->motor_lag > IPC_REAL(0.0)) ? (tau_cmd - y[4]) / m->motor_lag : IPC_REAL(0.0);
 }
 
@@ -49,12 +49,13 @@ static void observe(const void *plant, wip_plant_state_t *x, ipc_real_t *tau_act
     const wip_plant_model_t *m = (const wip_plant_model_t *)plant;
     *x = m->x;
     *tau_act = m->tau_act;
-    wip_total_energy_params(&m->params, m->x.q, m->x.dq, energy);
+    wip_total_energy_params(&m->model, m->x.q, m->x.dq, energy);
 }
 
 void wip_plant_model_init(wip_plant_model_t *m, const wip_model_params_t *params, ipc_real_t motor_lag)
 {
     m->params = *params;
+    (void)wip_model_prepare(params, &m->model);   /* once per parameter set; NaN model if invalid */
     m->motor_lag = motor_lag > IPC_REAL(0.0) ? motor_lag : IPC_REAL(0.0);
     reset(m, IPC_REAL(0.0));
 }

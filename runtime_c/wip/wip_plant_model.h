@@ -15,12 +15,14 @@
 
 typedef struct {
     wip_model_params_t params;   /**< the true robot */
+    wip_model_t model;           /**< its constants (wip_model_prepare; all NaN if params is invalid) */
     ipc_real_t motor_lag;        /**< torque time constant [s]; 0: none */
     wip_plant_state_t x;         /**< psi, theta_w and rates */
     ipc_real_t tau_act;          /**< torque acting on the wheel [N m] */
 } wip_plant_model_t;
 
-/** Set the true parameters and the lag (>= 0); the state is set by the stand-up loop. */
+/** Set the true parameters and the lag (>= 0); the state is set by the stand-up loop.
+ *  Check params with wip_model_prepare first: invalid ones give NaN dynamics. */
 void wip_plant_model_init(wip_plant_model_t *m, const wip_model_params_t *params, ipc_real_t motor_lag);
 
 /** The plant interface of wip_standup_run_with() for this model. */

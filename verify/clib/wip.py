@@ -38,6 +38,7 @@ def cdef(precision: str) -> str:
     controller = (ROOT / "runtime_c" / "wip" / "wip_controller.h").read_text()
     params_h = (gen / "wip_dynamics_params.h").read_text()
     parts = [f"typedef {precision} ipc_real_t;", _struct(params_h, "wip_model_params_t"),
+             _struct(params_h, "wip_model_t"),
              _struct(plant, "wip_plant_state_t")]
     for h in ("wip_dynamics.h", "wip_dynamics_params.h", "wip_trajectory.h"):
         parts += _prototypes((gen / h).read_text())
@@ -63,12 +64,23 @@ class WipLib:
     def out(self, n=1):
         return self.ffi.new(f"ipc_real_t[{n}]")
 
-    def model_params(self, p):
+    def raw_params(self, p, **over):
         """A wip_model_params_t from a reference Params (or anything with the Table 2 fields)."""
         mp = self.ffi.new("wip_model_params_t *")
         for name in ("M_g", "m_w", "l_g", "r_w", "I_yy", "I_wa", "I_ra", "gamma", "c_w", "g"):
-            setattr(mp, name, getattr(p, name))
+            setattr(mp, name, over.get(name, getattr(p, name)))
         return mp
+
+    def prepare(self, mp):
+        """(status, wip_model_t) of wip_model_prepare for a raw parameter struct."""
+        model = self.ffi.new("wip_model_t *")
+        return self.lib.wip_model_prepare(mp, model), model
+
+    def model_params(self, p):
+        """The prepared wip_model_t the _params kernels take, for a valid parameter set."""
+        st, model = self.prepare(self.raw_params(p))
+        assert st == STATUS["WIP_OK"], f"wip_model_prepare: status {st}"
+        return model
 
     def forward_dynamics_params(self, mp, q, dq, tau):
         o = self.out(2)

@@ -84,60 +84,78 @@ def test_trajectory_tiny_t_f_and_bad_psi_0(lib, order):
     assert st == OK and out == pytest.approx(list(R.trajectory(order, 0.3, -0.3, 1.0)), rel=1e-4)
 
 
-def _params(lib, **over):
-    p = R.load_params()
-    mp = lib.model_params(p)
-    for k, v in over.items():
-        setattr(mp, k, v)
-    return mp
+def _prepared(lib, **over):
+    st, model = lib.prepare(lib.raw_params(R.load_params(), **over))
+    return st, model
+
+
+def _never_ok_nonfinite(lib, model):
+    for psi in (0.0, math.pi / 3, 0.3, -1.0):
+        st, out = call(lib, "wip_inverse_dynamics_params", model, psi, 0.1, 0.2, 0.3)
+        assert_never_ok_nonfinite(st, out)
+        st, out = call(lib, "wip_constraint_params", model, psi, 0.1, 0.3)
+        assert_never_ok_nonfinite(st, out)
 
 
 @pytest.mark.parametrize("case", ["zero", "l_g_negative", "I_yy_nan"])
 def test_params_kernels_hostile_struct(lib, case):
+    """wip_model_prepare rejects the set and leaves a NaN model that no kernel turns into OK."""
     if case == "zero":
-        mp = lib.ffi.new("wip_model_params_t *")
+        st, model = lib.prepare(lib.ffi.new("wip_model_params_t *"))
     elif case == "l_g_negative":
-        mp = _params(lib, l_g=-0.12)
+        st, model = _prepared(lib, l_g=-0.12)
     else:
-        mp = _params(lib, I_yy=NAN)
-    assert lib.lib.wip_model_params_check(mp) == ARG
-    for psi in (0.0, math.pi / 3, 0.3, -1.0):
-        st, out = call(lib, "wip_inverse_dynamics_params", mp, psi, 0.1, 0.2, 0.3)
-        assert_never_ok_nonfinite(st, out)
-        st, out = call(lib, "wip_constraint_params", mp, psi, 0.1, 0.3)
-        assert_never_ok_nonfinite(st, out)
+        st, model = _prepared(lib, I_yy=NAN)
+    assert st == ARG
+    n = lib.ffi.sizeof("wip_model_t") // lib.ffi.sizeof("ipc_real_t")
+    assert all(math.isnan(v) for v in lib.ffi.cast("ipc_real_t *", model)[0:n])
+    _never_ok_nonfinite(lib, model)
+    for psi in (0.0, math.pi / 3):
+        o = lib.ffi.new("ipc_real_t[2]")
+        lib.lib.wip_forward_dynamics_params(model, lib.arr([psi, 0.0]), lib.arr([0.1, 0.2]), 0.3, o)
+        assert math.isnan(o[0]) and math.isnan(o[1])        # a void kernel: NaN, never a plausible number
 
 
-def test_l_g_negative_zero_denominator_is_a_domain_error(lib):
-    """With l_g = -0.12, alpha + beta cos(pi/3) = 0 for these parameters: (21) is singular there.
-    The old test (>= 5 % of alpha + beta, which is negative here) accepted it."""
+def test_unprepared_zero_model_never_ok(lib):
+    """A zeroed wip_model_t that never went through wip_model_prepare: 0 >= 0 passes the domain test,
+    the 0/0 result is caught by the finite check."""
+    model = lib.ffi.new("wip_model_t *")
+    st, out = call(lib, "wip_inverse_dynamics_params", model, 0.3, 0.1, 0.2, 0.3)
+    assert_error_unwritten(st, out, NUM)
+    _never_ok_nonfinite(lib, model)
+
+
+def test_run_time_domain_floor_uses_abs_beta():
+    """With l_g = -0.12, alpha + beta cos(pi/3) = 0 for these parameters, and alpha + beta < 0: the old
+    test (>= 5 % of alpha + beta) accepted that zero denominator; the floor 5 % (alpha + |beta|) does not."""
+    from derive.wip import emit, kimura as m
     p = R.load_params()
     beta = p.M_g * p.r_w * -0.12
-    assert abs(p.alpha + beta * math.cos(math.pi / 3)) < 1e-12 * p.alpha
-    mp = _params(lib, l_g=-0.12)
-    st, out = call(lib, "wip_inverse_dynamics_params", mp, math.pi / 3, 0.1, 0.2, 0.3)
-    assert_error_unwritten(st, out, DOMAIN)
-    st, out = call(lib, "wip_constraint_params", mp, math.pi / 3, 0.1, 0.3)
-    assert_error_unwritten(st, out, DOMAIN)
+    assert abs(p.alpha + beta * math.cos(math.pi / 3)) < 1e-12 * p.alpha and p.alpha + beta < 0
+    vals = {s: getattr(p, str(s)) for s in m.PARAMETERS}
+    vals[m.l_g] = -0.12
+    rel = emit.run_time_domain()
+    lhs = float(rel.lhs.subs(vals).subs(m.psi, math.pi / 3))
+    rhs = float(rel.rhs.subs(vals).replace(lambda e: isinstance(e, emit.CAbs), lambda e: abs(e.args[0])))
+    assert abs(lhs) < 1e-12 and rhs > 0.01 * p.alpha and not lhs >= rhs
 
 
-def test_params_check_accepts_the_file_and_rejects_each_bad_field(lib):
-    p = R.load_params()
-    assert lib.lib.wip_model_params_check(lib.model_params(p)) == OK
+def test_prepare_accepts_the_file_and_rejects_each_bad_field(lib):
+    assert _prepared(lib)[0] == OK
     zero_ok = {"I_ra", "c_w"}    # nonnegative in derive/wip/params.py SCHEMA
     for name in FIELDS:
         for bad in (NAN, INF, -INF, -1.0, 0.0):
             if bad == 0.0 and name in zero_ok:
-                assert lib.lib.wip_model_params_check(_params(lib, **{name: 0.0})) == OK
+                assert _prepared(lib, **{name: 0.0})[0] == OK
                 continue
-            assert lib.lib.wip_model_params_check(_params(lib, **{name: bad})) == ARG, (name, bad)
+            assert _prepared(lib, **{name: bad})[0] == ARG, (name, bad)
     big = 1e200 if lib.precision == "double" else 1e30
-    assert lib.lib.wip_model_params_check(_params(lib, M_g=big, l_g=big)) == ARG   # alpha, beta overflow
+    assert _prepared(lib, M_g=big, l_g=big)[0] == ARG   # derived constants overflow
 
 
 def test_valid_params_kernels_unchanged(lib):
     """The guards do not change an in-domain result: run-time and folded kernels agree."""
-    mp = _params(lib)
+    mp = lib.model_params(R.load_params())
     rng = np.random.default_rng(3)
     for _ in range(200):
         psi, dpsi, dth, ddpsi = rng.uniform(-1.0, 1.0), rng.uniform(-5, 5), rng.uniform(-20, 20), rng.uniform(-50, 50)

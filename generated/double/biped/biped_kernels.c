@@ -8,7 +8,7 @@
 
 #include "biped_kernels.h"
 
-void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
+IPC_INLINE void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t _tmp0 = (dt*dt);
     const ipc_real_t _tmp1 = _tmp0*w2;
@@ -22,7 +22,7 @@ void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t
     B[1] = _tmp3*inv_hm;
 }
 
-void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
+IPC_INLINE void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t _tmp0 = sqrt(w2);
     const ipc_real_t _tmp1 = _tmp0*dt;
@@ -37,7 +37,7 @@ void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_re
     B[1] = _tmp4*inv_hm;
 }
 
-void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
+IPC_INLINE void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t _tmp0 = sqrt(-w2);
     const ipc_real_t _tmp1 = _tmp0*dt;
@@ -51,36 +51,36 @@ void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc
     B[1] = _tmp3*inv_hm;
 }
 
-void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *ddx_pend)
+IPC_INLINE void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *ddx_pend)
 {
     const ipc_real_t _tmp0 = 1.0/(h);
     *ddx_pend = M_pend*_tmp0/m_pend + _tmp0*x_pend*(ddz_pend + g);
 }
 
-void biped_pend_force(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *F_pend)
+IPC_INLINE void biped_pend_force(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *F_pend)
 {
     const ipc_real_t _tmp0 = 1.0/(h);
     *F_pend = M_pend*_tmp0 + _tmp0*m_pend*x_pend*(ddz_pend + g);
 }
 
-void biped_wheel_step(const ipc_real_t wheel[2], const ipc_real_t M_wheel, const ipc_real_t I_wheel, const ipc_real_t dt, ipc_real_t wheel_next[2])
+IPC_INLINE void biped_wheel_step(const ipc_real_t wheel[2], const ipc_real_t M_wheel, const ipc_real_t I_wheel, const ipc_real_t dt, ipc_real_t wheel_next[2])
 {
     const ipc_real_t _tmp0 = M_wheel/I_wheel;
     wheel_next[0] = (0.5)*_tmp0*(dt*dt) + dt*wheel[1] + wheel[0];
     wheel_next[1] = _tmp0*dt + wheel[1];
 }
 
-void biped_wheel_stab(const ipc_real_t wheel[2], const ipc_real_t kp_wheel, const ipc_real_t kd_wheel, ipc_real_t *M_wheel_stab)
+IPC_INLINE void biped_wheel_stab(const ipc_real_t wheel[2], const ipc_real_t kp_wheel, const ipc_real_t kd_wheel, ipc_real_t *M_wheel_stab)
 {
     *M_wheel_stab = -kd_wheel*wheel[1] - kp_wheel*wheel[0];
 }
 
-void biped_wheel_shift(const ipc_real_t theta_wheel, const ipc_real_t C_wheel, ipc_real_t *x_wheel)
+IPC_INLINE void biped_wheel_shift(const ipc_real_t theta_wheel, const ipc_real_t C_wheel, ipc_real_t *x_wheel)
 {
     *x_wheel = C_wheel*theta_wheel;
 }
 
-void biped_matmul2(const ipc_real_t P[4], const ipc_real_t A[4], ipc_real_t PA[4])
+IPC_INLINE void biped_matmul2(const ipc_real_t P[4], const ipc_real_t A[4], ipc_real_t PA[4])
 {
     PA[0] = A[0]*P[0] + A[2]*P[1];
     PA[1] = A[1]*P[0] + A[3]*P[1];
@@ -88,13 +88,13 @@ void biped_matmul2(const ipc_real_t P[4], const ipc_real_t A[4], ipc_real_t PA[4
     PA[3] = A[1]*P[2] + A[3]*P[3];
 }
 
-void biped_row_step(const ipc_real_t r_next[2], const ipc_real_t A[4], ipc_real_t r[2])
+IPC_INLINE void biped_row_step(const ipc_real_t r_next[2], const ipc_real_t A[4], ipc_real_t r[2])
 {
     r[0] = A[0]*r_next[0] + A[2]*r_next[1];
     r[1] = A[1]*r_next[0] + A[3]*r_next[1];
 }
 
-void biped_cyc_eigen(const ipc_real_t phi[4], ipc_real_t lambda_pq[2], ipc_real_t gamma_pq[2], ipc_real_t *disc)
+IPC_INLINE void biped_cyc_eigen(const ipc_real_t phi[4], ipc_real_t lambda_pq[2], ipc_real_t gamma_pq[2], ipc_real_t *disc)
 {
     const ipc_real_t _tmp0 = phi[0] - phi[3];
     const ipc_real_t _tmp1 = (_tmp0*_tmp0) + 4*phi[1]*phi[2];
@@ -112,7 +112,7 @@ void biped_cyc_eigen(const ipc_real_t phi[4], ipc_real_t lambda_pq[2], ipc_real_
     *disc = _tmp1;
 }
 
-void biped_gains(const ipc_real_t r_k[2], const ipc_real_t r_k1[2], const ipc_real_t B[2], const ipc_real_t decay, ipc_real_t *alpha_still, ipc_real_t *K_x, ipc_real_t *K_v)
+IPC_INLINE void biped_gains(const ipc_real_t r_k[2], const ipc_real_t r_k1[2], const ipc_real_t B[2], const ipc_real_t decay, ipc_real_t *alpha_still, ipc_real_t *K_x, ipc_real_t *K_v)
 {
     const ipc_real_t _tmp0 = r_k1[0]/r_k[0];
     const ipc_real_t _tmp1 = (-_tmp0*decay + 1)/(B[0]*r_k1[0] + B[1]*r_k1[1]);
@@ -121,7 +121,7 @@ void biped_gains(const ipc_real_t r_k[2], const ipc_real_t r_k1[2], const ipc_re
     *K_v = _tmp1*r_k[1];
 }
 
-void biped_limiter_2d(const ipc_real_t F_unltd, const ipc_real_t M_unltd, const ipc_real_t range[4], const ipc_real_t h, ipc_real_t out[4])
+IPC_INLINE void biped_limiter_2d(const ipc_real_t F_unltd, const ipc_real_t M_unltd, const ipc_real_t range[4], const ipc_real_t h, ipc_real_t out[4])
 {
     const ipc_real_t _tmp0 = -F_unltd + range[1];
     const ipc_real_t _tmp1 = -F_unltd + range[0];
@@ -136,7 +136,7 @@ void biped_limiter_2d(const ipc_real_t F_unltd, const ipc_real_t M_unltd, const 
     out[3] = -_tmp5 + _tmp6;
 }
 
-void biped_allowed_ranges(const ipc_real_t F_z, const ipc_real_t x_zmp, const ipc_real_t sup_min, const ipc_real_t sup_max, const ipc_real_t w_mu, const ipc_real_t margin, ipc_real_t range[4])
+IPC_INLINE void biped_allowed_ranges(const ipc_real_t F_z, const ipc_real_t x_zmp, const ipc_real_t sup_min, const ipc_real_t sup_max, const ipc_real_t w_mu, const ipc_real_t margin, ipc_real_t range[4])
 {
     const ipc_real_t _tmp0 = fmax(0, F_z);
     const ipc_real_t _tmp1 = _tmp0*w_mu;
@@ -147,7 +147,7 @@ void biped_allowed_ranges(const ipc_real_t F_z, const ipc_real_t x_zmp, const ip
     range[3] = _tmp0*(x_zmp - fmin(_tmp2, margin + sup_min));
 }
 
-void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, const ipc_real_t a, ipc_real_t *y_next)
+IPC_INLINE void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, const ipc_real_t a, ipc_real_t *y_next)
 {
     *y_next = y + (1 - a)*(u - y);
 }

@@ -8,27 +8,31 @@
 
 #include "wip_dynamics.h"
 
-void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2])
+IPC_INLINE void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2])
 {
-    const ipc_real_t _tmp0 = cos(q[0]);
     const ipc_real_t _tmp1 = sin(q[0]);
-    const ipc_real_t _tmp2 = 1.0/((0.00015552*_tmp0 + 0.00046656000000000003*(_tmp1*_tmp1) + 0.000750816));
-    const ipc_real_t _tmp3 = 0.0036 - 0.0216*_tmp0;
-    const ipc_real_t _tmp4 = _tmp1*(dq[0]*dq[0]);
-    const ipc_real_t _tmp5 = 0.01*dq[0] - 0.01*dq[1] + tau_w;
-    ddq[0] = _tmp2*(0.061026048000000006*_tmp1 + _tmp3*(0.0216*_tmp4 + _tmp5) - 0.000144*dq[0] + 0.000144*dq[1] - 0.014400000000000001*tau_w);
-    ddq[1] = _tmp2*(_tmp3*(4.23792*_tmp1 - _tmp5) + 0.001845504*_tmp4 + 0.0008544*dq[0] - 0.0008544*dq[1] + 0.08544*tau_w);
+    const ipc_real_t _g0 = -dq[0] + dq[1];
+    const ipc_real_t _tmp0 = 0.01*_g0;
+    const ipc_real_t _m01 = 0.0216*cos(q[0]) - 0.0036;
+    const ipc_real_t _mb0 = _tmp0 + 4.23792*_tmp1 - tau_w;
+    const ipc_real_t _mb1 = -_tmp0 + 0.0216*_tmp1*(dq[0]*dq[0]) + tau_w;
+    const ipc_real_t _minv = 1.0/((0.001230336 - (_m01*_m01)));
+    ddq[0] = _minv*(-_m01*_mb1 + 0.014400000000000001*_mb0);
+    ddq[1] = _minv*(-_m01*_mb0 + 0.08544*_mb1);
 }
 
-int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w)
+IPC_INLINE int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w)
 {
     if (!(fabs(psi) <= WIP_PSI_DOMAIN)) {
         return WIP_ERR_DOMAIN;
     }
-    const ipc_real_t _tmp0 = 0.0216*cos(psi);
     const ipc_real_t _tmp1 = sin(psi);
-    const ipc_real_t _tmp2 = _tmp0 - 0.0036;
-    const ipc_real_t _out0 = (0.061026048000000006*_tmp1 + _tmp2*(-0.0216*_tmp1*(dpsi*dpsi) - 0.01*dpsi + 0.01*dtheta_w) + ddpsi*((_tmp2*_tmp2) - 0.001230336) - 0.000144*dpsi + 0.000144*dtheta_w)/(_tmp0 + 0.0108);
+    const ipc_real_t _g0 = dpsi - dtheta_w;
+    const ipc_real_t _tmp0 = 0.01*_g0;
+    const ipc_real_t _d12 = 0.0216*cos(psi) - 0.0036;
+    const ipc_real_t _p1 = _tmp0 - 4.23792*_tmp1;
+    const ipc_real_t _p2 = -_tmp0 - 0.0216*_tmp1*(dpsi*dpsi);
+    const ipc_real_t _out0 = (_d12*_p2 - 0.014400000000000001*_p1 + ddpsi*((_d12*_d12) - 0.001230336))/(_d12 + 0.014400000000000001);
     if (!((_out0 - _out0) == 0.0)) {
         return WIP_ERR_NUMERIC;
     }
@@ -36,7 +40,7 @@ int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_
     return WIP_OK;
 }
 
-int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t ddpsi, ipc_real_t *ddtheta_w)
+IPC_INLINE int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t ddpsi, ipc_real_t *ddtheta_w)
 {
     if (!(fabs(psi) <= WIP_PSI_DOMAIN)) {
         return WIP_ERR_DOMAIN;
@@ -51,17 +55,64 @@ int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t
     return WIP_OK;
 }
 
-void wip_generalized_forces(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2])
+IPC_INLINE void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t A[16], ipc_real_t B[4])
 {
-    const ipc_real_t _tmp0 = 0.01*dq[0];
-    const ipc_real_t _tmp1 = 0.01*dq[1];
-    const ipc_real_t _tmp2 = sin(q[0]);
-    const ipc_real_t _tmp3 = 0.0216*cos(q[0]);
-    Q[0] = _tmp0 - _tmp1 - 4.23792*_tmp2 + _tmp3*ddq[1] + 0.08544*ddq[0] - 0.0036*ddq[1];
-    Q[1] = -_tmp0 + _tmp1 - 0.0216*_tmp2*(dq[0]*dq[0]) + _tmp3*ddq[0] - 0.0036*ddq[0] + 0.014400000000000001*ddq[1];
+    const ipc_real_t _tmp0 = cos(q[0]);
+    const ipc_real_t _tmp1 = 0.0216*_tmp0;
+    const ipc_real_t _tmp3 = sin(q[0]);
+    const ipc_real_t _tmp4 = (dq[0]*dq[0]);
+    const ipc_real_t _tmp5 = 0.0216*_tmp3;
+    const ipc_real_t _g0 = -dq[0] + dq[1];
+    const ipc_real_t _tmp2 = 0.01*_g0;
+    const ipc_real_t _m01 = _tmp1 - 0.0036;
+    const ipc_real_t _tmp6 = 0.001230336 - (_m01*_m01);
+    const ipc_real_t _mb0 = _tmp2 + 4.23792*_tmp3 - tau_w;
+    const ipc_real_t _mb1 = -_tmp2 + _tmp4*_tmp5 + tau_w;
+    const ipc_real_t _minv = 1.0/(_tmp6);
+    const ipc_real_t _tmp8 = _m01*_minv;
+    const ipc_real_t _tmp9 = 0.000144*_minv;
+    const ipc_real_t _tmp10 = 0.01*_tmp8;
+    const ipc_real_t _tmp11 = 0.08544*_minv;
+    const ipc_real_t _j_m01_0 = -_tmp5;
+    const ipc_real_t _tmp7 = _j_m01_0*_minv;
+    const ipc_real_t _j_mb0_0 = 4.23792*_tmp0;
+    const ipc_real_t _j_mb1_0 = _tmp1*_tmp4;
+    const ipc_real_t _j_mb1_2 = 0.0432*_tmp3*dq[0] + 0.01;
+    const ipc_real_t _j_minv_0 = 2*_j_m01_0*_m01/(_tmp6*_tmp6);
+    A[0] = 0;
+    A[1] = 0;
+    A[2] = 1;
+    A[3] = 0;
+    A[4] = 0;
+    A[5] = 0;
+    A[6] = 0;
+    A[7] = 1;
+    A[8] = 0.014400000000000001*_j_mb0_0*_minv - _j_mb1_0*_tmp8 + _j_minv_0*(-_m01*_mb1 + 0.014400000000000001*_mb0) - _mb1*_tmp7;
+    A[9] = 0;
+    A[10] = -_j_mb1_2*_tmp8 - _tmp9;
+    A[11] = _tmp10 + _tmp9;
+    A[12] = -_j_mb0_0*_tmp8 + 0.08544*_j_mb1_0*_minv + _j_minv_0*(-_m01*_mb0 + 0.08544*_mb1) - _mb0*_tmp7;
+    A[13] = 0;
+    A[14] = _j_mb1_2*_tmp11 + _tmp10;
+    A[15] = -0.0008544*_minv - _tmp10;
+    B[0] = 0;
+    B[1] = 0;
+    B[2] = -0.014400000000000001*_minv - _tmp8;
+    B[3] = _tmp11 + _tmp8;
 }
 
-void wip_mass_matrix(const ipc_real_t q[2], ipc_real_t M[4])
+IPC_INLINE void wip_generalized_forces(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2])
+{
+    const ipc_real_t _tmp0 = cos(q[0]);
+    const ipc_real_t _tmp1 = sin(q[0]);
+    const ipc_real_t _g0 = dq[0] - dq[1];
+    const ipc_real_t _tmp2 = 0.01*_g0;
+    const ipc_real_t _g1 = _tmp0*ddq[0] - _tmp1*(dq[0]*dq[0]);
+    Q[0] = 0.0216*_tmp0*ddq[1] - 4.23792*_tmp1 + _tmp2 + 0.08544*ddq[0] - 0.0036*ddq[1];
+    Q[1] = 0.0216*_g1 - _tmp2 - 0.0036*ddq[0] + 0.014400000000000001*ddq[1];
+}
+
+IPC_INLINE void wip_mass_matrix(const ipc_real_t q[2], ipc_real_t M[4])
 {
     const ipc_real_t _tmp0 = 0.0216*cos(q[0]) - 0.0036;
     M[0] = 0.08544;
@@ -70,7 +121,7 @@ void wip_mass_matrix(const ipc_real_t q[2], ipc_real_t M[4])
     M[3] = 0.014400000000000001;
 }
 
-void wip_total_energy(const ipc_real_t q[2], const ipc_real_t dq[2], ipc_real_t *energy)
+IPC_INLINE void wip_total_energy(const ipc_real_t q[2], const ipc_real_t dq[2], ipc_real_t *energy)
 {
     const ipc_real_t _tmp0 = cos(q[0]);
     *energy = 0.0216*_tmp0*dq[0]*dq[1] + 4.23792*_tmp0 + 0.04092*(dq[0]*dq[0]) + 0.0054*(dq[1]*dq[1]) + 0.0018*((dq[0] - dq[1])*(dq[0] - dq[1]));

@@ -22,7 +22,7 @@
  * @param[in]  tau_w motor torque on the wheel (body gets -tau_w) [N m]
  * @param[out] ddq[2] (psi'', theta_w'') [rad/s^2]
  *
- * Total ops: 40
+ * Total ops: 25
  */
 void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2]);
 
@@ -40,7 +40,7 @@ void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const i
  * @return WIP_OK, WIP_ERR_DOMAIN if !(fabs(psi) <= WIP_PSI_DOMAIN), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 24
+ * Total ops: 22
  */
 int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
 
@@ -61,6 +61,21 @@ int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_
 int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t ddpsi, ipc_real_t *ddtheta_w);
 
 /**
+ * State-space Jacobians A = df/dx, B = df/dtau_w of x' = f(x, tau_w) at a state.
+ * Paper: Kimura (20) solved for q'' (as wip_forward_dynamics), differentiated.
+ * Defined for every psi (M(q) is positive definite).
+ *
+ * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
+ * @param[in]  dq[2] (psi', theta_w') [rad/s]
+ * @param[in]  tau_w motor torque on the wheel (body gets -tau_w) [N m]
+ * @param[out] A[16] df/dx, row-major, x = (psi, theta_w, psi', theta_w') [1/s, 1/s^2]
+ * @param[out] B[4] df/dtau_w [1/(kg m^2 s)]
+ *
+ * Total ops: 67
+ */
+void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t A[16], ipc_real_t B[4]);
+
+/**
  * Generalized forces Q = M(q) q'' + P(q, q') (left side of (13)-(14)).
  * Paper: Kimura (15)/(20).
  *
@@ -69,7 +84,7 @@ int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t
  * @param[in]  ddq[2] (psi'', theta_w'') [rad/s^2]
  * @param[out] Q[2] (Q_psi, Q_theta_w) = (-tau_w, tau_w) [N m]
  *
- * Total ops: 25
+ * Total ops: 23
  */
 void wip_generalized_forces(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2]);
 

@@ -8,57 +8,154 @@
 
 #include "wip_dynamics_params.h"
 
-int wip_model_params_check(const wip_model_params_t *mp)
+IPC_INLINE int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *model)
 {
     if (!((mp->M_g > 0.0) && (mp->M_g - mp->M_g == 0.0) && (mp->m_w > 0.0) && (mp->m_w - mp->m_w == 0.0) && (mp->l_g > 0.0) && (mp->l_g - mp->l_g == 0.0) && (mp->r_w > 0.0) && (mp->r_w - mp->r_w == 0.0) && (mp->I_yy > 0.0) && (mp->I_yy - mp->I_yy == 0.0) && (mp->I_wa > 0.0) && (mp->I_wa - mp->I_wa == 0.0) && (mp->I_ra >= 0.0) && (mp->I_ra - mp->I_ra == 0.0) && (mp->gamma > 0.0) && (mp->gamma - mp->gamma == 0.0) && (mp->c_w >= 0.0) && (mp->c_w - mp->c_w == 0.0) && (mp->g > 0.0) && (mp->g - mp->g == 0.0))) {
+        model->c0 = (ipc_real_t)NAN;
+        model->c1 = (ipc_real_t)NAN;
+        model->c2 = (ipc_real_t)NAN;
+        model->c3 = (ipc_real_t)NAN;
+        model->c4 = (ipc_real_t)NAN;
+        model->c5 = (ipc_real_t)NAN;
+        model->c6 = (ipc_real_t)NAN;
+        model->c7 = (ipc_real_t)NAN;
+        model->c8 = (ipc_real_t)NAN;
+        model->c9 = (ipc_real_t)NAN;
+        model->c10 = (ipc_real_t)NAN;
+        model->c11 = (ipc_real_t)NAN;
+        model->c12 = (ipc_real_t)NAN;
+        model->c13 = (ipc_real_t)NAN;
+        model->c14 = (ipc_real_t)NAN;
+        model->c15 = (ipc_real_t)NAN;
+        model->c16 = (ipc_real_t)NAN;
+        model->c17 = (ipc_real_t)NAN;
+        model->c18 = (ipc_real_t)NAN;
+        model->c19 = (ipc_real_t)NAN;
+        model->c20 = (ipc_real_t)NAN;
+        model->c21 = (ipc_real_t)NAN;
+        model->c22 = (ipc_real_t)NAN;
+        model->c23 = (ipc_real_t)NAN;
+        model->c24 = (ipc_real_t)NAN;
         return WIP_ERR_ARGUMENT;
     }
-    if (!(((mp->I_ra*(mp->gamma*mp->gamma) + mp->I_wa + mp->I_yy + mp->M_g*mp->g*mp->l_g + mp->M_g*(mp->l_g*mp->l_g) + mp->M_g*mp->l_g*mp->r_w + (mp->r_w*mp->r_w)*(mp->M_g + mp->m_w)) - (mp->I_ra*(mp->gamma*mp->gamma) + mp->I_wa + mp->I_yy + mp->M_g*mp->g*mp->l_g + mp->M_g*(mp->l_g*mp->l_g) + mp->M_g*mp->l_g*mp->r_w + (mp->r_w*mp->r_w)*(mp->M_g + mp->m_w))) == 0.0)) {
+    const ipc_real_t _tmp0 = mp->M_g*mp->l_g;
+    const ipc_real_t _tmp1 = _tmp0*mp->r_w;
+    const ipc_real_t _tmp2 = (mp->r_w*mp->r_w);
+    const ipc_real_t _tmp3 = mp->M_g*_tmp2;
+    const ipc_real_t _tmp4 = _tmp2*mp->m_w;
+    const ipc_real_t _tmp5 = mp->I_wa + _tmp3 + _tmp4;
+    const ipc_real_t _tmp6 = mp->I_ra*(mp->gamma*mp->gamma);
+    const ipc_real_t _tmp7 = (mp->l_g*mp->l_g);
+    const ipc_real_t _tmp8 = mp->M_g*_tmp7;
+    const ipc_real_t _tmp9 = mp->I_yy + _tmp8;
+    const ipc_real_t _tmp10 = _tmp6 + _tmp9;
+    const ipc_real_t _tmp11 = _tmp5 + _tmp6;
+    const ipc_real_t _g0 = _tmp5 + fabs(_tmp1);
+    const ipc_real_t _out0 = _tmp10;
+    const ipc_real_t _out1 = _tmp1;
+    const ipc_real_t _out2 = _tmp6;
+    const ipc_real_t _out3 = _tmp11;
+    const ipc_real_t _out4 = mp->c_w;
+    const ipc_real_t _out5 = _tmp0*mp->g;
+    const ipc_real_t _out6 = _tmp10*_tmp11;
+    const ipc_real_t _out7 = _tmp5;
+    const ipc_real_t _out8 = 0.05*_g0;
+    const ipc_real_t _out9 = _tmp9;
+    const ipc_real_t _out10 = 2*_tmp1;
+    const ipc_real_t _out11 = _tmp11*mp->c_w;
+    const ipc_real_t _out12 = mp->I_yy;
+    const ipc_real_t _out13 = _tmp8;
+    const ipc_real_t _out14 = mp->I_wa;
+    const ipc_real_t _out15 = _tmp3;
+    const ipc_real_t _out16 = _tmp4;
+    const ipc_real_t _out17 = (0.5)*mp->I_wa;
+    const ipc_real_t _out18 = (0.5)*mp->I_yy;
+    const ipc_real_t _out19 = _tmp7;
+    const ipc_real_t _out20 = _tmp2;
+    const ipc_real_t _out21 = 2*mp->l_g*mp->r_w;
+    const ipc_real_t _out22 = (0.5)*mp->M_g;
+    const ipc_real_t _out23 = (0.5)*_tmp6;
+    const ipc_real_t _out24 = (0.5)*_tmp4;
+    if (!((_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2) + (_out3 - _out3) + (_out4 - _out4) + (_out5 - _out5) + (_out6 - _out6) + (_out7 - _out7) + (_out8 - _out8) + (_out9 - _out9) + (_out10 - _out10) + (_out11 - _out11) + (_out12 - _out12) + (_out13 - _out13) + (_out14 - _out14) + (_out15 - _out15) + (_out16 - _out16) + (_out17 - _out17) + (_out18 - _out18) + (_out19 - _out19) + (_out20 - _out20) + (_out21 - _out21) + (_out22 - _out22) + (_out23 - _out23) + (_out24 - _out24) == 0.0)) {
+        model->c0 = (ipc_real_t)NAN;
+        model->c1 = (ipc_real_t)NAN;
+        model->c2 = (ipc_real_t)NAN;
+        model->c3 = (ipc_real_t)NAN;
+        model->c4 = (ipc_real_t)NAN;
+        model->c5 = (ipc_real_t)NAN;
+        model->c6 = (ipc_real_t)NAN;
+        model->c7 = (ipc_real_t)NAN;
+        model->c8 = (ipc_real_t)NAN;
+        model->c9 = (ipc_real_t)NAN;
+        model->c10 = (ipc_real_t)NAN;
+        model->c11 = (ipc_real_t)NAN;
+        model->c12 = (ipc_real_t)NAN;
+        model->c13 = (ipc_real_t)NAN;
+        model->c14 = (ipc_real_t)NAN;
+        model->c15 = (ipc_real_t)NAN;
+        model->c16 = (ipc_real_t)NAN;
+        model->c17 = (ipc_real_t)NAN;
+        model->c18 = (ipc_real_t)NAN;
+        model->c19 = (ipc_real_t)NAN;
+        model->c20 = (ipc_real_t)NAN;
+        model->c21 = (ipc_real_t)NAN;
+        model->c22 = (ipc_real_t)NAN;
+        model->c23 = (ipc_real_t)NAN;
+        model->c24 = (ipc_real_t)NAN;
         return WIP_ERR_ARGUMENT;
     }
+    model->c0 = _out0;
+    model->c1 = _out1;
+    model->c2 = _out2;
+    model->c3 = _out3;
+    model->c4 = _out4;
+    model->c5 = _out5;
+    model->c6 = _out6;
+    model->c7 = _out7;
+    model->c8 = _out8;
+    model->c9 = _out9;
+    model->c10 = _out10;
+    model->c11 = _out11;
+    model->c12 = _out12;
+    model->c13 = _out13;
+    model->c14 = _out14;
+    model->c15 = _out15;
+    model->c16 = _out16;
+    model->c17 = _out17;
+    model->c18 = _out18;
+    model->c19 = _out19;
+    model->c20 = _out20;
+    model->c21 = _out21;
+    model->c22 = _out22;
+    model->c23 = _out23;
+    model->c24 = _out24;
     return WIP_OK;
 }
 
-void wip_forward_dynamics_params(const wip_model_params_t *mp, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2])
+IPC_INLINE void wip_forward_dynamics_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2])
 {
-    const ipc_real_t _tmp0 = mp->I_ra*(mp->gamma*mp->gamma);
-    const ipc_real_t _tmp1 = mp->M_g*mp->l_g;
-    const ipc_real_t _tmp2 = _tmp1*mp->r_w;
-    const ipc_real_t _tmp3 = _tmp2*cos(q[0]);
-    const ipc_real_t _tmp4 = _tmp0 - _tmp3;
-    const ipc_real_t _tmp5 = mp->c_w*dq[0];
-    const ipc_real_t _tmp6 = mp->c_w*dq[1];
-    const ipc_real_t _tmp7 = sin(q[0]);
-    const ipc_real_t _tmp8 = _tmp2*_tmp7*(dq[0]*dq[0]) + _tmp5 - _tmp6 + tau_w;
-    const ipc_real_t _tmp9 = (mp->r_w*mp->r_w);
-    const ipc_real_t _tmp10 = mp->M_g*_tmp9;
-    const ipc_real_t _tmp11 = _tmp9*mp->m_w;
-    const ipc_real_t _tmp12 = _tmp1*_tmp7*mp->g - _tmp5 + _tmp6 - tau_w;
-    const ipc_real_t _tmp13 = (mp->l_g*mp->l_g);
-    const ipc_real_t _tmp14 = mp->M_g*_tmp13;
-    const ipc_real_t _tmp15 = 1.0/((mp->I_wa*mp->I_yy + mp->I_wa*_tmp0 + mp->I_wa*_tmp14 + mp->I_yy*_tmp0 + mp->I_yy*_tmp10 + mp->I_yy*_tmp11 + (mp->M_g*mp->M_g)*_tmp13*(_tmp7*_tmp7)*_tmp9 + _tmp0*_tmp10 + _tmp0*_tmp11 + _tmp0*_tmp14 + 2*_tmp0*_tmp3 + _tmp10*_tmp13*mp->m_w));
-    ddq[0] = _tmp15*(_tmp12*(mp->I_wa + _tmp0 + _tmp10 + _tmp11) + _tmp4*_tmp8);
-    ddq[1] = _tmp15*(_tmp12*_tmp4 + _tmp8*(mp->I_yy + _tmp0 + _tmp14));
+    const ipc_real_t _tmp1 = sin(q[0]);
+    const ipc_real_t _g0 = -dq[0] + dq[1];
+    const ipc_real_t _tmp0 = model->c4*_g0;
+    const ipc_real_t _m01 = model->c1*cos(q[0]) - model->c2;
+    const ipc_real_t _mb0 = model->c5*_tmp1 + _tmp0 - tau_w;
+    const ipc_real_t _mb1 = model->c1*_tmp1*(dq[0]*dq[0]) - _tmp0 + tau_w;
+    const ipc_real_t _minv = 1.0/((model->c6 - (_m01*_m01)));
+    ddq[0] = _minv*(model->c3*_mb0 - _m01*_mb1);
+    ddq[1] = _minv*(model->c0*_mb1 - _m01*_mb0);
 }
 
-int wip_inverse_dynamics_params(const wip_model_params_t *mp, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w)
+IPC_INLINE int wip_inverse_dynamics_params(const wip_model_t *model, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w)
 {
-    const ipc_real_t _tmp0 = cos(psi);
-    const ipc_real_t _tmp1 = mp->M_g*mp->l_g;
-    const ipc_real_t _tmp2 = _tmp1*mp->r_w;
-    const ipc_real_t _tmp3 = (mp->r_w*mp->r_w);
-    const ipc_real_t _tmp4 = mp->M_g*_tmp3;
-    const ipc_real_t _tmp5 = _tmp3*mp->m_w;
-    const ipc_real_t _tmp6 = mp->I_wa + _tmp4 + _tmp5;
-    const ipc_real_t _tmp7 = _tmp0*_tmp2 + _tmp6;
-    const ipc_real_t _tmp8 = mp->I_ra*(mp->gamma*mp->gamma);
-    const ipc_real_t _tmp9 = mp->M_g*_tmp0*mp->l_g*mp->r_w - _tmp8;
-    const ipc_real_t _tmp10 = mp->c_w*dpsi;
-    const ipc_real_t _tmp11 = mp->c_w*dtheta_w;
-    const ipc_real_t _tmp12 = sin(psi);
-    const ipc_real_t _tmp13 = _tmp6 + _tmp8;
-    const ipc_real_t _out0 = (-_tmp13*(-_tmp1*_tmp12*mp->g + _tmp10 - _tmp11) + _tmp9*(-_tmp10 + _tmp11 - _tmp12*_tmp2*(dpsi*dpsi)) + ddpsi*(-_tmp13*(mp->I_yy + mp->M_g*(mp->l_g*mp->l_g) + _tmp8) + (_tmp9*_tmp9)))/_tmp7;
-    if (!(_tmp7 >= 0.05*mp->I_wa + 0.05*_tmp4 + 0.05*_tmp5 + 0.05*fabs(_tmp2))) {
+    const ipc_real_t _tmp0 = model->c1*cos(psi);
+    const ipc_real_t _tmp2 = sin(psi);
+    const ipc_real_t _g0 = dpsi - dtheta_w;
+    const ipc_real_t _tmp1 = model->c4*_g0;
+    const ipc_real_t _d12 = -model->c2 + _tmp0;
+    const ipc_real_t _p1 = -model->c5*_tmp2 + _tmp1;
+    const ipc_real_t _p2 = -model->c1*_tmp2*(dpsi*dpsi) - _tmp1;
+    const ipc_real_t _out0 = (-model->c3*_p1 + _d12*_p2 + ddpsi*(-model->c6 + (_d12*_d12)))/(model->c3 + _d12);
+    if (!(model->c7 + _tmp0 >= model->c8)) {
         return WIP_ERR_DOMAIN;
     }
     if (!((_out0 - _out0) == 0.0)) {
@@ -68,18 +165,13 @@ int wip_inverse_dynamics_params(const wip_model_params_t *mp, const ipc_real_t p
     return WIP_OK;
 }
 
-int wip_constraint_params(const wip_model_params_t *mp, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t ddpsi, ipc_real_t *ddtheta_w)
+IPC_INLINE int wip_constraint_params(const wip_model_t *model, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t ddpsi, ipc_real_t *ddtheta_w)
 {
-    const ipc_real_t _tmp0 = (mp->r_w*mp->r_w);
-    const ipc_real_t _tmp1 = mp->M_g*_tmp0;
-    const ipc_real_t _tmp2 = _tmp0*mp->m_w;
-    const ipc_real_t _tmp3 = mp->M_g*mp->l_g;
-    const ipc_real_t _tmp4 = _tmp3*mp->r_w;
-    const ipc_real_t _tmp5 = _tmp4*cos(psi);
-    const ipc_real_t _tmp6 = mp->I_wa + _tmp1 + _tmp2 + _tmp5;
-    const ipc_real_t _tmp7 = sin(psi);
-    const ipc_real_t _out0 = (_tmp3*_tmp7*mp->g + _tmp4*_tmp7*(dpsi*dpsi) - ddpsi*(mp->I_yy + mp->M_g*(mp->l_g*mp->l_g) + _tmp5))/_tmp6;
-    if (!(_tmp6 >= 0.05*mp->I_wa + 0.05*_tmp1 + 0.05*_tmp2 + 0.05*fabs(_tmp4))) {
+    const ipc_real_t _tmp0 = model->c1*cos(psi);
+    const ipc_real_t _tmp1 = model->c7 + _tmp0;
+    const ipc_real_t _tmp2 = sin(psi);
+    const ipc_real_t _out0 = (model->c1*_tmp2*(dpsi*dpsi) + model->c5*_tmp2 - ddpsi*(model->c9 + _tmp0))/_tmp1;
+    if (!(_tmp1 >= model->c8)) {
         return WIP_ERR_DOMAIN;
     }
     if (!((_out0 - _out0) == 0.0)) {
@@ -89,38 +181,80 @@ int wip_constraint_params(const wip_model_params_t *mp, const ipc_real_t psi, co
     return WIP_OK;
 }
 
-void wip_generalized_forces_params(const wip_model_params_t *mp, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2])
+IPC_INLINE void wip_linearization_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t A[16], ipc_real_t B[4])
 {
-    const ipc_real_t _tmp0 = mp->c_w*dq[0];
-    const ipc_real_t _tmp1 = mp->c_w*dq[1];
-    const ipc_real_t _tmp2 = mp->I_ra*(mp->gamma*mp->gamma);
-    const ipc_real_t _tmp3 = _tmp2*ddq[0];
-    const ipc_real_t _tmp4 = mp->M_g*ddq[0];
-    const ipc_real_t _tmp5 = _tmp2*ddq[1];
-    const ipc_real_t _tmp6 = mp->M_g*mp->l_g;
-    const ipc_real_t _tmp7 = _tmp6*sin(q[0]);
-    const ipc_real_t _tmp8 = mp->r_w*cos(q[0]);
-    const ipc_real_t _tmp9 = ddq[1]*(mp->r_w*mp->r_w);
-    Q[0] = mp->I_yy*ddq[0] + _tmp0 - _tmp1 + _tmp3 + _tmp4*(mp->l_g*mp->l_g) - _tmp5 + _tmp6*_tmp8*ddq[1] - _tmp7*mp->g;
-    Q[1] = mp->I_wa*ddq[1] + mp->M_g*_tmp9 - _tmp0 + _tmp1 - _tmp3 + _tmp4*_tmp8*mp->l_g + _tmp5 - _tmp7*(dq[0]*dq[0])*mp->r_w + _tmp9*mp->m_w;
+    const ipc_real_t _tmp0 = cos(q[0]);
+    const ipc_real_t _tmp1 = model->c1*_tmp0;
+    const ipc_real_t _tmp3 = sin(q[0]);
+    const ipc_real_t _tmp4 = (dq[0]*dq[0]);
+    const ipc_real_t _tmp5 = model->c1*_tmp3;
+    const ipc_real_t _tmp7 = -model->c4;
+    const ipc_real_t _g0 = -dq[0] + dq[1];
+    const ipc_real_t _tmp2 = model->c4*_g0;
+    const ipc_real_t _m01 = -model->c2 + _tmp1;
+    const ipc_real_t _tmp6 = model->c6 - (_m01*_m01);
+    const ipc_real_t _mb0 = model->c5*_tmp3 + _tmp2 - tau_w;
+    const ipc_real_t _mb1 = -_tmp2 + _tmp4*_tmp5 + tau_w;
+    const ipc_real_t _minv = 1.0/(_tmp6);
+    const ipc_real_t _tmp8 = model->c3*_minv;
+    const ipc_real_t _tmp10 = _m01*_minv;
+    const ipc_real_t _tmp11 = model->c0*_minv;
+    const ipc_real_t _j_m01_0 = -_tmp5;
+    const ipc_real_t _tmp9 = _j_m01_0*_minv;
+    const ipc_real_t _j_mb0_0 = model->c5*_tmp0;
+    const ipc_real_t _j_mb0_2 = _tmp7;
+    const ipc_real_t _j_mb1_0 = _tmp1*_tmp4;
+    const ipc_real_t _j_mb1_2 = model->c10*_tmp3*dq[0] + model->c4;
+    const ipc_real_t _j_mb1_3 = _tmp7;
+    const ipc_real_t _j_minv_0 = 2*_j_m01_0*_m01/(_tmp6*_tmp6);
+    A[0] = 0;
+    A[1] = 0;
+    A[2] = 1;
+    A[3] = 0;
+    A[4] = 0;
+    A[5] = 0;
+    A[6] = 0;
+    A[7] = 1;
+    A[8] = _j_mb0_0*_tmp8 - _j_mb1_0*_tmp10 + _j_minv_0*(model->c3*_mb0 - _m01*_mb1) - _mb1*_tmp9;
+    A[9] = 0;
+    A[10] = _j_mb0_2*_tmp8 - _j_mb1_2*_tmp10;
+    A[11] = model->c11*_minv - _j_mb1_3*_tmp10;
+    A[12] = -_j_mb0_0*_tmp10 + _j_mb1_0*_tmp11 + _j_minv_0*(model->c0*_mb1 - _m01*_mb0) - _mb0*_tmp9;
+    A[13] = 0;
+    A[14] = -_j_mb0_2*_tmp10 + _j_mb1_2*_tmp11;
+    A[15] = -model->c4*_tmp10 + _j_mb1_3*_tmp11;
+    B[0] = 0;
+    B[1] = 0;
+    B[2] = -_tmp10 - _tmp8;
+    B[3] = _tmp10 + _tmp11;
 }
 
-void wip_mass_matrix_params(const wip_model_params_t *mp, const ipc_real_t q[2], ipc_real_t M[4])
+IPC_INLINE void wip_generalized_forces_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2])
 {
-    const ipc_real_t _tmp0 = mp->I_ra*(mp->gamma*mp->gamma);
-    const ipc_real_t _tmp1 = mp->M_g*mp->l_g*mp->r_w*cos(q[0]) - _tmp0;
-    const ipc_real_t _tmp2 = (mp->r_w*mp->r_w);
-    M[0] = mp->I_yy + mp->M_g*(mp->l_g*mp->l_g) + _tmp0;
-    M[1] = _tmp1;
-    M[2] = _tmp1;
-    M[3] = mp->I_wa + mp->M_g*_tmp2 + _tmp0 + _tmp2*mp->m_w;
+    const ipc_real_t _tmp0 = cos(q[0]);
+    const ipc_real_t _tmp1 = sin(q[0]);
+    const ipc_real_t _g0 = ddq[0] - ddq[1];
+    const ipc_real_t _tmp2 = model->c2*_g0;
+    const ipc_real_t _g1 = dq[0] - dq[1];
+    const ipc_real_t _tmp3 = model->c4*_g1;
+    const ipc_real_t _g2 = _tmp0*ddq[0] - _tmp1*(dq[0]*dq[0]);
+    Q[0] = model->c1*_tmp0*ddq[1] + model->c12*ddq[0] + model->c13*ddq[0] - model->c5*_tmp1 + _tmp2 + _tmp3;
+    Q[1] = model->c1*_g2 + model->c14*ddq[1] + model->c15*ddq[1] + model->c16*ddq[1] - _tmp2 - _tmp3;
 }
 
-void wip_total_energy_params(const wip_model_params_t *mp, const ipc_real_t q[2], const ipc_real_t dq[2], ipc_real_t *energy)
+IPC_INLINE void wip_mass_matrix_params(const wip_model_t *model, const ipc_real_t q[2], ipc_real_t M[4])
 {
-    const ipc_real_t _tmp0 = (dq[1]*dq[1]);
-    const ipc_real_t _tmp1 = (dq[0]*dq[0]);
-    const ipc_real_t _tmp2 = mp->l_g*cos(q[0]);
-    const ipc_real_t _tmp3 = _tmp0*(mp->r_w*mp->r_w);
-    *energy = (0.5)*mp->I_ra*(mp->gamma*mp->gamma)*((dq[0] - dq[1])*(dq[0] - dq[1])) + (0.5)*mp->I_wa*_tmp0 + (0.5)*mp->I_yy*_tmp1 + mp->M_g*_tmp2*mp->g + (0.5)*mp->M_g*(_tmp1*(mp->l_g*mp->l_g) + 2*_tmp2*dq[0]*dq[1]*mp->r_w + _tmp3) + (0.5)*_tmp3*mp->m_w;
+    const ipc_real_t _tmp0 = model->c1*cos(q[0]) - model->c2;
+    M[0] = model->c0;
+    M[1] = _tmp0;
+    M[2] = _tmp0;
+    M[3] = model->c3;
+}
+
+IPC_INLINE void wip_total_energy_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], ipc_real_t *energy)
+{
+    const ipc_real_t _tmp0 = cos(q[0]);
+    const ipc_real_t _tmp1 = (dq[1]*dq[1]);
+    const ipc_real_t _tmp2 = (dq[0]*dq[0]);
+    *energy = model->c17*_tmp1 + model->c18*_tmp2 + model->c22*(model->c19*_tmp2 + model->c20*_tmp1 + model->c21*_tmp0*dq[0]*dq[1]) + model->c23*((dq[0] - dq[1])*(dq[0] - dq[1])) + model->c24*_tmp1 + model->c5*_tmp0;
 }

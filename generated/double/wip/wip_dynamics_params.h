@@ -29,12 +29,41 @@ typedef struct {
 /** Initializer with the values of params/wip.toml. */
 #define WIP_MODEL_PARAMS_DEFAULT { WIP_M_G, WIP_M_W, WIP_L_G, WIP_R_W, WIP_I_YY, WIP_I_WA, WIP_I_RA, WIP_GAMMA, WIP_C_W, WIP_G }
 
+/** Constants of one parameter set (fields: the expressions in the raw parameters), filled by wip_model_prepare; read by the _params kernels. */
+typedef struct {
+    ipc_real_t c0; /**< I_ra*(gamma*gamma) + I_yy + M_g*(l_g*l_g) */
+    ipc_real_t c1; /**< M_g*l_g*r_w */
+    ipc_real_t c2; /**< I_ra*(gamma*gamma) */
+    ipc_real_t c3; /**< I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w) */
+    ipc_real_t c4; /**< c_w */
+    ipc_real_t c5; /**< M_g*g*l_g */
+    ipc_real_t c6; /**< (I_ra*(gamma*gamma) + I_yy + M_g*(l_g*l_g))*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
+    ipc_real_t c7; /**< I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w) */
+    ipc_real_t c8; /**< 0.05*I_wa + 0.05*M_g*(r_w*r_w) + 0.05*m_w*(r_w*r_w) + 0.05*fabs(M_g*l_g*r_w) */
+    ipc_real_t c9; /**< I_yy + M_g*(l_g*l_g) */
+    ipc_real_t c10; /**< 2*M_g*l_g*r_w */
+    ipc_real_t c11; /**< c_w*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
+    ipc_real_t c12; /**< I_yy */
+    ipc_real_t c13; /**< M_g*(l_g*l_g) */
+    ipc_real_t c14; /**< I_wa */
+    ipc_real_t c15; /**< M_g*(r_w*r_w) */
+    ipc_real_t c16; /**< m_w*(r_w*r_w) */
+    ipc_real_t c17; /**< (0.5)*I_wa */
+    ipc_real_t c18; /**< (0.5)*I_yy */
+    ipc_real_t c19; /**< (l_g*l_g) */
+    ipc_real_t c20; /**< (r_w*r_w) */
+    ipc_real_t c21; /**< 2*l_g*r_w */
+    ipc_real_t c22; /**< (0.5)*M_g */
+    ipc_real_t c23; /**< (0.5)*I_ra*(gamma*gamma) */
+    ipc_real_t c24; /**< (0.5)*m_w*(r_w*r_w) */
+} wip_model_t;
+
 /**
- * Check a run-time parameter set once, before the _params kernels use it.
- * Paper: Kimura Table 2 (the schema of params/wip.toml [plant]).
- * Rejects what the generator rejects in params/wip.toml: a field that is NaN, infinite or
- * outside its range, and parameters whose derived constants alpha + beta + delta + epsilon
- * + k_2 of (19)-(20) overflow.  Ranges:
+ * Check a run-time parameter set once and compute the constants the _params kernels use.
+ * Paper: Kimura Table 2 (the schema of params/wip.toml [plant]), (19)-(21).
+ * Call once per parameter set (not per step).  Rejects what the generator rejects in
+ * params/wip.toml: a field that is NaN, infinite or outside its range; and a set whose
+ * derived constants overflow.  On error every field of *model is NaN.  Ranges:
  *   M_g: a finite number > 0 [kg]
  *   m_w: a finite number > 0 [kg]
  *   l_g: a finite number > 0 [m]
@@ -47,102 +76,119 @@ typedef struct {
  *   g: a finite number > 0 [m/s^2]
  *
  * @param[in]  mp physical parameters (Kimura Table 2) [SI]
- * @return WIP_OK, WIP_ERR_ARGUMENT if a field is out of range or not finite, WIP_ERR_ARGUMENT if a derived constant overflows
+ * @param[out] model derived constants for the _params kernels [SI]
+ * @return WIP_OK, WIP_ERR_ARGUMENT if a field is out of range or not finite, WIP_ERR_ARGUMENT if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 0
+ * Total ops: 28
  */
-int wip_model_params_check(const wip_model_params_t *mp);
+int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *model);
 
 /**
  * Forward dynamics q'' = M(q)^-1 (Q - P(q, q')), Q = (-tau_w, tau_w).
  * Paper: Kimura (13)-(14) in the matrix form (20), solved for q''.
  * M(q) is positive definite for every psi: no domain limit.
  *
- * @param[in]  mp physical parameters (Kimura Table 2) [SI]
+ * @param[in]  model constants of a parameter set, from wip_model_prepare [SI]
  * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
  * @param[in]  dq[2] (psi', theta_w') [rad/s]
  * @param[in]  tau_w motor torque on the wheel (body gets -tau_w) [N m]
  * @param[out] ddq[2] (psi'', theta_w'') [rad/s^2]
  *
- * Total ops: 69
+ * Total ops: 25
  */
-void wip_forward_dynamics_params(const wip_model_params_t *mp, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2]);
+void wip_forward_dynamics_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2]);
 
 /**
  * Inverse dynamics for computed-torque control: tau_w from psi'' (theta_w'' eliminated).
  * Paper: Kimura (21).
  * Valid where alpha + beta cos(psi) >= 0.05 (alpha + |beta|), checked
  * at run time for the given parameters (|beta|: a zero denominator fails it
- * whatever the sign of l_g); check the struct once with wip_model_params_check.
+ * whatever the sign of l_g); the model comes from wip_model_prepare (once).
  *
- * @param[in]  mp physical parameters (Kimura Table 2) [SI]
+ * @param[in]  model constants of a parameter set, from wip_model_prepare [SI]
  * @param[in]  psi body inclination [rad]
  * @param[in]  dpsi psi' [rad/s]
  * @param[in]  dtheta_w theta_w' [rad/s]
  * @param[in]  ddpsi desired psi'' (q''* of (18)) [rad/s^2]
  * @param[out] tau_w wheel torque [N m]
- * @return WIP_OK, WIP_ERR_DOMAIN if !(mp->I_wa + mp->M_g*mp->l_g*mp->r_w*cos(psi) + mp->M_g*(mp->r_w*mp->r_w) + mp->m_w*(mp->r_w*mp->r_w) >= 0.05*mp->I_wa + 0.05*mp->M_g*(mp->r_w*mp->r_w) + 0.05*mp->m_w*(mp->r_w*mp->r_w) + 0.05*fabs(mp->M_g*mp->l_g*mp->r_w)), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
+ * @return WIP_OK, WIP_ERR_DOMAIN if !(model->I_wa + model->M_g*model->l_g*model->r_w*cos(psi) + model->M_g*(model->r_w*model->r_w) + model->m_w*(model->r_w*model->r_w) >= 0.05*model->I_wa + 0.05*model->M_g*(model->r_w*model->r_w) + 0.05*model->m_w*(model->r_w*model->r_w) + 0.05*fabs(model->M_g*model->l_g*model->r_w)), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 50
+ * Total ops: 23
  */
-int wip_inverse_dynamics_params(const wip_model_params_t *mp, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
+int wip_inverse_dynamics_params(const wip_model_t *model, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
 
 /**
  * Trajectory constraint: theta_w'' that a psi motion forces (tau_w eliminated).
  * Paper: Kimura (19).
  * Same denominator alpha + beta cos(psi) as (21), same domain.
  *
- * @param[in]  mp physical parameters (Kimura Table 2) [SI]
+ * @param[in]  model constants of a parameter set, from wip_model_prepare [SI]
  * @param[in]  psi body inclination [rad]
  * @param[in]  dpsi psi' [rad/s]
  * @param[in]  ddpsi psi'' [rad/s^2]
  * @param[out] ddtheta_w theta_w'' [rad/s^2]
- * @return WIP_OK, WIP_ERR_DOMAIN if !(mp->I_wa + mp->M_g*mp->l_g*mp->r_w*cos(psi) + mp->M_g*(mp->r_w*mp->r_w) + mp->m_w*(mp->r_w*mp->r_w) >= 0.05*mp->I_wa + 0.05*mp->M_g*(mp->r_w*mp->r_w) + 0.05*mp->m_w*(mp->r_w*mp->r_w) + 0.05*fabs(mp->M_g*mp->l_g*mp->r_w)), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
+ * @return WIP_OK, WIP_ERR_DOMAIN if !(model->I_wa + model->M_g*model->l_g*model->r_w*cos(psi) + model->M_g*(model->r_w*model->r_w) + model->m_w*(model->r_w*model->r_w) >= 0.05*model->I_wa + 0.05*model->M_g*(model->r_w*model->r_w) + 0.05*model->m_w*(model->r_w*model->r_w) + 0.05*fabs(model->M_g*model->l_g*model->r_w)), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 32
+ * Total ops: 13
  */
-int wip_constraint_params(const wip_model_params_t *mp, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t ddpsi, ipc_real_t *ddtheta_w);
+int wip_constraint_params(const wip_model_t *model, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t ddpsi, ipc_real_t *ddtheta_w);
+
+/**
+ * State-space Jacobians A = df/dx, B = df/dtau_w of x' = f(x, tau_w) at a state.
+ * Paper: Kimura (20) solved for q'' (as wip_forward_dynamics), differentiated.
+ * Defined for every psi (M(q) is positive definite).
+ *
+ * @param[in]  model constants of a parameter set, from wip_model_prepare [SI]
+ * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
+ * @param[in]  dq[2] (psi', theta_w') [rad/s]
+ * @param[in]  tau_w motor torque on the wheel (body gets -tau_w) [N m]
+ * @param[out] A[16] df/dx, row-major, x = (psi, theta_w, psi', theta_w') [1/s, 1/s^2]
+ * @param[out] B[4] df/dtau_w [1/(kg m^2 s)]
+ *
+ * Total ops: 67
+ */
+void wip_linearization_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t A[16], ipc_real_t B[4]);
 
 /**
  * Generalized forces Q = M(q) q'' + P(q, q') (left side of (13)-(14)).
  * Paper: Kimura (15)/(20).
  *
- * @param[in]  mp physical parameters (Kimura Table 2) [SI]
+ * @param[in]  model constants of a parameter set, from wip_model_prepare [SI]
  * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
  * @param[in]  dq[2] (psi', theta_w') [rad/s]
  * @param[in]  ddq[2] (psi'', theta_w'') [rad/s^2]
  * @param[out] Q[2] (Q_psi, Q_theta_w) = (-tau_w, tau_w) [N m]
  *
- * Total ops: 43
+ * Total ops: 29
  */
-void wip_generalized_forces_params(const wip_model_params_t *mp, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2]);
+void wip_generalized_forces_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2]);
 
 /**
  * Mass matrix M(q), row-major [d11 d12; d21 d22].
  * Paper: Kimura (20).
  *
- * @param[in]  mp physical parameters (Kimura Table 2) [SI]
+ * @param[in]  model constants of a parameter set, from wip_model_prepare [SI]
  * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
  * @param[out] M[4] mass matrix, row-major [kg m^2]
  *
- * Total ops: 17
+ * Total ops: 3
  */
-void wip_mass_matrix_params(const wip_model_params_t *mp, const ipc_real_t q[2], ipc_real_t M[4]);
+void wip_mass_matrix_params(const wip_model_t *model, const ipc_real_t q[2], ipc_real_t M[4]);
 
 /**
  * Total energy T + U = T_g + T_w + U_g.
  * Paper: Kimura (8)-(10).
  *
- * @param[in]  mp physical parameters (Kimura Table 2) [SI]
+ * @param[in]  model constants of a parameter set, from wip_model_prepare [SI]
  * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
  * @param[in]  dq[2] (psi', theta_w') [rad/s]
  * @param[out] energy kinetic plus potential energy [J]
  *
- * Total ops: 35
+ * Total ops: 23
  */
-void wip_total_energy_params(const wip_model_params_t *mp, const ipc_real_t q[2], const ipc_real_t dq[2], ipc_real_t *energy);
+void wip_total_energy_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], ipc_real_t *energy);
 
 #endif /* WIP_DYNAMICS_PARAMS_H */

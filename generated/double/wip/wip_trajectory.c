@@ -8,7 +8,7 @@
 
 #include "wip_trajectory.h"
 
-int wip_trajectory_order5(const ipc_real_t t, const ipc_real_t psi_0, const ipc_real_t t_f, ipc_real_t psi[3])
+IPC_INLINE int wip_trajectory_order5(const ipc_real_t t, const ipc_real_t psi_0, const ipc_real_t t_f, ipc_real_t psi[3])
 {
     if (!(t_f > 0.0) || isnan(t)) {
         return WIP_ERR_ARGUMENT;
@@ -26,7 +26,7 @@ int wip_trajectory_order5(const ipc_real_t t, const ipc_real_t psi_0, const ipc_
     return WIP_OK;
 }
 
-int wip_trajectory_order6(const ipc_real_t t, const ipc_real_t psi_0, const ipc_real_t t_f, ipc_real_t psi[3])
+IPC_INLINE int wip_trajectory_order6(const ipc_real_t t, const ipc_real_t psi_0, const ipc_real_t t_f, ipc_real_t psi[3])
 {
     if (!(t_f > 0.0) || isnan(t)) {
         return WIP_ERR_ARGUMENT;

@@ -1,4 +1,4 @@
-"""`make bench`: instruction counts, host (callgrind) and firmware (QEMU plugin).
+"""Instruction counts of the generated functions, host (callgrind) and firmware (QEMU plugin).
 
 Host: build/<precision>/host_bench (firmware/bench/host_bench.c, -O2, the
 host flags of the Makefile) under `valgrind --tool=callgrind`; the inclusive
@@ -11,21 +11,19 @@ precision, so that the ratios compare across machines and libc versions.
 Firmware: the per-step counts of make firmware-run (build/firmware/steps.json,
 verify/firmware/steps.py) and the size table (build/firmware/size.md).
 
-Writes build/report/firmware_summary.md with all the tables.  Counts are
+verify/bench/__main__.py writes build/report/firmware_summary.md with these tables.  Counts are
 instructions, not time: no timing anywhere.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import re
-import shutil
 import subprocess
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BUILD = ROOT / "build"
 PRECISIONS = ("double", "float")
 N_CALLS = 1000
@@ -89,7 +87,7 @@ def firmware_tables() -> str:
     parts = []
     steps = fw / "steps.json"
     if steps.exists():
-        from .firmware.steps import markdown as steps_markdown
+        from ..firmware.steps import markdown as steps_markdown
         rows = json.loads(steps.read_text())
         parts.append(steps_markdown(rows))
         by = {(r["target"], r["precision"], r["order"]): r for r in rows}
@@ -110,22 +108,3 @@ def firmware_tables() -> str:
     parts.append(size.read_text() if size.exists() else
                  "## Firmware size\n\nnot built (make firmware needs the cross compilers)\n")
     return "\n".join(parts)
-
-
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=BUILD / "report" / "firmware_summary.md")
-    a = ap.parse_args(argv)
-    if shutil.which("valgrind") is None:
-        print("bench: valgrind is not installed (apt-get install valgrind)")
-        return 1
-    text = "# Instruction counts and sizes\n\n" + host_table(host_counts()) + "\n" + firmware_tables()
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    a.out.write_text(text)
-    print(text)
-    print(f"bench: wrote {a.out.relative_to(ROOT) if a.out.is_absolute() else a.out}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

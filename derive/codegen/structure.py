@@ -1,0 +1,185 @@
+"""Structure-keeping helpers of the emitter: named intermediates instead of expanded expressions.
+
+SymPy distributes a number over a sum (``0.01*(a - b)`` becomes
+``0.01*a - 0.01*b``) and ``simplify`` rebuilds a determinant from
+``sin^2``, so folding parameters into an expanded expression costs
+operations that the structure of the mechanics does not need.  These helpers
+let an emitter keep that structure as named intermediates -- ``(symbol,
+expression)`` pairs in dependency order, passed to ``build_function`` --
+which the CSE then shares:
+
+  factor_numeric      sums whose terms share a numeric coefficient become
+                      ``k * g`` with ``g`` a new intermediate (the sum once)
+  solve_linear        x = M^-1 b by the adjugate over named entries, the
+                      determinant from those entries and one reciprocal
+  forward_derivatives d outputs / d variables through the intermediates
+                      (chain rule, forward mode), so a Jacobian reuses the
+                      intermediates of the function itself
+"""
+from __future__ import annotations
+
+from typing import Iterable, Sequence
+
+import sympy as sp
+
+Defs = list[tuple[sp.Symbol, sp.Expr]]
+
+
+def factor_numeric(exprs: Sequence[sp.Expr], prefix: str = "_g", constants=()) -> tuple[Defs, list[sp.Expr]]:
+    """Collect, in every sum, the terms that share a constant coefficient k (k != +-1) into k * g.
+
+    k is the product of a term's floating-point number and its factors in
+    ``constants`` (e.g. the derived constants of a run-time parameter set).
+    Returns (new intermediates, rewritten expressions); the same sum (or its
+    negative) anywhere gets the same symbol.  Only floating-point numbers
+    (folded parameters) and ``constants`` count, so exact rationals (the
+    trajectory polynomials, already in Horner form) stay as they are.
+    """
+    names = sp.numbered_symbols(prefix, real=True)
+    memo: dict[sp.Expr, sp.Symbol] = {}
+    defs: Defs = []
+
+    def name_of(group: sp.Expr) -> sp.Expr:
+        if group in memo:
+            return memo[group]
+        if -group in memo:
+            return -memo[-group]
+        g = next(names)
+        memo[group] = g
+        defs.append((g, group))
+        return g
+
+    constants = set(constants)
+
+    def split(term):
+        """(constant coefficient or None, the rest) of one term of a sum."""
+        factors = term.args if isinstance(term, sp.Mul) else (term,)
+        num = [f for f in factors if f.is_Number]
+        con = [f for f in factors if f in constants]
+        var = [f for f in factors if not f.is_Number and f not in constants]
+        n = sp.Mul(*num)
+        if not con and not (isinstance(n, sp.Float) and abs(n) != 1):
+            return None, term
+        if not var:
+            return None, term
+        if con:     # sign kept with the rest so that k*a - k*b groups under one k
+            return sp.Mul(abs(n), *con) if n != 0 else None, sp.sign(n) * sp.Mul(*var)
+        return n, sp.Mul(*var)
+
+    def visit(e):
+        if e.is_Atom:
+            return e
+        args = [visit(a) for a in e.args]
+        if not isinstance(e, sp.Add):
+            return e.func(*args) if args != list(e.args) else e
+        groups: dict[sp.Expr, list] = {}
+        rest = []
+        for term in args:
+            k, t = split(term)
+            if k is not None and t != 1:
+                groups.setdefault(abs(k) if k.is_Number else k, []).append((sp.sign(k) if k.is_Number else 1) * t)
+            else:
+                rest.append(term)
+        for k, ts in groups.items():
+            if len(ts) == 1:
+                rest.append(k * ts[0])
+            else:
+                rest.append(k * name_of(sp.Add(*ts)))
+        return sp.Add(*rest)
+
+    out = [visit(sp.sympify(e)) for e in exprs]
+    # A group may itself hold groups (visited bottom-up already); its own text is final.
+    return defs, out
+
+
+def solve_linear(M: sp.Matrix, b: Sequence[sp.Expr], prefix: str = "_m") -> tuple[Defs, list[sp.Expr]]:
+    """x = M^-1 b for a small M (n <= 3): entries and right-hand side as intermediates, adjugate, one reciprocal.
+
+    A symmetric M (by its expressions) shares the off-diagonal symbols.
+    """
+    n = M.shape[0]
+    if M.shape != (n, n) or n > 3:
+        raise ValueError("solve_linear: square, n <= 3")
+    defs: Defs = []
+    E = sp.zeros(n, n)
+    for i in range(n):
+        for j in range(n):
+            if j < i and sp.simplify(M[i, j] - M[j, i]) == 0:
+                E[i, j] = E[j, i]
+                continue
+            e = M[i, j]
+            if e.is_Number:
+                E[i, j] = e
+            else:
+                s = sp.Symbol(f"{prefix}{i}{j}", real=True)
+                defs.append((s, e))
+                E[i, j] = s
+    r = []
+    for i, e in enumerate(b):
+        s = sp.Symbol(f"{prefix}b{i}", real=True)
+        defs.append((s, e))
+        r.append(s)
+    inv = sp.Symbol(f"{prefix}inv", real=True)
+    defs.append((inv, 1 / E.det(method="berkowitz").expand()))
+    adj = E.adjugate()
+    return defs, [sp.expand(sum(adj[i, j] * r[j] for j in range(n))) * inv for i in range(n)]
+
+
+def forward_derivatives(defs: Defs, outputs: Sequence[sp.Expr], variables: Sequence[sp.Symbol],
+                        prefix: str = "_d") -> tuple[Defs, list[list[sp.Expr]]]:
+    """d outputs[i] / d variables[j] by the chain rule through ``defs`` (forward mode).
+
+    Each intermediate with a non-zero derivative gets a new intermediate for
+    it, defined from the derivatives of what it depends on; returns (the new
+    intermediates, in dependency order after ``defs``, and the Jacobian).
+    """
+    syms = [s for s, _ in defs]
+    deriv: dict[tuple[sp.Symbol, sp.Symbol], sp.Expr] = {}
+    new: Defs = []
+
+    def total(e, v):
+        d = sp.diff(e, v)
+        for s in e.free_symbols & set(syms):
+            ds = deriv.get((s, v), 0)
+            if ds != 0:
+                d += sp.diff(e, s) * ds
+        return d
+
+    for s, e in defs:
+        for j, v in enumerate(variables):
+            d = total(e, v)
+            if d == 0:
+                continue
+            if d.is_Number or d.is_Symbol:
+                deriv[(s, v)] = d
+            else:
+                ds = sp.Symbol(f"{prefix}{s}_{j}", real=True)
+                new.append((ds, d))
+                deriv[(s, v)] = ds
+    return new, [[total(o, v) for v in variables] for o in outputs]
+
+
+def topological(defs: Iterable[tuple[sp.Symbol, sp.Expr]], roots: Iterable[sp.Expr]) -> Defs:
+    """The definitions the roots need, each after the ones it uses (stable: first listed first)."""
+    defs = list(defs)
+    table = dict(defs)
+    needed: set = set()
+    stack = [s for r in roots for s in sp.sympify(r).free_symbols if s in table]
+    while stack:
+        s = stack.pop()
+        if s in needed:
+            continue
+        needed.add(s)
+        stack += [t for t in table[s].free_symbols if t in table and t not in needed]
+    out, done = [], set()
+    pending = [(s, e) for s, e in defs if s in needed]
+    while pending:
+        for k, (s, e) in enumerate(pending):
+            if all(t in done or t not in table for t in e.free_symbols):
+                out.append((s, e))
+                done.add(s)
+                del pending[k]
+                break
+        else:
+            raise ValueError(f"cyclic intermediates: {[str(s) for s, _ in pending]}")
+    return out

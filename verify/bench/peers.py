@@ -1,0 +1,151 @@
+"""The peer comparison of `make bench`: every tool x kernel x mode x precision, the table and the chart."""
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+from . import kernels as KN
+from . import tools as TL
+from .measure import Result, measure
+ROOT = Path(__file__).resolve().parents[2]
+
+PRECISIONS = ("double", "float")
+ORDER = ("ours", "hand", *TL.PEERS)
+
+
+def run(tools=ORDER, kernels=None, precisions=PRECISIONS, generated: Path = ROOT / "generated",
+        work: Path = ROOT / "build" / "bench" / "peers", n_random: int = KN.N_RANDOM, log=print) -> list[Result]:
+    results = []
+    ks = [KN.BY_NAME[n] for n in (kernels or [k.name for k in KN.KERNELS])]
+    for k in ks:
+        rand, special = KN.states(k.name, n_random)
+        for mode in k.modes:
+            for prec in precisions:
+                for tool in tools:
+                    res = Result(tool, k.name, mode, prec)
+                    try:
+                        t0 = time.perf_counter()
+                        if tool == "ours":
+                            src, cpp, fn, gen, inc = TL.ours(k, mode, prec, generated)
+                        else:
+                            src, cpp, fn, gen, inc = TL.TOOLS[tool](k, mode, prec)
+                        res.gen_s = gen if gen else time.perf_counter() - t0
+                    except TL.NotApplicable as e:
+                        res.ok, res.reason = False, str(e)
+                        results.append(res)
+                        continue
+                    measure(res, src, cpp, fn, inc, k, rand, special, work / f"{k.name}_{mode}_{prec}_{tool}")
+                    results.append(res)
+                    if res.ok:
+                        log(f"bench: {k.name:4s} {mode:8s} {prec:6s} {tool:11s} own gcc "
+                            f"{res.own.get('gcc', math.nan):7.1f} clang {res.own.get('clang', math.nan):7.1f} "
+                            f"libm {res.libm.get('gcc', math.nan):6.1f} err {res.err_random:.1e}/{res.err_special:.1e}")
+                    else:
+                        log(f"bench: {k.name:4s} {mode:8s} {prec:6s} {tool:11s} n/a: {res.reason}")
+    return results
+
+
+def _fmt(v, spec=".1f"):
+    return "n/a" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, spec)
+
+
+def table(results: list[Result]) -> str:
+    """Markdown: one row per (kernel, mode, precision, tool), ratios to the best peer and to hand (gcc own Ir)."""
+    lines = ["## Peer comparison: instructions per call, size, accuracy", "",
+             "own / libm = callgrind Ir per call inside `bench_kernel` over the random states (x86-64, -O2; the "
+             "tool's code / shared libm), gcc and clang; x peer = own(gcc) / best peer's own(gcc); x hand = "
+             "own(gcc) / hand's own(gcc); flops = + - * / and math calls in the tool's source; M4F = .text "
+             "bytes of the kernel on Cortex-M4F (-O2, hard float) and the double operations it needs "
+             "(float: any is a defect); warn = warnings under the project's flags; gen = generation seconds; "
+             "err = largest error relative to the state's largest |output| vs mpmath (40 digits), random "
+             "states / special points (domain edges, w2 = 0, +-1e-300, the series edge).", "",
+             "| function | mode | prec | tool | own gcc | own clang | libm | x peer | x hand | flops | M4F .text "
+             "| double ops (M4F) | warn | gen [s] | err random | err special |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    groups = {}
+    for r in results:
+        groups.setdefault((r.kernel, r.mode, r.precision), []).append(r)
+    for (kern, mode, prec), rs in groups.items():
+        peers = [r.own["gcc"] for r in rs if r.ok and r.tool in TL.PEERS and "gcc" in r.own]
+        best = min(peers) if peers else math.nan
+        hand = next((r.own.get("gcc") for r in rs if r.tool == "hand" and r.ok), None)
+        for r in rs:
+            if not r.ok:
+                lines.append(f"| {kern} | {mode} | {prec} | {r.tool} | n/a: {r.reason} |" + " |" * 11)
+                continue
+            g = r.own.get("gcc", math.nan)
+            lines.append(
+                f"| {kern} | {mode} | {prec} | {r.tool} | {_fmt(g)} | {_fmt(r.own.get('clang'))} | "
+                f"{_fmt(r.libm.get('gcc'))} | {_fmt(g / best, '.2f')} | {_fmt(g / hand if hand else None, '.2f')} | "
+                f"{r.flops} | {_fmt(r.text_m4f, 'd') if r.text_m4f else 'n/a: ' + r.m4f_note} | {' '.join(r.double_m4f) or 'none'} | {r.warnings} | "
+                f"{r.gen_s:.2f} | {r.err_random:.1e} | {r.err_special:.1e} |")
+    return "\n".join(lines) + "\n"
+
+
+def goals(results: list[Result]) -> str:
+    """The targets of issue 11, checked on this run."""
+    out = ["## Goals of issue 11 on this run", ""]
+    groups = {}
+    for r in results:
+        groups.setdefault((r.kernel, r.mode, r.precision), {})[r.tool] = r
+    for (kern, mode, prec), rs in groups.items():
+        o = rs.get("ours")
+        if not o or not o.ok:
+            continue
+        peers = [r for t, r in rs.items() if t in TL.PEERS and r.ok]
+        hand = rs.get("hand")
+        g = o.own.get("gcc", math.nan)
+        best_peer = min((r.own["gcc"] for r in peers), default=math.nan)
+        msgs = [f"own {g:.1f} vs best peer {best_peer:.1f}"]
+        if hand and hand.ok:
+            h = hand.own["gcc"]
+            if mode == "runtime":
+                msgs.append(f"{'OK' if g <= min(h, best_peer) else 'behind'}: at or below min(hand {h:.1f}, peers)")
+            else:
+                msgs.append(f"{'OK' if g < best_peer and g <= 1.10 * h else 'behind'}: "
+                            f"< every peer and <= 1.10 x hand {h:.1f} ({g / h:.2f})")
+        best_err = min((r.err_random for r in peers), default=math.nan)
+        msgs.append(f"err {o.err_random:.1e} vs best peer {best_err:.1e}")
+        if prec == "float":
+            sizes = [r.text_m4f for r in peers if r.text_m4f]
+            msgs.append(f"M4F double ops: {' '.join(o.double_m4f) or 'none'}; .text {o.text_m4f} vs best peer "
+                        f"{min(sizes) if sizes else 'n/a'}")
+        out.append(f"- {kern} {mode} {prec}: " + "; ".join(msgs))
+    return "\n".join(out) + "\n"
+
+
+def chart(results: list[Result], path: Path) -> Path | None:
+    """Bars: own instructions per call (gcc) per tool, one panel per (function, mode), double precision."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return None
+    groups = {}
+    for r in results:
+        if r.ok and r.precision == "double" and "gcc" in r.own:
+            groups.setdefault((r.kernel, r.mode), []).append(r)
+    if not groups:
+        return None
+    fig, axes = plt.subplots(1, len(groups), figsize=(3.2 * len(groups), 3.6), squeeze=False)
+    for ax, ((kern, mode), rs) in zip(axes[0], groups.items()):
+        rs = sorted(rs, key=lambda r: ORDER.index(r.tool))
+        ax.bar(range(len(rs)), [r.own["gcc"] for r in rs],
+               color=["tab:red" if r.tool == "ours" else "tab:gray" if r.tool == "hand" else "tab:blue" for r in rs])
+        ax.set_xticks(range(len(rs)), [r.tool for r in rs], rotation=70, fontsize=7)
+        ax.set_title(f"{kern} ({mode})", fontsize=9)
+        ax.set_ylabel("own instructions per call (gcc -O2)", fontsize=7)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def save(results: list[Result], path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps([asdict(r) for r in results], indent=1, default=float))

@@ -10,6 +10,7 @@ from pathlib import Path
 TITLES = {
     "summary.md": "WIP stand-up (Kimura et al.): checks, paper results, model mismatch, hardware demands",
     "biped_summary.md": "BIPED compensation (Takenaka et al.): figures and checks",
+    "biped_running_summary.md": "BIPED running at 6 and 9 km/h (Takenaka Sec. 5, Figs. 12-14): four motions on the full model",
     "firmware_summary.md": "Firmware: instruction counts and sizes (make bench)",
 }
 

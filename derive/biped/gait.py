@@ -1,0 +1,574 @@
+"""Running-gait generator on the simple model of Takenaka Fig. 2, and the geometric mapping.
+
+    python -m derive.biped.gait [--params params/biped_gait.toml] [--biped params/biped.toml] --out DIR
+
+writes DIR/<run>.csv for every [[run]] of the gait parameters (the gait file,
+read by runtime_c/biped/sim_biped.c; format in docs/biped_running.md).
+
+What a run is (Takenaka Sec. 2.1, Fig. 1 (a)):
+* foot trajectories: the support foot flat on the floor through the stance;
+  a foot in the air moves by a minimum-jerk polynomial from one footprint to
+  the next but one (2 L ahead), lifted by a (s (1 - s))^3 bump in height and
+  pitch (toe down), all with zero velocity and acceleration at lift-off and
+  touch-down;
+* target ZMP: moves linearly from zmp_start to zmp_end (relative to the support
+  ankle) over the stance; in flight it is held at the next touch-down value
+  (in flight the moment is the same about every point);
+* whole-CoG height z_cog: in stance z_cog'' = -g + A sin(pi t / T_s), with A
+  such that the vertical impulse of a step equals m g T; in flight
+  z_cog'' = -g (a parabola, F_z = 0); periodic with the given mean height;
+* z_pend'' from the vertical model (1);
+* horizontal pendulum x_pend and flywheel theta_wheel: the steady (periodic)
+  gait of the paper's ref. [6] ("定常歩容"): solved over one step with cyclic
+  boundary conditions (x_pend(k + N) = x_pend(k) + L, theta_wheel(k + N) =
+  theta_wheel(k)) as a quadratic program: the simple model's ground-reaction
+  moment about the target ZMP is 0 every sample, its horizontal force within
+  +-w mu F_z (= 0 in flight), least flywheel motion.  Repeating it gives a
+  run that starts and ends in the steady gait and cannot diverge: the
+  divergent component is exactly that of the periodic solution (we use the
+  cyclic boundary condition of ref. [6], not the App. B gains, here).
+* mapping (Fig. 1 (a2)): beta_0 by (2) (theta_body = theta_wheel, x_body =
+  x_pend + x_offset, z_body = z_pend + z_offset); alpha_0 by constraints 1
+  (whole-CoG height), 2 (whole-CoG horizontal) and 3 (pseudo angular momentum,
+  Appendix A (23)) solved for (x_body, z_body, theta_body) by Newton's method
+  (finite-difference Jacobian) warm-started from the previous sample.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import lsq_linear
+
+from ..params import Key, ParamError, check_table, nonnegative, positive, read_toml
+from .gait_robot import Robot, Unreachable, cog, links, pseudo_angular_momentum, simple_model_constants, stand
+
+ROBOT_SCHEMA = {
+    "m_body": positive("kg", "torso mass"), "I_body": positive("kg m^2", "torso inertia about its CoM"),
+    "c_body": Key("m", "torso CoM above the hip", minimum=-1.0, maximum=2.0),
+    "m_thigh": positive("kg", "thigh mass"), "I_thigh": positive("kg m^2", "thigh inertia"),
+    "l_thigh": positive("m", "thigh length"), "c_thigh": nonnegative("m", "hip to thigh CoM"),
+    "m_shank": positive("kg", "shank mass"), "I_shank": positive("kg m^2", "shank inertia"),
+    "l_shank": positive("m", "shank length"), "c_shank": nonnegative("m", "knee to shank CoM"),
+    "m_foot": positive("kg", "foot mass"), "I_foot": positive("kg m^2", "foot inertia"),
+    "cx_foot": Key("m", "foot CoM ahead of the ankle", minimum=-0.5, maximum=0.5),
+    "cz_foot": Key("m", "foot CoM above the ankle", minimum=-0.5, maximum=0.5),
+    "sole": positive("m", "sole below the ankle"),
+    "heel": Key("m", "heel relative to the ankle", minimum=-1.0, maximum=0.0),
+    "toe": Key("m", "toe relative to the ankle", minimum=0.0, exclusive_min=True, maximum=1.0),
+    "z_stand": positive("m", "hip height of the upright posture"),
+}
+GAIT_SCHEMA = {
+    "z_hip_mean": positive("m", "mean hip height target (sets the mean whole-CoG height)"),
+    "swing_height": nonnegative("m", "swing ankle lift at mid-swing"),
+    "swing_pitch": Key("rad", "swing foot pitch at mid-swing", minimum=-1.0, maximum=1.0),
+    "swing_warp": Key("-", "time warp s + a s (1 - s) of the swing (a > 0: fast lift-off)", minimum=0.0,
+                      maximum=0.95),
+    "zmp_start": Key("m", "target ZMP at touch-down, relative to the ankle", minimum=-1.0, maximum=1.0),
+    "zmp_end": Key("m", "target ZMP at lift-off, relative to the ankle", minimum=-1.0, maximum=1.0),
+    "w_mu": positive("-", "w mu of the simple model's force limit", maximum=2.0),
+    "wheel_weight": nonnegative("rad^-2", "weight of theta_wheel^2"),
+    "wheel_smooth": nonnegative("-", "weight of the flywheel's second difference"),
+    "knee_min": nonnegative("rad", "least knee bend allowed"),
+    "am_iterations": Key("-", "passes of the periodic angular-momentum correction of constraint 3 (0: (23) only)",
+                         kind="int", minimum=0, maximum=10),
+}
+RUN_SCHEMA = {
+    "name": Key("", "run name (file name)", kind="str"),
+    "speed_kmh": positive("km/h", "running speed", maximum=40.0),
+    "T_step": positive("s", "step period (stance + flight)", maximum=2.0),
+    "T_flight": positive("s", "flight time", maximum=1.0),
+    "steps": Key("-", "steps in the run", kind="int", minimum=10, maximum=1000),
+}
+
+
+@dataclass(frozen=True)
+class Run:
+    name: str
+    speed_kmh: float
+    T_step: float
+    T_flight: float
+    steps: int
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    path: Path
+    robot: Robot
+    gait: dict
+    runs: tuple[Run, ...]
+    dt: float
+    g: float
+
+
+def load(path: str | Path = "params/biped_gait.toml", biped: str | Path = "params/biped.toml") -> GaitParams:
+    """Read and check the gait parameters; ParamError (one line naming file and key) on bad input."""
+    path, biped = Path(path), Path(biped)
+    data = read_toml(path)
+    for name in data:
+        if name not in ("robot", "gait", "run"):
+            raise ParamError(f"{path}: key '{name}': unknown section; allowed: gait, robot, run")
+    for sec in ("robot", "gait", "run"):
+        if sec not in data:
+            raise ParamError(f"{path}: key '{sec}': missing section")
+    robot = Robot(**check_table(path, "robot", data["robot"], ROBOT_SCHEMA))
+    gait = check_table(path, "gait", data["gait"], GAIT_SCHEMA)
+    bp = read_toml(biped)
+    try:
+        dt, g = float(bp["control"]["dt"]), float(bp["model"]["g"])
+    except (KeyError, TypeError, ValueError):
+        raise ParamError(f"{biped}: key 'control.dt' or 'model.g': missing; needed by the gait") from None
+    if not isinstance(data["run"], list) or not data["run"]:
+        raise ParamError(f"{path}: key 'run': value {data['run']!r} has the wrong type; allowed: [[run]] tables")
+    runs, names = [], set()
+    for i, r in enumerate(data["run"]):
+        c = check_table(path, f"run[{i}]", r, RUN_SCHEMA)
+        for key in ("T_step", "T_flight"):
+            ratio = c[key] / dt
+            if abs(ratio - round(ratio)) > 1e-9:
+                raise ParamError(f"{path}: key 'run[{i}].{key}': value {c[key]!r} is not allowed; "
+                                 f"allowed: a whole multiple of control.dt = {dt:g} [s]")
+        if c["T_flight"] >= c["T_step"]:
+            raise ParamError(f"{path}: key 'run[{i}].T_flight': value {c['T_flight']!r} is out of range; "
+                             f"allowed: < T_step = {c['T_step']:g} [s]")
+        if not c["name"].isidentifier() or c["name"] in names:
+            raise ParamError(f"{path}: key 'run[{i}].name': value {c['name']!r} is not allowed; "
+                             "allowed: a unique identifier")
+        names.add(c["name"])
+        runs.append(Run(**c))
+    if not gait["zmp_start"] < gait["zmp_end"] or gait["zmp_start"] < robot.heel or gait["zmp_end"] > robot.toe:
+        raise ParamError(f"{path}: key 'gait.zmp_end': value {gait['zmp_end']!r} is out of range; "
+                         f"allowed: zmp_start < zmp_end, both within [robot.heel, robot.toe] [m]")
+    return GaitParams(path, robot, gait, tuple(runs), dt, g)
+
+
+# --- foot and CoG trajectories -------------------------------------------------------------------
+def _min_jerk(s):
+    return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+def _bump(s):
+    """64 (s (1 - s))^3: 1 at s = 1/2, zero value, slope and curvature at 0 and 1."""
+    return 64.0 * (s * (1.0 - s)) ** 3
+
+
+@dataclass(frozen=True)
+class Timing:
+    dt: float
+    T: float        # step period
+    T_s: float      # stance
+    T_f: float      # flight
+    L: float        # step length
+    N: int          # samples per step
+    N_s: int
+
+
+def timing(p: GaitParams, run: Run) -> Timing:
+    v = run.speed_kmh / 3.6
+    N = round(run.T_step / p.dt)
+    N_f = round(run.T_flight / p.dt)
+    return Timing(p.dt, N * p.dt, (N - N_f) * p.dt, N_f * p.dt, v * N * p.dt, N, N - N_f)
+
+
+def foot(p: GaitParams, tm: Timing, leg: int, t):
+    """Leg `leg`'s ankle (x, z, theta) at times t (array): leg 0 lands at t = 0 on x = 0, leg 1 at T on x = L."""
+    t = np.asarray(t, float)
+    tau_all = t - leg * tm.T
+    n = np.floor(tau_all / (2.0 * tm.T))
+    tau = tau_all - 2.0 * tm.T * n
+    x_land = leg * tm.L + 2.0 * tm.L * n
+    air = tau > tm.T_s
+    s = np.clip((tau - tm.T_s) / (2.0 * tm.T - tm.T_s), 0.0, 1.0)
+    sole = p.robot.sole
+    # time warp s + a s (1 - s): the foot leaves faster than it lands (the trailing leg must not
+    # stay behind the hip after lift-off); zero velocity and acceleration at both ends are kept
+    a = p.gait["swing_warp"]
+    sw = s + a * s * (1.0 - s)
+    x = np.where(air, x_land + 2.0 * tm.L * _min_jerk(sw), x_land)
+    z = np.where(air, sole + p.gait["swing_height"] * _bump(sw), sole)
+    th = np.where(air, p.gait["swing_pitch"] * _bump(sw), 0.0)
+    return x, z, th
+
+
+def cog_height(p: GaitParams, tm: Timing, z_mean: float, t):
+    """Whole-CoG height z_cog(t) and z_cog''(t): half-sine stance, parabolic flight, periodic with period T."""
+    g = p.g
+    A = g * tm.T * math.pi / (2.0 * tm.T_s)            # impulse of a step = m g T
+    v0 = -0.5 * g * tm.T_f                              # touch-down vertical velocity (symmetric flight)
+    w = math.pi / tm.T_s
+
+    def raw(tau):
+        st = tau <= tm.T_s
+        zs = v0 * tau - 0.5 * g * tau ** 2 + (A / w) * (tau - np.sin(w * tau) / w)
+        ddzs = -g + A * np.sin(w * np.minimum(tau, tm.T_s))
+        zlo = v0 * tm.T_s - 0.5 * g * tm.T_s ** 2 + (A / w) * tm.T_s
+        tf = tau - tm.T_s
+        zf = zlo + (-v0) * tf - 0.5 * g * tf ** 2
+        return np.where(st, zs, zf), np.where(st, ddzs, -g)
+
+    grid = (np.arange(2000) + 0.5) * tm.T / 2000
+    offset = z_mean - float(np.mean(raw(grid)[0]))
+    tau = np.mod(np.asarray(t, float), tm.T)
+    z, ddz = raw(tau)
+    return z + offset, ddz
+
+
+# --- the steady step of the simple model ----------------------------------------------------------
+def simple_step(p: GaitParams, run: Run, consts: dict) -> dict:
+    """One steady step of the simple model (Fig. 2), samples k = 0..N-1 at t = k dt (support ankle at x = 0)."""
+    tm = timing(p, run)
+    N, dt, g = tm.N, tm.dt, p.g
+    m_t, m_p, m_f, I_w = consts["m_total"], consts["m_pend"], consts["m_foot"], consts["I_wheel"]
+    k_ext = np.arange(-1, N + 1)
+    t_ext = k_ext * dt
+    fa = foot(p, tm, 0, t_ext)              # support foot of this step (leg 0 in step 0)
+    fb = foot(p, tm, 1, t_ext)              # the other foot (lands at T at x = L)
+    z_mean = consts["z_cog_stand"] - (p.robot.z_stand - p.gait["z_hip_mean"])
+    z_cog_ext, ddz_cog_ext = cog_height(p, tm, z_mean, t_ext)
+    sl = slice(1, N + 1)
+
+    def d2(a):
+        return (a[2:] - 2.0 * a[1:-1] + a[:-2]) / dt ** 2
+
+    x_f = np.stack([fa[0], fb[0]])
+    z_f = np.stack([fa[1], fb[1]])
+    z_p_ext = (m_t * z_cog_ext - m_f * z_f.sum(axis=0)) / m_p           # vertical model (1), positions
+    ddz_f = np.stack([d2(z_f[0]), d2(z_f[1])])
+    ddz_cog = ddz_cog_ext[sl]
+    ddz_p = (m_t * ddz_cog - m_f * ddz_f.sum(axis=0)) / m_p               # (1)
+    F_z = m_t * (g + ddz_cog)
+    F_z = np.where(F_z > 1e-9 * m_t * g, F_z, 0.0)
+    t = t_ext[sl]
+    in_stance = t <= tm.T_s + 1e-12
+    s = np.clip(t / tm.T_s, 0.0, 1.0)
+    x_zmp = np.where(in_stance, p.gait["zmp_start"] + (p.gait["zmp_end"] - p.gait["zmp_start"]) * s,
+                     tm.L + p.gait["zmp_start"])
+    z_p = z_p_ext[sl]
+    ddx_f = np.stack([d2(x_f[0]), d2(x_f[1])])
+    # feet terms of the moment about (x_zmp, 0) and of the horizontal force
+    M_feet = sum(m_f * (z_f[i][sl] * ddx_f[i] - (x_f[i][sl] - x_zmp) * (ddz_f[i] + g)) for i in range(2))
+    F_feet = m_f * ddx_f.sum(axis=0)
+    # cyclic second difference with the translation x(k + N) = x(k) + L
+    D = -2.0 * np.eye(N) + np.eye(N, k=1) + np.eye(N, k=-1)
+    D[0, -1] = D[-1, 0] = 1.0
+    D /= dt ** 2
+    off = np.zeros(N)
+    off[0], off[-1] = -tm.L / dt ** 2, tm.L / dt ** 2
+    wz = ddz_p + g
+    # M = Mx x + Mt th + M0 ; F = Fx x + F0
+    Mx = m_p * (z_p[:, None] * D) - np.diag(m_p * wz)
+    M0 = m_p * z_p * off + m_p * wz * x_zmp + M_feet
+    Mt = I_w * D
+    Fx = m_p * D
+    F0 = m_p * off + F_feet
+    air = F_z <= 0.0
+    Aeq = np.vstack([np.hstack([Mx, Mt]), np.hstack([Fx[air], np.zeros((air.sum(), N))])])
+    beq = -np.concatenate([M0, F0[air]])
+    # The stance forces are the free variables: with the moment equations (all samples) and F = 0 where
+    # F_z = 0, fixing F on the stance samples fixes (x_pend, theta_wheel) (a square system), so the
+    # quadratic program becomes a bounded least-squares problem in F (|F| <= w mu F_z).
+    st = ~air
+    # A constant flywheel angle changes no force: its mean is one more free variable (last column).
+    n_st = int(st.sum())
+    S_mat = np.vstack([Aeq, np.hstack([Fx[st], np.zeros((n_st, N))]),
+                       np.hstack([np.zeros(N), np.full(N, 1.0 / N)])])
+    rhs0 = np.concatenate([beq, -F0[st], [0.0]])
+    E = np.zeros((2 * N + 1, n_st + 1))
+    E[len(beq):, :] = np.eye(n_st + 1)
+    sol, _, rank, _ = np.linalg.lstsq(S_mat, np.column_stack([rhs0, E]), rcond=None)
+    if rank < 2 * N:
+        raise RuntimeError(f"run '{run.name}': the steady-gait equations are singular (rank {rank} < {2 * N})")
+    v_a, V_f = sol[:, 0], sol[:, 1:]
+    Dth = np.hstack([np.zeros((N, N)), D * dt ** 2])
+    Sel = np.hstack([np.zeros((N, N)), np.eye(N)])
+    W = np.vstack([math.sqrt(p.gait["wheel_weight"]) * Sel, math.sqrt(p.gait["wheel_smooth"]) * Dth])
+    # The stance forces are not all free: the equations without the mean row have one left null
+    # vector u (periodic momentum: the horizontal impulse of a step is 0); u^T rhs = 0 is one
+    # equality on F, kept by a heavily weighted row.
+    S0 = S_mat[:-1]
+    u = np.linalg.svd(S0)[0][:, -1]
+    c_f = u @ E[:-1]
+    d_f = -(u @ rhs0[:-1])
+    scale = 1e6 * np.linalg.norm(W @ V_f, 2) / np.linalg.norm(c_f)
+    lim = p.gait["w_mu"] * F_z
+    A_ls = np.vstack([W @ V_f, scale * c_f])
+    b_ls = np.concatenate([-(W @ v_a), [scale * d_f]])
+    res = lsq_linear(A_ls, b_ls, bounds=(np.append(-lim[st], -np.inf), np.append(lim[st], np.inf)),
+                     method="bvls", tol=1e-14)
+    v = v_a + V_f @ res.x
+    x_p, th_w = v[:N], v[N:]
+    F_x = Fx @ x_p + F0
+    M = Mx @ x_p + Mt @ th_w + M0
+    excess = np.max(np.abs(F_x[st]) - lim[st]) if st.any() else 0.0
+    if excess > 1e-6 * m_t * g:
+        raise ParamError(f"{p.path}: run '{run.name}': no steady gait keeps the simple model's horizontal "
+                         f"force within +-w mu F_z (excess {excess:.3g} N); allowed: a slower run, a longer "
+                         "stance or a larger gait.w_mu")
+    x_cog = (m_p * x_p + m_f * (x_f[0][sl] + x_f[1][sl])) / m_t
+    return dict(t=t, x_zmp=x_zmp, F_z=F_z, F_x=F_x, M=M, ddz_pend=ddz_p, z_pend=z_p, x_pend=x_p,
+                theta_wheel=th_w, z_cog=z_cog_ext[sl], ddz_cog=ddz_cog, x_cog=x_cog, timing=tm,
+                qp_status=int(res.status), qp_iterations=int(res.nit), rank=int(rank), force_excess=float(max(excess, 0.0)))
+
+
+# --- the run and the geometric mapping ------------------------------------------------------------
+def _pam_simple(consts, x_p, x_f0, x_f1, x_cog, th_w):
+    """Right side of Takenaka (23) without C_st: sum_i C_i m_i (x_i - x_cog) + I_wheel theta_wheel."""
+    C_p, C_f = consts["C_pend"], consts["C_foot"]
+    return (C_p * consts["m_pend"] * (x_p - x_cog) + C_f * consts["m_foot"] * (x_f0 - x_cog + x_f1 - x_cog)
+            + consts["I_wheel"] * th_w)
+
+
+def constants(p: GaitParams) -> dict:
+    """Simple-model constants from the full model (Sec. 2.1, 3.2) plus what (23) needs."""
+    rb = p.robot
+    c = simple_model_constants(rb)
+    z_pend_st = rb.z_stand - c["z_offset"]
+    c["C_pend"] = z_pend_st - c["z_cog_stand"]
+    c["C_foot"] = rb.sole - c["z_cog_stand"]
+    body, f0, f1 = stand(rb)
+    x, z, th, _ = links(rb, body, f0, f1)
+    xc, _ = cog(rb, x, z)
+    lhs = pseudo_angular_momentum(rb, x, th, xc, c["C_full"])
+    rhs = _pam_simple(c, body[0] - c["x_offset"], f0[0], f1[0], xc, 0.0)
+    c["C_st"] = float(lhs - rhs)                        # (23): both sides agree at the upright posture
+    return c
+
+
+def residuals(p: GaitParams, consts: dict, body, f0, f1, z_cog, x_cog, pam_target):
+    """Constraints 1, 2, 3 (Takenaka Sec. 2.1, App. A (23)) of one sample: full minus simple."""
+    rb = p.robot
+    x, z, th, knees = links(rb, body, f0, f1)
+    xc, zc = cog(rb, x, z)
+    pam = pseudo_angular_momentum(rb, x, th, xc, consts["C_full"])
+    return np.array([zc - z_cog, xc - x_cog, pam - pam_target]), knees
+
+
+def build_run(p: GaitParams, run: Run, consts: dict | None = None) -> dict:
+    """The whole run: simple model repeated `steps` times, mapped to beta_0 and alpha_0."""
+    consts = consts or constants(p)
+    one = simple_step(p, run, consts)
+    tm = one["timing"]
+    N, S = tm.N, run.steps
+    k_all = np.arange(N * S)
+    t = k_all * tm.dt
+    step = k_all // N
+    shift = step * tm.L
+    rep = lambda a: np.tile(a, S)                         # noqa: E731
+    feet = [foot(p, tm, leg, t) for leg in (0, 1)]
+    x_p = rep(one["x_pend"]) + shift
+    z_p = rep(one["z_pend"])
+    th_w = rep(one["theta_wheel"])
+    x_cog = rep(one["x_cog"]) + shift
+    z_cog = rep(one["z_cog"])
+    x_zmp = rep(one["x_zmp"]) + shift
+    F_z = rep(one["F_z"])
+    support = step % 2
+    x_sup = np.where(support == 0, feet[0][0], feet[1][0])
+    # support polygon: the support ankle's footprint (in flight the next support's, unused: ranges [0, 0])
+    x_next = (step + 1) * tm.L
+    stance = F_z > 0.0
+    x_ank = np.where(stance | (np.mod(t, tm.T) <= tm.T_s), x_sup, x_next)
+    b0 = np.stack([x_p + consts["x_offset"], z_p + consts["z_offset"], th_w])        # (2)
+    pam_target = _pam_simple(consts, x_p, feet[0][0], feet[1][0], x_cog, th_w) + consts["C_st"]
+    a0, iters, resid, knee_min = map_alpha0(p, consts, run, b0, feet, z_cog, x_cog, pam_target)
+    a0_plain = a0.copy()
+    correction = np.zeros(len(t))
+    for _ in range(p.gait["am_iterations"]):
+        # App. A, last paragraph: constraint 3 may be replaced by an approximate relation for the
+        # main full-model terms.  Our variant: (23) plus D(t), the periodic double integral of the
+        # angular-momentum rate that (23) leaves out (the full model's on the last alpha_0 minus
+        # the simple model's), so the full model's angular momentum about its CoG follows the
+        # simple model's; periodic (the steady gait), so nothing diverges.
+        correction = correction + am_correction(p, consts, tm, a0, feet, x_p, z_p, th_w, x_cog, z_cog)
+        a0, iters, resid, knee_min = map_alpha0(p, consts, run, a0, feet, z_cog, x_cog, pam_target - correction)
+    # knee check of beta_0 too (both motions must be reachable with a bent knee)
+    _, _, _, kb = links(p.robot, tuple(b0), tuple(feet[0]), tuple(feet[1]))
+    knee_min_b0 = float(min(np.min(kb[0]), np.min(kb[1])))
+    if min(knee_min, knee_min_b0) < p.gait["knee_min"]:
+        raise ParamError(f"{p.path}: run '{run.name}': the knee stretches to {min(knee_min, knee_min_b0):.3f} rad; "
+                         f"allowed: >= gait.knee_min = {p.gait['knee_min']:g} (shorter stance or lower hip)")
+    return dict(run=run, timing=tm, consts=consts, one=one, t=t, step=step, k=k_all % N, support=support,
+                stance=stance.astype(int), x_zmp=x_zmp, F_z=F_z, ddz_pend=rep(one["ddz_pend"]),
+                x_sup_min=x_ank + p.robot.heel, x_sup_max=x_ank + p.robot.toe, x_cog=x_cog, z_cog=z_cog,
+                x_pend=x_p, z_pend=z_p, theta_wheel=th_w, beta0=b0, alpha0=a0, feet=feet,
+                newton_iterations=iters, newton_residual=resid, knee_min=float(knee_min),
+                knee_min_beta0=knee_min_b0, pam_target=pam_target - correction, am_correction=correction,
+                alpha0_plain=a0_plain)
+
+
+def map_alpha0(p: GaitParams, consts: dict, run: Run, start, feet, z_cog, x_cog, pam_target):
+    """Constraints 1-3 per sample by Newton's method (central-difference Jacobian), warm-started from
+    the previous sample's solution (the first from start[:, 0]); returns (alpha_0 (3, n), iterations,
+    max |residual|, least knee angle)."""
+    n = len(z_cog)
+    a0 = np.empty((3, n))
+    iters = np.zeros(n, int)
+    resid = np.zeros(n)
+    knee_min = np.inf
+    guess = np.array(start[:, 0], float)
+    eps = 1e-7
+    for k in range(n):
+        f0 = tuple(f[k] for f in feet[0])
+        f1 = tuple(f[k] for f in feet[1])
+        q = guess.copy()
+        for it in range(1, 21):
+            r, knees = residuals(p, consts, tuple(q), f0, f1, z_cog[k], x_cog[k], pam_target[k])
+            if np.max(np.abs(r)) < 1e-11:
+                break
+            J = np.empty((3, 3))
+            for j in range(3):
+                dq = np.zeros(3)
+                dq[j] = eps
+                rp, _ = residuals(p, consts, tuple(q + dq), f0, f1, z_cog[k], x_cog[k], pam_target[k])
+                rm, _ = residuals(p, consts, tuple(q - dq), f0, f1, z_cog[k], x_cog[k], pam_target[k])
+                J[:, j] = (rp - rm) / (2 * eps)
+            q = q - np.linalg.solve(J, r)
+        else:
+            raise RuntimeError(f"run '{run.name}': the mapping did not converge at sample {k} (|r| = "
+                               f"{np.max(np.abs(r)):.3g})")
+        a0[:, k] = q
+        iters[k] = it - 1
+        resid[k] = float(np.max(np.abs(r)))
+        guess = q
+        knee_min = min(knee_min, *knees)
+    return a0, iters, resid, float(knee_min)
+
+
+def _cyclic_d2(n: int, dt: float) -> np.ndarray:
+    D = -2.0 * np.eye(n) + np.eye(n, k=1) + np.eye(n, k=-1)
+    D[0, -1] = D[-1, 0] = 1.0
+    return D / dt ** 2
+
+
+def am_correction(p: GaitParams, consts: dict, tm: Timing, a0, feet, x_p, z_p, th_w, x_cog, z_cog):
+    """D(t) with D'' = R_full - R_smpl, periodic over two steps, zero mean; R = (angular-momentum rate
+    about the CoG) - (pseudo angular momentum (23))'' of each model (central differences on the
+    steady steps 2 and 3, then repeated)."""
+    rb, dt, N2 = p.robot, tm.dt, 2 * tm.N
+    seg = slice(2 * tm.N - 1, 4 * tm.N + 1)             # two steady steps and one sample either side
+    x, z, th, _ = links(rb, tuple(a[seg] for a in a0), tuple(f[seg] for f in feet[0]), tuple(f[seg] for f in feet[1]))
+    xc, zc = cog(rb, x, z)
+
+    def d1(a):
+        return (a[..., 2:] - a[..., :-2]) / (2 * dt)
+
+    def d2(a):
+        return (a[..., 2:] - 2 * a[..., 1:-1] + a[..., :-2]) / dt ** 2
+    m, I = rb.masses[:, None], rb.inertias[:, None]
+    mid = (slice(None), slice(1, -1))
+    rate_full = (m * ((z[mid] - zc[1:-1]) * (d2(x) - d2(xc)) - (x[mid] - xc[1:-1]) * (d2(z) - d2(zc)))
+                 + I * d2(th)).sum(0)
+    pam_full = pseudo_angular_momentum(rb, x, th, xc, consts["C_full"])
+    R_full = rate_full - d2(pam_full)
+    # simple model: pendulum and the two foot point masses, flywheel
+    xs = np.stack([x_p[seg], feet[0][0][seg], feet[1][0][seg]])
+    zs = np.stack([z_p[seg], feet[0][1][seg], feet[1][1][seg]])
+    ms = np.array([consts["m_pend"], consts["m_foot"], consts["m_foot"]])[:, None]
+    xcs, zcs = x_cog[seg], z_cog[seg]
+    rate_s = (ms * ((zs[mid] - zcs[1:-1]) * (d2(xs) - d2(xcs)) - (xs[mid] - xcs[1:-1]) * (d2(zs) - d2(zcs)))).sum(0) \
+        + consts["I_wheel"] * d2(th_w[seg])
+    pam_s = _pam_simple(consts, x_p[seg], feet[0][0][seg], feet[1][0][seg], xcs, th_w[seg])
+    R_s = rate_s - d2(pam_s)
+    r = R_full - R_s
+    r = r - r.mean()
+    A = np.vstack([_cyclic_d2(N2, dt), np.full(N2, 1.0 / N2)])
+    D = np.linalg.lstsq(A, np.append(r, 0.0), rcond=None)[0]
+    return np.resize(D, len(z_cog))
+
+
+# --- the gait file --------------------------------------------------------------------------------
+COLUMNS = [
+    ("t", "s"), ("step", "-"), ("k", "-"), ("support", "-"), ("stance", "-"), ("x_zmp", "m"), ("F_z", "N"),
+    ("ddz_pend", "m/s^2"), ("x_sup_min", "m"), ("x_sup_max", "m"), ("x_cog", "m"), ("z_cog", "m"),
+    ("x_pend_smpl", "m"), ("z_pend_smpl", "m"), ("theta_wheel_smpl", "rad"),
+    ("b0_x_body", "m"), ("b0_z_body", "m"), ("b0_theta_body", "rad"),
+    ("a0_x_body", "m"), ("a0_z_body", "m"), ("a0_theta_body", "rad"),
+    ("p0_x_body", "m"), ("p0_z_body", "m"), ("p0_theta_body", "rad"),
+    ("foot0_x", "m"), ("foot0_z", "m"), ("foot0_theta", "rad"),
+    ("foot1_x", "m"), ("foot1_z", "m"), ("foot1_theta", "rad"),
+    ("newton_iterations", "-"), ("newton_residual", "m"), ("am_correction", "kg m^2"),
+]
+# The compensation gains (params/biped.toml) travel with the gait, so that the file is all a loop needs.
+GAIN_KEYS = [("T_conv", "control"), ("T_target", "control"), ("wheel_omega", "control"), ("wheel_zeta", "control"),
+             ("K_M", "control"), ("w_mu", "limits"), ("zmp_margin", "limits")]
+HEADER_KEYS = ["dt", "g", "speed", "T_step", "T_flight", "n_step", "steps", "m_total", "m_pend", "h",
+               "I_wheel", "C_wheel", *[k for k, _ in GAIN_KEYS], "F_bias_current",
+               *[f"robot.{k}" for k in ROBOT_SCHEMA]]
+FORMAT = "invpend-codegen biped gait v1"
+
+
+def gait_rows(g: dict) -> np.ndarray:
+    f0, f1 = g["feet"]
+    cols = [g["t"], g["step"], g["k"], g["support"], g["stance"], g["x_zmp"], g["F_z"], g["ddz_pend"],
+            g["x_sup_min"], g["x_sup_max"], g["x_cog"], g["z_cog"], g["x_pend"], g["z_pend"], g["theta_wheel"],
+            *g["beta0"], *g["alpha0"], *g["alpha0_plain"], *f0, *f1, g["newton_iterations"], g["newton_residual"],
+            g["am_correction"]]
+    return np.column_stack(cols)
+
+
+def header_values(p: GaitParams, g: dict, gains: dict) -> dict:
+    tm, c, run = g["timing"], g["consts"], g["run"]
+    vals = dict(dt=tm.dt, g=p.g, speed=run.speed_kmh / 3.6, T_step=tm.T, T_flight=tm.T_f, n_step=tm.N,
+                steps=run.steps, m_total=c["m_total"], m_pend=c["m_pend"], h=float(np.mean(g["one"]["z_pend"])),
+                I_wheel=c["I_wheel"], C_wheel=c["C_wheel"], F_bias_current=0.0, **gains)
+    vals.update({f"robot.{k}": getattr(p.robot, k) for k in ROBOT_SCHEMA})
+    return vals
+
+
+def gains_of(biped: Path) -> dict:
+    bp = read_toml(biped)
+    return {k: float(bp[sec][k]) for k, sec in GAIN_KEYS}
+
+
+def write_gait(path: Path, p: GaitParams, g: dict, gains: dict) -> None:
+    """The gait file: '# key = value' header lines, one 'name[unit]' column line, one row per sample."""
+    vals = header_values(p, g, gains)
+    lines = [f"# {FORMAT}", f"# run = {g['run'].name}"]
+    lines += [f"# {k} = {float(vals[k])!r}" for k in HEADER_KEYS]
+    lines.append(",".join(f"{n}[{u}]" for n, u in COLUMNS))
+    for row in gait_rows(g):
+        lines.append(",".join(repr(float(v)) for v in row))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text("\n".join(lines) + "\n")
+    tmp.replace(path)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m derive.biped.gait", description=__doc__.splitlines()[0])
+    ap.add_argument("--params", type=Path, default=Path("params/biped_gait.toml"))
+    ap.add_argument("--biped", type=Path, default=Path("params/biped.toml"))
+    ap.add_argument("--out", type=Path, required=True, help="folder of the gait files")
+    ap.add_argument("--run", action="append", help="only these runs")
+    args = ap.parse_args(argv)
+    try:
+        p = load(args.params, args.biped)
+        gains = gains_of(args.biped)
+        consts = constants(p)
+        built = []
+        for run in p.runs:
+            if args.run and run.name not in args.run:
+                continue
+            try:
+                built.append(build_run(p, run, consts))
+            except Unreachable as e:
+                raise ParamError(f"{p.path}: run '{run.name}': {e}; allowed: a gait the legs reach "
+                                 "(gait.z_hip_mean lower, or a shorter stance)") from None
+        for g in built:                     # all runs built before any file is written
+            run = g["run"]
+            write_gait(args.out / f"{run.name}.csv", p, g, gains)
+            print(f"gait {run.name}: {run.speed_kmh:g} km/h, {g['timing'].N} samples/step x {run.steps}, "
+                  f"L = {g['timing'].L:.3f} m, knee >= {min(g['knee_min'], g['knee_min_beta0']):.3f} rad, "
+                  f"Newton <= {g['newton_iterations'].max()} it, |r| <= {g['newton_residual'].max():.1e}")
+    except (ParamError, KeyError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,41 @@
+# BIPED running (issue 8): gait files, the running loop on the full model, report.
+#   build/gait/<run>.csv                 derive/biped/gait.py (params/biped_gait.toml)
+#   build/<p>/sim_biped_run              runtime_c/biped/sim_biped_run.c + biped_full.c + the core
+#   build/runs/<p>/<run>_loop.csv        the two-stage loop (K_M of the gait); double also K_M sweep
+#   build/report/biped_running_summary.md, biped_running_*.png   verify/report/biped_running.py
+GAIT_RUNS := run6 run9
+GAIT_FILES := $(foreach r,$(GAIT_RUNS),$(BUILD)/gait/$(r).csv)
+BIPED_RUN_SRC := runtime_c/biped/biped_comp.c runtime_c/biped/biped_full.c runtime_c/biped/sim_biped_run.c
+BIPED_KM_SWEEP := 100 50
+
+$(GAIT_FILES) &: params/biped_gait.toml params/biped.toml $(wildcard derive/biped/gait*.py) derive/params.py | $(VENV_STAMP)
+	@$(PY) -m derive.biped.gait --out $(BUILD)/gait
+
+define BIPED_RUN_BUILD
+$(BUILD)/$(1)/sim_biped_run: generated/$(1)/biped/biped_kernels.c $(BIPED_RUN_SRC) $(BIPED_HEADERS) $(BIPED_GEN) $(COMMON_GEN)
+	@mkdir -p $$(@D)
+	$$(CC) $(CFLAGS_HOST) $(call biped_inc,$(1)) generated/$(1)/biped/biped_kernels.c $(BIPED_RUN_SRC) -lm -o $$@
+$(BUILD)/runs/$(1)/%_loop.csv: $(BUILD)/gait/%.csv $(BUILD)/$(1)/sim_biped_run
+	@mkdir -p $$(@D)
+	@$(BUILD)/$(1)/sim_biped_run --gait $$< --out $$@
+endef
+$(foreach p,$(PRECISIONS),$(eval $(call BIPED_RUN_BUILD,$(p))))
+$(BUILD)/runs/double/%_loop_KM.done: $(BUILD)/gait/%.csv $(BUILD)/double/sim_biped_run
+	@mkdir -p $(@D)
+	@for km in $(BIPED_KM_SWEEP); do $(BUILD)/double/sim_biped_run --gait $< --K_M $$km --out $(BUILD)/runs/double/$*_loop_KM$$km.csv || exit 1; done
+	@touch $@
+
+BIPED_RUN_LOOPS := $(foreach p,$(PRECISIONS),$(foreach r,$(GAIT_RUNS),$(BUILD)/runs/$(p)/$(r)_loop.csv)) \
+                   $(foreach r,$(GAIT_RUNS),$(BUILD)/runs/double/$(r)_loop_KM.done)
+BIPED_RUN_REPORT := $(BUILD)/report/biped_running_summary.md
+
+$(BIPED_RUN_REPORT): $(BIPED_RUN_LOOPS) $(GAIT_FILES) $(wildcard verify/report/biped_running.py verify/reference/biped_running.py verify/reference/biped.py) | $(VENV_STAMP)
+	@$(PY) -m verify.report.biped_running --gait $(BUILD)/gait --runs $(BUILD)/runs --out $(BUILD)/report --km "$(BIPED_KM_SWEEP)" || { rm -f $@; exit 1; }
+	@sed -n '/^## Summary/,$$p' $@
+
+.PHONY: biped-running gait
+gait: $(GAIT_FILES)
+biped-running: $(BIPED_RUN_REPORT)
+
+EXTRA_ALL += $(BIPED_RUN_REPORT)
+EXTRA_TEST_DEPS += $(GAIT_FILES) $(foreach p,$(PRECISIONS),$(BUILD)/$(p)/sim_biped_run)

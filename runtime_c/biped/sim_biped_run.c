@@ -1,0 +1,491 @@
+/*
+ * sim_biped_run: the BIPED running loop on the full model (Takenaka Fig. 1 (b), Sec. 4.5, 5).
+ *
+ *   sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M v] [--samples n]
+ *
+ * Reads the gait file derive/biped/gait.py wrote (format: docs/biped_running.md;
+ * a malformed or truncated file stops with "error: FILE:LINE: what", exit 2),
+ * then per sample, two compensation stages in series as the paper ran them:
+ *   FF stage (biped_comp, Sec. 4.1-4.4) on alpha_0, with M_full, F_full of
+ *     alpha_0 from the full model (biped_full.c, backward differences) -> alpha_1;
+ *   FB stage (Sec. 4.5) on alpha_1 with the original target ZMP, its full model
+ *     evaluated on its own modified pose (alpha_2) from the last three poses -> alpha_2.
+ * The ranges come from the vertical reaction (biped_allowed_ranges, [0, 0] in
+ * flight).  Before the run the robot is in the steady gait: the two poses before
+ * sample 0 are those two steps later moved back by two step lengths.
+ * Output (temporary file, renamed at the end): the gait's header lines, then one
+ * row per sample with named columns and units: all four motions' body poses,
+ * both feet, target ZMP, F_z, the ranges, the full-model reaction the stages saw,
+ * both stages' F_mdfd, M_mdfd, pendulum and flywheel states -- enough for any
+ * multibody engine to recompute each motion's ground reaction from the poses.
+ * A separate program from sim_biped (the synthetic scenario, also built for the
+ * emulated MCU) because it reads files and allocates.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "biped_comp.h"
+#include "biped_full.h"
+
+/* ---------------------------------------------------------------------------------------------
+ * Running mode: the gait file and the two-stage loop on the full model.
+ * ------------------------------------------------------------------------------------------- */
+#define GAIT_FORMAT "# invpend-codegen biped gait v1"
+#define GAIT_MAX_LINE 8192
+#define GAIT_MAX_ROWS 100000
+
+static const char *const GAIT_COLUMNS[] = {
+    "t[s]", "step[-]", "k[-]", "support[-]", "stance[-]", "x_zmp[m]", "F_z[N]", "ddz_pend[m/s^2]",
+    "x_sup_min[m]", "x_sup_max[m]", "x_cog[m]", "z_cog[m]", "x_pend_smpl[m]", "z_pend_smpl[m]",
+    "theta_wheel_smpl[rad]", "b0_x_body[m]", "b0_z_body[m]", "b0_theta_body[rad]", "a0_x_body[m]",
+    "a0_z_body[m]", "a0_theta_body[rad]", "p0_x_body[m]", "p0_z_body[m]", "p0_theta_body[rad]",
+    "foot0_x[m]", "foot0_z[m]", "foot0_theta[rad]", "foot1_x[m]", "foot1_z[m]", "foot1_theta[rad]",
+    "newton_iterations[-]", "newton_residual[m]", "am_correction[kg m^2]"};
+enum { C_T, C_STEP, C_K, C_SUPPORT, C_STANCE, C_XZMP, C_FZ, C_DDZ, C_SMIN, C_SMAX, C_XCOG, C_ZCOG, C_XPS, C_ZPS,
+       C_THS, C_B0X, C_B0Z, C_B0T, C_A0X, C_A0Z, C_A0T, C_P0X, C_P0Z, C_P0T, C_F0X, C_F0Z, C_F0T, C_F1X, C_F1Z,
+       C_F1T, C_NEWTON_IT, C_NEWTON_RES, C_AM_CORR, GAIT_NCOL };
+/* the column names and the enum agree (compile-time check) */
+typedef char gait_columns_match[(sizeof GAIT_COLUMNS / sizeof GAIT_COLUMNS[0]) == GAIT_NCOL ? 1 : -1];
+
+static const char *const GAIT_KEYS[] = {
+    "dt", "g", "speed", "T_step", "T_flight", "n_step", "steps", "m_total", "m_pend", "h", "I_wheel", "C_wheel",
+    "T_conv", "T_target", "wheel_omega", "wheel_zeta", "K_M", "w_mu", "zmp_margin", "F_bias_current",
+    "robot.m_body", "robot.I_body", "robot.c_body", "robot.m_thigh", "robot.I_thigh", "robot.l_thigh",
+    "robot.c_thigh", "robot.m_shank", "robot.I_shank", "robot.l_shank", "robot.c_shank", "robot.m_foot",
+    "robot.I_foot", "robot.cx_foot", "robot.cz_foot", "robot.sole", "robot.heel", "robot.toe", "robot.z_stand"};
+#define GAIT_NKEY ((int)(sizeof GAIT_KEYS / sizeof GAIT_KEYS[0]))
+enum { K_DT, K_G, K_SPEED, K_TSTEP, K_TFLIGHT, K_NSTEP, K_STEPS, K_MTOTAL, K_MPEND, K_H, K_IWHEEL, K_CWHEEL,
+       K_TCONV, K_TTARGET, K_WOMEGA, K_WZETA, K_KM, K_WMU, K_MARGIN, K_FBIAS, K_ROBOT };
+
+typedef struct {
+    double key[GAIT_NKEY];
+    int have[GAIT_NKEY];
+    char header[64][256];     /* the '# ...' lines, copied to the output */
+    int n_header;
+    int n_step, steps, n;     /* samples per step, steps, rows */
+    double *v;                /* n x GAIT_NCOL */
+} gait_t;
+
+static int gait_fail(const char *path, long line, const char *what)
+{
+    fprintf(stderr, "error: %s:%ld: %s\n", path, line, what);
+    return 2;
+}
+
+/* Read and check the gait file; on any problem print "path:line: what" and return 2. */
+static int gait_read(const char *path, gait_t *g)
+{
+    char line[GAIT_MAX_LINE], msg[GAIT_MAX_LINE + 256];
+    FILE *f = fopen(path, "r");
+    long ln = 0;
+    int have_columns = 0, cap = 0;
+    memset(g, 0, sizeof *g);
+    if (f == NULL) {
+        fprintf(stderr, "error: %s: cannot open the gait file\n", path);
+        return 2;
+    }
+    while (fgets(line, sizeof line, f) != NULL) {
+        size_t len = strlen(line);
+        ++ln;
+        if (len + 1 == sizeof line && line[len - 1] != '\n') {
+            fclose(f);
+            return gait_fail(path, ln, "line too long");
+        }
+        while (len > 0 && (line[len - 1] == '\n' || line[len - 1] == '\r')) {
+            line[--len] = '\0';
+        }
+        if (ln == 1 && strcmp(line, GAIT_FORMAT) != 0) {
+            snprintf(msg, sizeof msg, "not a gait file: the first line must be '%s'", GAIT_FORMAT);
+            fclose(f);
+            return gait_fail(path, ln, msg);
+        }
+        if (line[0] == '#') {
+            char *eq = strchr(line, '=');
+            if (have_columns) {
+                fclose(f);
+                return gait_fail(path, ln, "header line after the column line");
+            }
+            if (g->n_header < 64 && len < 256) {
+                memcpy(g->header[g->n_header++], line, len + 1);
+            }
+            if (eq != NULL) {
+                char name[128];
+                const char *b = line + 1;
+                size_t nl;
+                while (*b == ' ') {
+                    ++b;
+                }
+                nl = (size_t)(eq - b);
+                while (nl > 0 && b[nl - 1] == ' ') {
+                    --nl;
+                }
+                if (nl >= sizeof name) {
+                    fclose(f);
+                    return gait_fail(path, ln, "header key too long");
+                }
+                memcpy(name, b, nl);
+                name[nl] = '\0';
+                for (int i = 0; i < GAIT_NKEY; ++i) {
+                    if (strcmp(name, GAIT_KEYS[i]) == 0) {
+                        char *end;
+                        errno = 0;
+                        g->key[i] = strtod(eq + 1, &end);
+                        while (*end == ' ') {
+                            ++end;
+                        }
+                        if (errno != 0 || end == eq + 1 || *end != '\0' || !isfinite(g->key[i])) {
+                            snprintf(msg, sizeof msg, "header key '%s': value '%s' is not a finite number", name,
+                                     eq + 1);
+                            fclose(f);
+                            return gait_fail(path, ln, msg);
+                        }
+                        g->have[i] = 1;
+                    }
+                }
+            }
+            continue;
+        }
+        if (!have_columns) {
+            char *tok = line;
+            int c = 0;
+            for (;;) {
+                char *comma = strchr(tok, ',');
+                if (comma != NULL) {
+                    *comma = '\0';
+                }
+                if (c >= GAIT_NCOL) {
+                    snprintf(msg, sizeof msg, "more than the %d expected columns", GAIT_NCOL);
+                    fclose(f);
+                    return gait_fail(path, ln, msg);
+                }
+                if (strcmp(tok, GAIT_COLUMNS[c]) != 0) {
+                    snprintf(msg, sizeof msg, "column %d is '%s', expected '%s'", c + 1, tok, GAIT_COLUMNS[c]);
+                    fclose(f);
+                    return gait_fail(path, ln, msg);
+                }
+                ++c;
+                if (comma == NULL) {
+                    break;
+                }
+                tok = comma + 1;
+            }
+            if (c < GAIT_NCOL) {
+                snprintf(msg, sizeof msg, "%d columns, expected %d", c, GAIT_NCOL);
+                fclose(f);
+                return gait_fail(path, ln, msg);
+            }
+            for (int i = 0; i < GAIT_NKEY; ++i) {
+                if (!g->have[i]) {
+                    snprintf(msg, sizeof msg, "header key '%s' is missing", GAIT_KEYS[i]);
+                    fclose(f);
+                    return gait_fail(path, ln, msg);
+                }
+            }
+            g->n_step = (int)g->key[K_NSTEP];
+            g->steps = (int)g->key[K_STEPS];
+            if ((double)g->n_step != g->key[K_NSTEP] || g->n_step < 2 || g->n_step > BIPED_MAX_STEPS
+                || (double)g->steps != g->key[K_STEPS] || g->steps < 2 || (long)g->n_step * g->steps > GAIT_MAX_ROWS
+                || !(g->key[K_DT] > 0.0) || !(g->key[K_MPEND] > 0.0) || !(g->key[K_H] > 0.0)
+                || !(g->key[K_IWHEEL] > 0.0)) {
+                snprintf(msg, sizeof msg, "header: n_step must be an integer in 2..%d, steps >= 2 with at most %d "
+                         "samples, dt, m_pend, h, I_wheel > 0", BIPED_MAX_STEPS, GAIT_MAX_ROWS);
+                fclose(f);
+                return gait_fail(path, ln, msg);
+            }
+            cap = g->n_step * g->steps;
+            {
+                const size_t count = (size_t)cap * (size_t)GAIT_NCOL;
+                g->v = (double *)calloc(count, sizeof(double));
+            }
+            if (g->v == NULL) {
+                fclose(f);
+                return gait_fail(path, ln, "out of memory");
+            }
+            have_columns = 1;
+            continue;
+        }
+        {
+            char *p = line;
+            double *row;
+            if (g->n >= cap) {
+                snprintf(msg, sizeof msg, "more rows than n_step x steps = %d", cap);
+                fclose(f);
+                return gait_fail(path, ln, msg);
+            }
+            row = g->v + (size_t)g->n * GAIT_NCOL;
+            for (int c = 0; c < GAIT_NCOL; ++c) {
+                char *end;
+                errno = 0;
+                row[c] = strtod(p, &end);
+                if (end == p || errno != 0 || !isfinite(row[c]) || (c + 1 < GAIT_NCOL ? *end != ',' : *end != '\0')) {
+                    snprintf(msg, sizeof msg, "field %d (%s) is not a finite number or the row has %s than %d fields",
+                             c + 1, GAIT_COLUMNS[c], *end == '\0' && c + 1 < GAIT_NCOL ? "fewer" : "other",
+                             GAIT_NCOL);
+                    fclose(f);
+                    return gait_fail(path, ln, msg);
+                }
+                p = end + 1;
+            }
+            if ((int)row[C_K] != g->n % g->n_step || (double)(int)row[C_K] != row[C_K]
+                || (int)row[C_STEP] != g->n / g->n_step) {
+                snprintf(msg, sizeof msg, "step/k = %g/%g, expected %d/%d (rows in order, n_step = %d)", row[C_STEP],
+                         row[C_K], g->n / g->n_step, g->n % g->n_step, g->n_step);
+                fclose(f);
+                return gait_fail(path, ln, msg);
+            }
+            g->n += 1;
+        }
+    }
+    fclose(f);
+    if (!have_columns) {
+        return gait_fail(path, ln, "truncated: no column line");
+    }
+    if (g->n != cap) {
+        snprintf(msg, sizeof msg, "truncated: %d data rows, expected n_step x steps = %d", g->n, cap);
+        return gait_fail(path, ln + 1, msg);
+    }
+    return 0;
+}
+
+static const double *gait_row(const gait_t *g, int k)
+{
+    return g->v + (size_t)k * GAIT_NCOL;
+}
+
+static void gait_robot(const gait_t *g, biped_full_robot_t *rb)
+{
+    const double *r = g->key + K_ROBOT;   /* m_body I_body c_body m_thigh I_thigh l_thigh c_thigh m_shank I_shank
+                                              l_shank c_shank m_foot I_foot cx_foot cz_foot ... */
+    const double m[7] = {r[0], r[3], r[7], r[11], r[3], r[7], r[11]};
+    const double I[7] = {r[1], r[4], r[8], r[12], r[4], r[8], r[12]};
+    for (int j = 0; j < 7; ++j) {
+        rb->m[j] = (ipc_real_t)m[j];
+        rb->I[j] = (ipc_real_t)I[j];
+    }
+    rb->c_body = (ipc_real_t)r[2];
+    rb->l_thigh = (ipc_real_t)r[5];
+    rb->c_thigh = (ipc_real_t)r[6];
+    rb->l_shank = (ipc_real_t)r[9];
+    rb->c_shank = (ipc_real_t)r[10];
+    rb->cx_foot = (ipc_real_t)r[13];
+    rb->cz_foot = (ipc_real_t)r[14];
+}
+
+/* Pose of sample k (k may be -2 or -1: the steady gait before the run, i.e. the samples two
+ * steps later moved back by two step lengths) with the given body pose. */
+static int gait_pose(const gait_t *g, const biped_full_robot_t *rb, int k, const ipc_real_t body_in[3],
+                     biped_full_pose_t *out)
+{
+    const int kk = k >= 0 ? k : k + 2 * g->n_step;
+    const double *r = gait_row(g, kk);
+    const ipc_real_t back = k >= 0 ? IPC_REAL(0.0) : (ipc_real_t)(2.0 * g->key[K_SPEED] * g->key[K_TSTEP]);
+    const ipc_real_t f0[3] = {(ipc_real_t)r[C_F0X] - back, (ipc_real_t)r[C_F0Z], (ipc_real_t)r[C_F0T]};
+    const ipc_real_t f1[3] = {(ipc_real_t)r[C_F1X] - back, (ipc_real_t)r[C_F1Z], (ipc_real_t)r[C_F1T]};
+    ipc_real_t body[3];
+    if (body_in == NULL) {     /* alpha_0 */
+        body[0] = (ipc_real_t)r[C_A0X] - back;
+        body[1] = (ipc_real_t)r[C_A0Z];
+        body[2] = (ipc_real_t)r[C_A0T];
+    } else {
+        body[0] = body_in[0];
+        body[1] = body_in[1];
+        body[2] = body_in[2];
+    }
+    return biped_full_pose(rb, body, f0, f1, out);
+}
+
+static const char *const RUN_COLUMNS =
+    "t[s],step[-],k[-],stance[-],x_zmp[m],F_z[N],ddz_pend[m/s^2],F_min[N],F_max[N],M_min[N m],M_max[N m],"
+    "foot0_x[m],foot0_z[m],foot0_theta[rad],foot1_x[m],foot1_z[m],foot1_theta[rad],"
+    "b0_x_body[m],b0_z_body[m],b0_theta_body[rad],a0_x_body[m],a0_z_body[m],a0_theta_body[rad],"
+    "a1_x_body[m],a1_z_body[m],a1_theta_body[rad],a2_x_body[m],a2_z_body[m],a2_theta_body[rad],"
+    "a0_F_full[N],a0_M_full[N m],a2_F_full[N],a2_M_full[N m],"
+    "ff_x_pend[m],ff_v_pend[m/s],ff_theta_wheel[rad],ff_omega_wheel[rad/s],ff_x_target[m],ff_F_mdfd[N],"
+    "ff_M_mdfd[N m],ff_limited[-],"
+    "fb_x_pend[m],fb_v_pend[m/s],fb_theta_wheel[rad],fb_omega_wheel[rad/s],fb_x_target[m],fb_F_mdfd[N],"
+    "fb_M_mdfd[N m],fb_M_err[N m],fb_limited[-]";
+
+static int run_gait(const char *gait_path, const char *path, double K_M, int n_samples)
+{
+    gait_t g;
+    biped_full_robot_t rb;
+    biped_comp_config_t cfg;
+    biped_comp_t ff, fb;
+    biped_full_pose_t a0[3], a2[3];      /* [0] now, [1] one sample earlier, [2] two earlier */
+    ipc_real_t ddz[BIPED_MAX_STEPS];
+    char tmp[4096];
+    FILE *f;
+    int rc = gait_read(gait_path, &g);
+    if (rc != 0) {
+        free(g.v);
+        return rc;
+    }
+    gait_robot(&g, &rb);
+    biped_comp_default_config(&cfg);
+    /* the gait carries the full model's constants and the gains it was made for */
+    cfg.m_pend = (ipc_real_t)g.key[K_MPEND];
+    cfg.h = (ipc_real_t)g.key[K_H];
+    cfg.g = (ipc_real_t)g.key[K_G];
+    cfg.I_wheel = (ipc_real_t)g.key[K_IWHEEL];
+    cfg.C_wheel = (ipc_real_t)g.key[K_CWHEEL];
+    cfg.dt = (ipc_real_t)g.key[K_DT];
+    cfg.T_conv = (ipc_real_t)g.key[K_TCONV];
+    cfg.T_target = (ipc_real_t)g.key[K_TTARGET];
+    cfg.kp_wheel = (ipc_real_t)(g.key[K_IWHEEL] * g.key[K_WOMEGA] * g.key[K_WOMEGA]);
+    cfg.kd_wheel = (ipc_real_t)(2.0 * g.key[K_WZETA] * g.key[K_IWHEEL] * g.key[K_WOMEGA]);
+    cfg.K_M = (ipc_real_t)(K_M >= 0.0 ? K_M : g.key[K_KM]);
+    cfg.F_bias_current = (int32_t)g.key[K_FBIAS];
+    if (biped_comp_init(&ff, BIPED_MODE_FF, &cfg) != BIPED_OK || biped_comp_init(&fb, BIPED_MODE_FB, &cfg) != BIPED_OK) {
+        fprintf(stderr, "error: %s: the header's constants and gains are not a valid configuration\n", gait_path);
+        free(g.v);
+        return 2;
+    }
+    for (int i = 0; i < g.n_step; ++i) {
+        ddz[i] = (ipc_real_t)gait_row(&g, i)[C_DDZ];
+    }
+    if (n_samples <= 0 || n_samples > g.n) {
+        n_samples = g.n;
+    }
+    if ((size_t)snprintf(tmp, sizeof tmp, "%s.tmp", path) >= sizeof tmp || (f = fopen(tmp, "w")) == NULL) {
+        fprintf(stderr, "sim_biped: cannot write %s\n", path);
+        free(g.v);
+        return 1;
+    }
+    for (int i = 0; i < g.n_header; ++i) {
+        fprintf(f, "%s\n", g.header[i]);
+    }
+    fprintf(f, "# K_M_used = %.17g\n# samples = %d\n%s\n", (double)cfg.K_M, n_samples, RUN_COLUMNS);
+    rc = 0;
+    if (gait_pose(&g, &rb, -2, NULL, &a0[1]) != BIPED_FULL_OK || gait_pose(&g, &rb, -1, NULL, &a0[0]) != BIPED_FULL_OK) {
+        rc = 1;
+    }
+    a2[1] = a0[1];
+    a2[0] = a0[0];
+    for (int k = 0; k < n_samples && rc == 0; ++k) {
+        const double *r = gait_row(&g, k);
+        biped_comp_input_t in;
+        biped_comp_output_t o1, o2;
+        ipc_real_t rg[4], R0[3], R2[3], body2[3];
+        if ((int)r[C_K] == 0
+            && (biped_comp_plan(&ff, ddz, g.n_step, ddz, g.n_step) != BIPED_OK
+                || biped_comp_plan(&fb, ddz, g.n_step, ddz, g.n_step) != BIPED_OK)) {
+            fprintf(stderr, "sim_biped: %s: gait plan failed at sample %d\n", gait_path, k);
+            rc = 1;
+            break;
+        }
+        a0[2] = a0[1];
+        a0[1] = a0[0];
+        if (gait_pose(&g, &rb, k, NULL, &a0[0]) != BIPED_FULL_OK) {
+            fprintf(stderr, "sim_biped: %s: alpha_0 out of the legs' reach at sample %d\n", gait_path, k);
+            rc = 1;
+            break;
+        }
+        biped_full_reaction(&rb, &a0[0], &a0[1], &a0[2], cfg.dt, cfg.g, (ipc_real_t)r[C_XZMP], R0);
+        biped_allowed_ranges((ipc_real_t)r[C_FZ], (ipc_real_t)r[C_XZMP], (ipc_real_t)r[C_SMIN], (ipc_real_t)r[C_SMAX],
+                             (ipc_real_t)g.key[K_WMU], (ipc_real_t)g.key[K_MARGIN], rg);
+        in.x_zmp = (ipc_real_t)r[C_XZMP];
+        in.F_z = (ipc_real_t)r[C_FZ];
+        in.ddz_pend = (ipc_real_t)r[C_DDZ];
+        in.x_body = (ipc_real_t)r[C_A0X];
+        in.theta_body = (ipc_real_t)r[C_A0T];
+        in.M_full = R0[2];
+        in.F_full = R0[0];
+        in.F_min = rg[0];
+        in.F_max = rg[1];
+        in.M_min = rg[2];
+        in.M_max = rg[3];
+        if (biped_comp_step(&ff, &in, &o1) != BIPED_OK) {
+            fprintf(stderr, "sim_biped: %s: FF step failed at sample %d\n", gait_path, k);
+            rc = 1;
+            break;
+        }
+        /* FB stage: the full model of its own modified pose (alpha_2), Sec. 4.5 */
+        biped_comp_pose(&fb, o1.x_body_mdfd, o1.theta_body_mdfd, &body2[0], &body2[2]);
+        body2[1] = (ipc_real_t)r[C_A0Z];
+        a2[2] = a2[1];
+        a2[1] = a2[0];
+        if (gait_pose(&g, &rb, k, body2, &a2[0]) != BIPED_FULL_OK) {
+            fprintf(stderr, "sim_biped: %s: alpha_2 out of the legs' reach at sample %d\n", gait_path, k);
+            rc = 1;
+            break;
+        }
+        biped_full_reaction(&rb, &a2[0], &a2[1], &a2[2], cfg.dt, cfg.g, (ipc_real_t)r[C_XZMP], R2);
+        in.x_body = o1.x_body_mdfd;
+        in.theta_body = o1.theta_body_mdfd;
+        in.M_full = R2[2];
+        in.F_full = R2[0];
+        if (biped_comp_step(&fb, &in, &o2) != BIPED_OK) {
+            fprintf(stderr, "sim_biped: %s: FB step failed at sample %d\n", gait_path, k);
+            rc = 1;
+            break;
+        }
+        {
+            const double v[] = {
+                r[C_T], r[C_STEP], r[C_K], r[C_STANCE], r[C_XZMP], r[C_FZ], r[C_DDZ],
+                (double)rg[0], (double)rg[1], (double)rg[2], (double)rg[3],
+                r[C_F0X], r[C_F0Z], r[C_F0T], r[C_F1X], r[C_F1Z], r[C_F1T],
+                r[C_B0X], r[C_B0Z], r[C_B0T], r[C_A0X], r[C_A0Z], r[C_A0T],
+                (double)o1.x_body_mdfd, r[C_A0Z], (double)o1.theta_body_mdfd,
+                (double)o2.x_body_mdfd, r[C_A0Z], (double)o2.theta_body_mdfd,
+                (double)R0[0], (double)R0[2], (double)R2[0], (double)R2[2],
+                (double)o1.x_pend, (double)o1.v_pend, (double)o1.theta_wheel, (double)o1.omega_wheel,
+                (double)o1.x_target, (double)o1.F_mdfd, (double)o1.M_mdfd, (double)o1.limited,
+                (double)o2.x_pend, (double)o2.v_pend, (double)o2.theta_wheel, (double)o2.omega_wheel,
+                (double)o2.x_target, (double)o2.F_mdfd, (double)o2.M_mdfd, (double)o2.M_err, (double)o2.limited,
+            };
+            const size_t nv = sizeof v / sizeof v[0];
+            for (size_t c = 0; c < nv; ++c) {
+                fprintf(f, c + 1 < nv ? "%.17g," : "%.17g\n", v[c]);
+            }
+        }
+    }
+    free(g.v);
+    if (fclose(f) != 0 || (rc == 0 && rename(tmp, path) != 0)) {
+        fprintf(stderr, "sim_biped: cannot write %s\n", path);
+        rc = 1;
+    }
+    if (rc != 0) {
+        remove(tmp);
+    }
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    const char *path = NULL, *gait = NULL;
+    double K_M = -1.0;
+    int n_samples = 0;
+    for (int a = 1; a < argc; ++a) {
+        if (strcmp(argv[a], "--out") == 0 && a + 1 < argc) {
+            path = argv[++a];
+        } else if (strcmp(argv[a], "--gait") == 0 && a + 1 < argc) {
+            gait = argv[++a];
+        } else if (strcmp(argv[a], "--K_M") == 0 && a + 1 < argc) {
+            char *end;
+            K_M = strtod(argv[++a], &end);
+            if (*end != '\0' || !(K_M >= 0.0) || !isfinite(K_M)) {
+                fprintf(stderr, "error: --K_M: value '%s' is not allowed; allowed: a finite number >= 0 [1/s]\n", argv[a]);
+                return 2;
+            }
+        } else if (strcmp(argv[a], "--samples") == 0 && a + 1 < argc) {
+            char *end;
+            long v = strtol(argv[++a], &end, 10);
+            if (*end != '\0' || v < 1) {
+                fprintf(stderr, "error: --samples: value '%s' is not allowed; allowed: an integer >= 1\n", argv[a]);
+                return 2;
+            }
+            n_samples = (int)(v > 1000000 ? 1000000 : v);
+        } else {
+            gait = NULL;
+            break;
+        }
+    }
+    if (gait == NULL || path == NULL) {
+        fprintf(stderr, "usage: sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M v] [--samples n]\n");
+        return 2;
+    }
+    return run_gait(gait, path, K_M, n_samples);
+}

@@ -1,0 +1,355 @@
+"""The BIPED running report (Takenaka Sec. 5, Figs. 12-14): both speeds, four motions.
+
+    python -m verify.report.biped_running --gait build/gait --runs build/runs --out build/report [--km "100 50"]
+
+For each run (build/gait/<run>.csv, the loop output build/runs/<p>/<run>_loop.csv
+of sim_biped_run): the compiled loop is checked against the reference loop
+(verify/reference/biped_running.py, numpy, no derive/), then every motion's
+ground reaction is recomputed from its poses alone with the reference full
+model, and the paper's statements are measured: the moment about the target
+ZMP (RMS, peak over the steady steps), the horizontal force against its range,
+flight (force, moment, CoG parabola, angular momentum about the CoG), the
+ripple of the FB stage and what a lower K_M trades.  Writes
+biped_running_<run>_fig12.png, _fig13.png, _fig14.png, _strip.png and
+biped_running_summary.md.  Exit 1 if a check (not a paper comparison) fails.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..reference import biped_running as RR  # noqa: E402
+
+MOTIONS = ("b0", "a0", "a1", "a2")
+LABEL = {"b0": "beta_0", "a0": "alpha_0", "a1": "alpha_1", "a2": "alpha_2", "p0": "alpha_0 (plain (23))"}
+STYLE = {"b0": ("0.55", "--"), "a0": ("tab:blue", "-"), "a1": ("tab:orange", "-"), "a2": ("k", "-")}
+TOL_LOOP = {"double": 1e-7, "float": None}
+
+
+def steady(h: dict) -> slice:
+    """The steady steps: all but the first two (the loop's stages settle) and the last."""
+    N, S = int(h["n_step"]), int(h["steps"])
+    return slice(2 * N, (S - 1) * N)
+
+
+def motion_pose(gait: dict, run: dict, m: str):
+    if m in ("b0", "p0"):
+        return gait[f"{m}_x_body"], gait[f"{m}_z_body"], gait[f"{m}_theta_body"]
+    return run[f"{m}_x_body"], run[f"{m}_z_body"], run[f"{m}_theta_body"]
+
+
+def flight_phases(F_z) -> list[tuple[int, int]]:
+    """Index ranges [i, j) of the samples with F_z == 0 (each flight, touch-down sample included)."""
+    air = np.asarray(F_z) <= 0.0
+    out, i = [], 0
+    while i < len(air):
+        if air[i]:
+            j = i
+            while j < len(air) and air[j]:
+                j += 1
+            out.append((i, j))
+            i = j
+        else:
+            i += 1
+    return out
+
+
+def metrics(h, gait, run, m, central=False):
+    x, z, th = motion_pose(gait, run, m)
+    F, Fz, M = RR.motion_reaction(h, gait, x, z, th, central=central)
+    st = steady(h)
+    mg = float(h["m_total"]) * float(h["g"])
+    exc = np.maximum(np.maximum(F - run["F_max"], run["F_min"] - F), 0.0)
+    fl = (gait["F_z"] <= 0.0)[st]
+    return dict(F=F, M=M, rms=RR.rms(M[st]), peak=float(np.max(np.abs(M[st]))),
+                exc=float(np.max(exc[st])), frac=float(np.mean(exc[st] > 0.01 * mg)),
+                frac_any=float(np.mean(exc[st] > 1e-6 * mg)),
+                flight_F=float(np.max(np.abs(F[st][fl]))), flight_M=float(np.max(np.abs(M[st][fl]))),
+                rms_F_flight=RR.rms(F[st][fl]))
+
+
+def flight_physics(h, gait, run, m="a2"):
+    """Per flight (steady steps): CoG residual from a parabola with z'' = -g (x linear), and the
+    spread of the angular momentum about the CoG (central differences, interior samples)."""
+    rb = RR.Robot.from_header(h)
+    x, z, th = motion_pose(gait, run, m)
+    f0, f1 = RR.feet(gait)
+    X, Z, T = RR.links(rb, (x, z, th), f0, f1)
+    xc, zc = RR.cog(rb, X, Z)
+    L = RR.angular_momentum_about_cog(rb, X, Z, T, float(h["dt"]))
+    st = steady(h)
+    g, dt = float(h["g"]), float(h["dt"])
+    res_x = res_z = dL = 0.0
+    L_scale = float(np.max(np.abs(L[st])))
+    for i, j in flight_phases(gait["F_z"]):
+        if i < st.start or j > st.stop or j - i < 5:
+            continue
+        # interior of the flight: its first and last samples touch the stance (backward/central stencils)
+        t = gait["t"][i + 1:j - 1]
+        A = np.column_stack([np.ones_like(t), t])
+        cx = np.linalg.lstsq(A, xc[i + 1:j - 1], rcond=None)[0]
+        cz = np.linalg.lstsq(A, zc[i + 1:j - 1] + 0.5 * g * t * t, rcond=None)[0]
+        res_x = max(res_x, float(np.max(np.abs(A @ cx - xc[i + 1:j - 1]))))
+        res_z = max(res_z, float(np.max(np.abs(A @ cz - 0.5 * g * t * t - zc[i + 1:j - 1]))))
+        Lf = L[i + 1:j - 1]
+        dL = max(dL, float(np.max(Lf) - np.min(Lf)))
+    return dict(res_x=res_x, res_z=res_z, dL=dL, L_scale=L_scale, dt=dt)
+
+
+def ripple(h, M, lo_hz=20.0):
+    """Frequency and amplitude of the strongest component above lo_hz of M over the steady steps."""
+    st = steady(h)
+    x = np.asarray(M[st]) - np.mean(M[st])
+    dt = float(h["dt"])
+    spec = np.fft.rfft(x * np.hanning(len(x)))
+    f = np.fft.rfftfreq(len(x), dt)
+    amp = 2.0 * np.abs(spec) / np.sum(np.hanning(len(x)))
+    sel = f >= lo_hz
+    k = int(np.argmax(amp[sel]))
+    hf = np.sqrt(np.sum(np.abs(spec[sel]) ** 2) / np.sum(np.abs(spec) ** 2)) * RR.rms(x)
+    return float(f[sel][k]), float(amp[sel][k]), float(hf)
+
+
+def lowpass_rms(h, M, cut_hz=10.0):
+    st = steady(h)
+    x = np.asarray(M[st])
+    spec = np.fft.rfft(x)
+    f = np.fft.rfftfreq(len(x), float(h["dt"]))
+    spec[f > cut_hz] = 0.0
+    return RR.rms(np.fft.irfft(spec, len(x)))
+
+
+# --- figures ---------------------------------------------------------------------------------
+def _window(h):
+    N = int(h["n_step"])
+    return slice(4 * N, 6 * N)
+
+
+def _shade(ax, gait, sl):
+    t = gait["t"]
+    for i, j in flight_phases(gait["F_z"]):
+        if i >= sl.start and j <= sl.stop:
+            ax.axvspan(t[i], t[min(j, len(t) - 1)], color="0.92", lw=0)
+
+
+def fig12_13(name, h, gait, run, mets, out: Path, what: str):
+    sl = _window(h)
+    t = gait["t"][sl]
+    fig, axs = plt.subplots(4, 1, figsize=(8, 8), sharex=True)
+    lo, hi = (run["M_min"], run["M_max"]) if what == "M" else (run["F_min"], run["F_max"])
+    for ax, m in zip(axs, MOTIONS):
+        _shade(ax, gait, sl)
+        ax.fill_between(t, lo[sl], hi[sl], color="tab:green", alpha=0.15, lw=0, label="allowed range")
+        ax.plot(t, mets[m][what][sl], color=STYLE[m][0], ls=STYLE[m][1], lw=1.2, label=LABEL[m])
+        ax.axhline(0.0, color="0.6", lw=0.5)
+        ax.set_ylabel("N m" if what == "M" else "N")
+        ax.legend(loc="upper right", fontsize=8)
+    axs[-1].set_xlabel("t [s] (grey: flight)")
+    title = "Ground reaction moment about the target ZMP" if what == "M" else "Horizontal ground reaction force"
+    axs[0].set_title(f"{title}, {h['speed'] * 3.6:.0f} km/h (full model, from the poses)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+
+
+def fig14(name, h, gait, run, out: Path):
+    sl = _window(h)
+    t = gait["t"][sl]
+    fig, axs = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    x0 = gait["b0_x_body"][sl] - float(h["speed"]) * t
+    x2 = run["a2_x_body"][sl] - float(h["speed"]) * t
+    ax = axs[0]
+    ax.plot(t, x0, "--", color="tab:blue", label="x_body beta_0 - v t")
+    ax.plot(t, x2, "-", color="tab:blue", label="x_body alpha_2 - v t")
+    ax.set_ylabel("m")
+    ax2 = ax.twinx()
+    ax2.plot(t, gait["b0_theta_body"][sl], "--", color="tab:red", label="theta_body beta_0")
+    ax2.plot(t, run["a2_theta_body"][sl], "-", color="tab:red", label="theta_body alpha_2")
+    ax2.set_ylabel("rad")
+    ax.legend(loc="upper left", fontsize=7)
+    ax2.legend(loc="upper right", fontsize=7)
+    rows = [("alpha_0 - beta_0 (constraints 1-3)", gait["a0_x_body"] - gait["b0_x_body"],
+             gait["a0_theta_body"] - gait["b0_theta_body"]),
+            ("FF stage: x_pend, theta_wheel", run["ff_x_pend"], run["ff_theta_wheel"]),
+            ("FB stage: x_pend, theta_wheel", run["fb_x_pend"], run["fb_theta_wheel"])]
+    for ax, (lab, xv, tv) in zip(axs[1:], rows):
+        _shade(ax, gait, sl)
+        ax.plot(t, xv[sl], color="tab:blue", label="x [m]")
+        ax.set_ylabel("m")
+        ax2 = ax.twinx()
+        ax2.plot(t, tv[sl], color="tab:red", label="theta [rad]")
+        ax2.set_ylabel("rad")
+        ax.set_title(lab, fontsize=9)
+        ax.legend(loc="upper left", fontsize=7)
+        ax2.legend(loc="upper right", fontsize=7)
+    axs[0].set_title(f"Body and compensation models, {h['speed'] * 3.6:.0f} km/h (Fig. 14)")
+    axs[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+
+
+def strip(name, h, gait, run, out: Path):
+    """Stick figures of one alpha_2 step, every 4th sample, shifted by v t to stay in view."""
+    rb = RR.Robot.from_header(h)
+    N = int(h["n_step"])
+    ks = range(4 * N, 5 * N + 1, 4)
+    fig, ax = plt.subplots(figsize=(11, 3.2))
+    for n, k in enumerate(ks):
+        dx = n * 0.35 - run["a2_x_body"][k]
+        xb, zb, tb = run["a2_x_body"][k], run["a2_z_body"][k], run["a2_theta_body"][k]
+        col = "0.5" if gait["F_z"][k] <= 0 else "k"
+        ax.plot([xb + dx, xb + dx + 0.45 * np.sin(tb)], [zb, zb + 0.45 * np.cos(tb)], color=col, lw=2.5)
+        for leg in (0, 1):
+            xf, zf = gait[f"foot{leg}_x"][k], gait[f"foot{leg}_z"][k]
+            tf = gait[f"foot{leg}_theta"][k]
+            ddx, ddz = xf - xb, zf - zb
+            D = np.hypot(ddx, ddz)
+            a = (rb.l_thigh ** 2 - rb.l_shank ** 2 + D * D) / (2 * D)
+            hh = np.sqrt(max(rb.l_thigh ** 2 - a * a, 0.0))
+            ex, ez = ddx / D, ddz / D
+            kx, kz = xb + a * ex - hh * ez, zb + a * ez + hh * ex
+            c = "tab:blue" if leg == 0 else "tab:red"
+            ax.plot([xb + dx, kx + dx, xf + dx], [zb, kz, zf], color=c, lw=1.5)
+            toe = (xf + dx + rb.toe * np.cos(tf), zf - rb.sole - rb.toe * np.sin(tf))
+            heel = (xf + dx + rb.heel * np.cos(tf), zf - rb.sole - rb.heel * np.sin(tf))
+            ax.plot([heel[0], toe[0]], [heel[1], toe[1]], color=c, lw=1.5)
+        ax.plot(gait["x_zmp"][k] + dx, 0.0, "^", color="tab:green", ms=4)
+    ax.axhline(0.0, color="0.4", lw=0.8)
+    ax.set_aspect("equal")
+    ax.set_yticks([0, 0.5, 1.0])
+    ax.set_xticks([])
+    ax.set_title(f"alpha_2, one step at {h['speed'] * 3.6:.0f} km/h, every {4 * float(h['dt']) * 1000:.0f} ms "
+                 "(spaced out; grey torso: flight; green: target ZMP)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+
+
+# --- the report ---------------------------------------------------------------------------------
+def report_run(name: str, gait_dir: Path, runs: Path, out: Path, kms: list[float], lines: list, checks: list):
+    h, gait = RR.read_gait(gait_dir / f"{name}.csv")
+    hr, run = RR.read_gait(runs / "double" / f"{name}_loop.csv")
+    rb = RR.Robot.from_header(h)
+    ref = RR.run_loop(h, gait)
+    diff = max(float(np.max(np.abs(ref[k] - run[k]))) for k in
+               ("a1_x_body", "a1_theta_body", "a2_x_body", "a2_theta_body", "ff_M_mdfd", "fb_M_mdfd", "fb_F_mdfd"))
+    checks.append((f"{name}: C loop (double) = reference loop, max |diff| of poses and F/M_mdfd", diff, 1e-7))
+    fl_path = runs / "float" / f"{name}_loop.csv"
+    fdiff = None
+    if fl_path.exists():
+        _, runf = RR.read_gait(fl_path)
+        fdiff = (float(np.max(np.abs(runf["a2_x_body"] - run["a2_x_body"]))),
+                 float(np.max(np.abs(runf["fb_M_mdfd"] - run["fb_M_mdfd"]))))
+    # mapping: constraints 1 and 2 recomputed by the reference's own kinematics
+    f0, f1 = RR.feet(gait)
+    X, Z, T = RR.links(rb, (gait["a0_x_body"], gait["a0_z_body"], gait["a0_theta_body"]), f0, f1)
+    xc, zc = RR.cog(rb, X, Z)
+    c12 = max(float(np.max(np.abs(zc - gait["z_cog"]))), float(np.max(np.abs(xc - gait["x_cog"]))))
+    checks.append((f"{name}: alpha_0 whole-body CoG = simple model's (constraints 1, 2), max |diff| [m]", c12, 1e-9))
+    mets = {m: metrics(h, gait, run, m) for m in MOTIONS}
+    mets["p0"] = metrics(h, gait, run, "p0")
+    cen = {m: metrics(h, gait, run, m, central=True) for m in MOTIONS}
+    mg = float(h["m_total"]) * float(h["g"])
+    phys = flight_physics(h, gait, run, "a2")
+    phys0 = flight_physics(h, gait, run, "a0")
+    out.mkdir(parents=True, exist_ok=True)
+    fig12_13(name, h, gait, run, mets, out / f"biped_running_{name}_fig12.png", "M")
+    fig12_13(name, h, gait, run, mets, out / f"biped_running_{name}_fig13.png", "F")
+    fig14(name, h, gait, run, out / f"biped_running_{name}_fig14.png")
+    strip(name, h, gait, run, out / f"biped_running_{name}_strip.png")
+    v = float(h["speed"]) * 3.6
+    order = [mets[m]["rms"] for m in MOTIONS]
+    lines += [f"### {v:.0f} km/h ({name}): period {h['T_step']:g} s, flight {h['T_flight']:g} s, "
+              f"{int(h['steps'])} steps, steady steps 3..{int(h['steps']) - 1}", "",
+              f"Gait: step {float(h['speed']) * float(h['T_step']):.3f} m; simple-model constants from the full "
+              f"model m_pend = {h['m_pend']:.2f} kg, h = {h['h']:.3f} m, I_wheel = {h['I_wheel']:.3f} kg m^2, "
+              f"C_wheel = {h['C_wheel']:.4f} m/rad; mapping: Newton iterations <= "
+              f"{int(np.max(gait['newton_iterations']))} (mean {np.mean(gait['newton_iterations']):.2f}), "
+              f"residual <= {np.max(gait['newton_residual']):.1e}.", "",
+              "| motion | M rms [N m] | M peak [N m] | M rms, central diff. | F excess max [N] | "
+              "samples outside > 1 % m g | flight max abs F [N] | flight max abs M [N m] |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for m in ("b0", "p0", "a0", "a1", "a2"):
+        e = mets[m]
+        c = cen[m]["rms"] if m in cen else float("nan")
+        lines.append(f"| {LABEL[m]} | {e['rms']:.2f} | {e['peak']:.1f} | {c:.2f} | {e['exc']:.1f} | "
+                     f"{100 * e['frac']:.1f} % | {e['flight_F']:.1f} | {e['flight_M']:.1f} |")
+    holds = [order[i] > order[i + 1] for i in range(3)]
+    lines += ["", f"Ordering beta_0 > alpha_0 > alpha_1 > alpha_2 (M rms): "
+              f"{' , '.join(('holds' if ok else 'FAILS') + ' for ' + LABEL[MOTIONS[i]] + ' > ' + LABEL[MOTIONS[i + 1]] for i, ok in enumerate(holds))}; "
+              f"alpha_2 / beta_0 = {100 * order[3] / order[0]:.1f} % (goal < 5 %), alpha_2 / alpha_1 = "
+              f"{order[3] / order[2]:.2f}; alpha_2 force excess {mets['a2']['exc']:.1f} N = "
+              f"{100 * mets['a2']['exc'] / mg:.1f} % of m g (goal <= 1 %).", "",
+              f"Flight (alpha_2): CoG off a parabola with z'' = -g by <= {1000 * phys['res_z']:.2f} mm (height), "
+              f"{1000 * phys['res_x']:.2f} mm (horizontal, linear fit); angular momentum about the CoG spreads "
+              f"by <= {phys['dL']:.3f} kg m^2/s in a flight (|L| up to {phys['L_scale']:.2f}); alpha_0: "
+              f"{1000 * phys0['res_z']:.2f} mm, {1000 * phys0['res_x']:.2f} mm, {phys0['dL']:.3f} kg m^2/s.", ""]
+    # ripple and K_M
+    f_r, a_r, hf = ripple(h, mets["a2"]["M"])
+    km_rows = [("%g" % float(hr.get("K_M_used", h["K_M"])), mets["a2"], run)]
+    for km in kms:
+        p = runs / "double" / f"{name}_loop_KM{km:g}.csv"
+        if p.exists():
+            _, rk = RR.read_gait(p)
+            km_rows.append((f"{km:g}", metrics(h, gait, rk, "a2"), rk))
+    lines += [f"Ripple of alpha_2's moment (K_M = 1/dt): strongest component above 20 Hz at {f_r:.1f} Hz, "
+              f"amplitude {a_r:.2f} N m; all of M above 20 Hz: {hf:.2f} N m rms.", "",
+              "| K_M [1/s] | alpha_2 M rms | ripple (> 20 Hz) rms | low-frequency (< 10 Hz) M_err rms | "
+              "alpha_2 F excess max |", "| --- | --- | --- | --- | --- |"]
+    for km, e, rk in km_rows:
+        _, _, hf_k = ripple(h, e["M"])
+        lines.append(f"| {km} | {e['rms']:.2f} | {hf_k:.2f} | {lowpass_rms(h, rk['fb_M_err']):.2f} | {e['exc']:.1f} |")
+    if fdiff is not None:
+        lines += ["", f"Float build vs double: max |diff| alpha_2 x_body {fdiff[0]:.1e} m, FB M_mdfd {fdiff[1]:.2e} N m."]
+    lines.append("")
+    return dict(name=name, v=v, rms=order, exc=mets["a2"]["exc"] / mg, flight=(mets["a2"]["flight_F"], mets["a2"]["flight_M"]),
+                ripple=(f_r, a_r), holds=holds)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m verify.report.biped_running")
+    ap.add_argument("--gait", type=Path, default=Path("build/gait"))
+    ap.add_argument("--runs", type=Path, default=Path("build/runs"))
+    ap.add_argument("--out", type=Path, default=Path("build/report"))
+    ap.add_argument("--km", default="")
+    args = ap.parse_args(argv)
+    kms = [float(v) for v in args.km.split()]
+    names = sorted(p.stem for p in args.gait.glob("*.csv"))
+    lines, checks, summ = [], [], []
+    for name in names:
+        summ.append(report_run(name, args.gait, args.runs, args.out, kms, lines, checks))
+    ok = all(v <= tol for _, v, tol in checks)
+    head = ["# BIPED running (Takenaka Sec. 5, Figs. 12-14)", "",
+            "Approximate gait from the simple model (derive/biped/gait.py), corrected by the FF and then the FB "
+            "stage on the seven-link full model (sim_biped_run); every number below is recomputed from the "
+            "motions' poses by the reference full model (backward differences, as the loop sees it, unless "
+            "marked central).", "", "## Checks", ""]
+    head += [f"- {'ok' if v <= tol else 'FAIL'}: {what}: {v:.2e} (tolerance {tol:.0e})" for what, v, tol in checks]
+    head += ["", "## Summary", "", "| speed | M rms beta_0 / alpha_0 / alpha_1 / alpha_2 [N m] | ordering | "
+             "alpha_2/beta_0 | alpha_2 F excess / m g | alpha_2 flight max abs F, M | ripple |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for s in summ:
+        head.append(f"| {s['v']:.0f} km/h | {' / '.join(f'{r:.1f}' for r in s['rms'])} | "
+                    f"{'holds' if all(s['holds']) else 'partly: ' + ''.join('y' if x else 'n' for x in s['holds'])} | "
+                    f"{100 * s['rms'][3] / s['rms'][0]:.1f} % | {100 * s['exc']:.1f} % | "
+                    f"{s['flight'][0]:.1f} N, {s['flight'][1]:.1f} N m | {s['ripple'][0]:.0f} Hz, {s['ripple'][1]:.2f} N m |")
+    head += ["", "ordering: y/n for beta_0 > alpha_0, alpha_0 > alpha_1, alpha_1 > alpha_2.", "", "## Per run", ""]
+    args.out.mkdir(parents=True, exist_ok=True)
+    tmp = args.out / ".biped_running_summary.md.tmp"
+    tmp.write_text("\n".join(head + lines) + "\n")
+    tmp.replace(args.out / "biped_running_summary.md")
+    if not ok:
+        print("biped_running: a check failed (see biped_running_summary.md)", file=sys.stderr)
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

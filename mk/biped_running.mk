@@ -5,16 +5,17 @@
 #   build/report/biped_running_summary.md, biped_running_*.png   verify/report/biped_running.py
 GAIT_RUNS := run6 run9
 GAIT_FILES := $(foreach r,$(GAIT_RUNS),$(BUILD)/gait/$(r).csv)
-BIPED_RUN_SRC := runtime_c/biped/biped_comp.c runtime_c/biped/biped_full.c runtime_c/biped/sim_biped_run.c
+BIPED_RUN_SRC := runtime_c/biped/biped_comp.c runtime_c/biped/sim_biped_run.c
+biped_run_gen = generated/$(1)/biped/biped_kernels.c generated/$(1)/biped_full/biped_full.c generated/$(1)/biped_full/biped_full_model.c
 BIPED_KM_SWEEP := 100 50
 
-$(GAIT_FILES) &: params/biped_gait.toml params/biped.toml $(wildcard derive/biped/gait*.py) derive/params.py | $(VENV_STAMP)
+$(GAIT_FILES) &: params/biped_gait.toml params/biped.toml params/biped_full.toml $(wildcard derive/biped/gait*.py) derive/params.py derive/mechanics/description.py | $(VENV_STAMP)
 	@$(PY) -m derive.biped.gait --out $(BUILD)/gait
 
 define BIPED_RUN_BUILD
-$(BUILD)/$(1)/sim_biped_run: generated/$(1)/biped/biped_kernels.c $(BIPED_RUN_SRC) $(BIPED_HEADERS) $(BIPED_GEN) $(COMMON_GEN)
+$(BUILD)/$(1)/sim_biped_run: $(call biped_run_gen,$(1)) $(BIPED_RUN_SRC) $(BIPED_HEADERS) $(BIPED_GEN) $(BIPED_FULL_GEN) $(COMMON_GEN)
 	@mkdir -p $$(@D)
-	$$(CC) $(CFLAGS_HOST) $(call biped_inc,$(1)) generated/$(1)/biped/biped_kernels.c $(BIPED_RUN_SRC) -lm -o $$@
+	$$(CC) $(CFLAGS_HOST) $(call biped_inc,$(1)) -Igenerated/$(1)/biped_full $(call biped_run_gen,$(1)) $(BIPED_RUN_SRC) -lm -o $$@
 $(BUILD)/runs/$(1)/%_loop.csv: $(BUILD)/gait/%.csv $(BUILD)/$(1)/sim_biped_run
 	@mkdir -p $$(@D)
 	@$(BUILD)/$(1)/sim_biped_run --gait $$< --out $$@

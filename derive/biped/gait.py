@@ -45,23 +45,12 @@ import numpy as np
 from scipy.optimize import lsq_linear
 
 from ..params import Key, ParamError, check_table, nonnegative, positive, read_toml
-from .gait_robot import Robot, Unreachable, cog, links, pseudo_angular_momentum, simple_model_constants, stand
+from .gait_robot import (Robot, Unreachable, cog, links, pseudo_angular_momentum, robot_from_description,
+                         simple_model_constants, stand)
 
-ROBOT_SCHEMA = {
-    "m_body": positive("kg", "torso mass"), "I_body": positive("kg m^2", "torso inertia about its CoM"),
-    "c_body": Key("m", "torso CoM above the hip", minimum=-1.0, maximum=2.0),
-    "m_thigh": positive("kg", "thigh mass"), "I_thigh": positive("kg m^2", "thigh inertia"),
-    "l_thigh": positive("m", "thigh length"), "c_thigh": nonnegative("m", "hip to thigh CoM"),
-    "m_shank": positive("kg", "shank mass"), "I_shank": positive("kg m^2", "shank inertia"),
-    "l_shank": positive("m", "shank length"), "c_shank": nonnegative("m", "knee to shank CoM"),
-    "m_foot": positive("kg", "foot mass"), "I_foot": positive("kg m^2", "foot inertia"),
-    "cx_foot": Key("m", "foot CoM ahead of the ankle", minimum=-0.5, maximum=0.5),
-    "cz_foot": Key("m", "foot CoM above the ankle", minimum=-0.5, maximum=0.5),
-    "sole": positive("m", "sole below the ankle"),
-    "heel": Key("m", "heel relative to the ankle", minimum=-1.0, maximum=0.0),
-    "toe": Key("m", "toe relative to the ankle", minimum=0.0, exclusive_min=True, maximum=1.0),
-    "z_stand": positive("m", "hip height of the upright posture"),
-}
+ROBOT_KEYS = ("m_body", "I_body", "cx_body", "c_body", "m_thigh", "I_thigh", "l_thigh", "c_thigh", "m_shank",
+              "I_shank", "l_shank", "c_shank", "m_foot", "I_foot", "cx_foot", "cz_foot", "sole", "heel", "toe",
+              "z_stand")
 GAIT_SCHEMA = {
     "z_hip_mean": positive("m", "mean hip height target (sets the mean whole-CoG height)"),
     "swing_height": nonnegative("m", "swing ankle lift at mid-swing"),
@@ -105,23 +94,27 @@ class GaitParams:
     g: float
 
 
-def load(path: str | Path = "params/biped_gait.toml", biped: str | Path = "params/biped.toml") -> GaitParams:
-    """Read and check the gait parameters; ParamError (one line naming file and key) on bad input."""
+def load(path: str | Path = "params/biped_gait.toml", biped: str | Path = "params/biped.toml",
+         full: str | Path = "params/biped_full.toml") -> GaitParams:
+    """Read and check the gait parameters; ParamError (one line naming file and key) on bad input.
+    The robot is the full model's description (issue 7)."""
     path, biped = Path(path), Path(biped)
     data = read_toml(path)
     for name in data:
-        if name not in ("robot", "gait", "run"):
-            raise ParamError(f"{path}: key '{name}': unknown section; allowed: gait, robot, run")
-    for sec in ("robot", "gait", "run"):
+        if name not in ("gait", "run"):
+            raise ParamError(f"{path}: key '{name}': unknown section; allowed: gait, run")
+    for sec in ("gait", "run"):
         if sec not in data:
             raise ParamError(f"{path}: key '{sec}': missing section")
-    robot = Robot(**check_table(path, "robot", data["robot"], ROBOT_SCHEMA))
+    robot = robot_from_description(full)
     gait = check_table(path, "gait", data["gait"], GAIT_SCHEMA)
     bp = read_toml(biped)
     try:
-        dt, g = float(bp["control"]["dt"]), float(bp["model"]["g"])
+        dt = float(bp["control"]["dt"])
     except (KeyError, TypeError, ValueError):
-        raise ParamError(f"{biped}: key 'control.dt' or 'model.g': missing; needed by the gait") from None
+        raise ParamError(f"{biped}: key 'control.dt': missing; needed by the gait") from None
+    from ..mechanics.description import load as load_description
+    g = float(load_description(full, check_regular=False).gravity)
     if not isinstance(data["run"], list) or not data["run"]:
         raise ParamError(f"{path}: key 'run': value {data['run']!r} has the wrong type; allowed: [[run]] tables")
     runs, names = [], set()
@@ -497,7 +490,7 @@ GAIN_KEYS = [("T_conv", "control"), ("T_target", "control"), ("wheel_omega", "co
              ("K_M", "control"), ("w_mu", "limits"), ("zmp_margin", "limits")]
 HEADER_KEYS = ["dt", "g", "speed", "T_step", "T_flight", "n_step", "steps", "m_total", "m_pend", "h",
                "I_wheel", "C_wheel", *[k for k, _ in GAIN_KEYS], "F_bias_current",
-               *[f"robot.{k}" for k in ROBOT_SCHEMA]]
+               *[f"robot.{k}" for k in ROBOT_KEYS]]
 FORMAT = "invpend-codegen biped gait v1"
 
 
@@ -515,7 +508,7 @@ def header_values(p: GaitParams, g: dict, gains: dict) -> dict:
     vals = dict(dt=tm.dt, g=p.g, speed=run.speed_kmh / 3.6, T_step=tm.T, T_flight=tm.T_f, n_step=tm.N,
                 steps=run.steps, m_total=c["m_total"], m_pend=c["m_pend"], h=float(np.mean(g["one"]["z_pend"])),
                 I_wheel=c["I_wheel"], C_wheel=c["C_wheel"], F_bias_current=0.0, **gains)
-    vals.update({f"robot.{k}": getattr(p.robot, k) for k in ROBOT_SCHEMA})
+    vals.update({f"robot.{k}": getattr(p.robot, k) for k in ROBOT_KEYS})
     return vals
 
 
@@ -542,11 +535,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m derive.biped.gait", description=__doc__.splitlines()[0])
     ap.add_argument("--params", type=Path, default=Path("params/biped_gait.toml"))
     ap.add_argument("--biped", type=Path, default=Path("params/biped.toml"))
+    ap.add_argument("--full", type=Path, default=Path("params/biped_full.toml"), help="full-model description")
     ap.add_argument("--out", type=Path, required=True, help="folder of the gait files")
     ap.add_argument("--run", action="append", help="only these runs")
     args = ap.parse_args(argv)
     try:
-        p = load(args.params, args.biped)
+        p = load(args.params, args.biped, args.full)
         gains = gains_of(args.biped)
         consts = constants(p)
         built = []

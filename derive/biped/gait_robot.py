@@ -25,6 +25,7 @@ LINKS = ("body", "thigh0", "shank0", "foot0", "thigh1", "shank1", "foot1")
 class Robot:
     m_body: float
     I_body: float
+    cx_body: float
     c_body: float
     m_thigh: float
     I_thigh: float
@@ -64,6 +65,45 @@ def rot(th, ax, az):
     return c * ax + s * az, -s * ax + c * az
 
 
+def robot_from_description(path) -> Robot:
+    """The seven-link robot of the full-model description (issue 7, params/biped_full.toml) as the
+    generator's Robot: torso CoM (x, z) in its frame, limbs hanging along -z with CoMs on the link
+    axis, feet with sole/heel/toe points; both legs equal; the upright posture = its [reference]."""
+    from ..mechanics.description import load
+    from ..params import ParamError
+    d = load(path, check_regular=False)
+    b = {x.name: x for x in d.bodies}
+
+    def need(cond, key, what):
+        if not cond:
+            raise ParamError(f"{d.path}: key '{key}': not a seven-link biped the gait generator handles; "
+                             f"allowed: {what}")
+    for n in ("torso", "thigh_0", "shank_0", "foot_0", "thigh_1", "shank_1", "foot_1"):
+        need(n in b, "body", "bodies torso, thigh_0/1, shank_0/1, foot_0/1")
+    for part in ("thigh", "shank", "foot"):
+        b0, b1 = b[f"{part}_0"], b[f"{part}_1"]
+        need((b0.mass, b0.com, b0.inertia, b0.length, b0.points) == (b1.mass, b1.com, b1.inertia, b1.length, b1.points),
+             f"body.{part}_1", "both legs equal")
+    for part in ("thigh", "shank"):
+        need(b[f"{part}_0"].com[0] == 0.0 and b[f"{part}_0"].length, f"body.{part}_0.com",
+             "limb CoMs on the link axis (x = 0) and a length")
+    pts = b["foot_0"].points
+    need({"sole", "heel", "toe"} <= set(pts) and pts["sole"][0] == 0.0, "body.foot_0.points",
+         "sole (directly below the ankle), heel and toe points")
+    ref = d.reference
+    knee = ref.get("knee_0", 0.0)
+    need(abs(ref.get("hip_0", 0.0) + 0.5 * knee) < 1e-12 and abs(ref.get("ankle_0", 0.0) + 0.5 * knee) < 1e-12
+         and b["thigh_0"].length == b["shank_0"].length, "reference",
+         "an upright reference with the ankles under the hip (hip = ankle = -knee/2, equal limbs)")
+    t, sh, f = b["torso"], b["thigh_0"], b["foot_0"]
+    return Robot(m_body=t.mass, I_body=t.inertia, cx_body=t.com[0], c_body=t.com[1],
+                 m_thigh=sh.mass, I_thigh=sh.inertia, l_thigh=sh.length, c_thigh=-sh.com[1],
+                 m_shank=b["shank_0"].mass, I_shank=b["shank_0"].inertia, l_shank=b["shank_0"].length,
+                 c_shank=-b["shank_0"].com[1], m_foot=f.mass, I_foot=f.inertia, cx_foot=f.com[0],
+                 cz_foot=f.com[1], sole=-pts["sole"][1], heel=pts["heel"][0], toe=pts["toe"][0],
+                 z_stand=float(ref.get("z_b", 0.0)))
+
+
 class Unreachable(ValueError):
     """The ankle lies beyond the leg's reach (the knee would have to overstretch)."""
 
@@ -96,7 +136,7 @@ def links(rb: Robot, body, foot0, foot1):
     """
     xb, zb, tb = body
     xs, zs, ts, knees = [], [], [], []
-    bx, bz = rot(tb, 0.0, rb.c_body)
+    bx, bz = rot(tb, rb.cx_body, rb.c_body)
     xs.append(xb + bx)
     zs.append(zb + bz)
     ts.append(tb + 0.0 * xb)

@@ -7,7 +7,8 @@
  * a malformed or truncated file stops with "error: FILE:LINE: what", exit 2),
  * then per sample, two compensation stages in series as the paper ran them:
  *   FF stage (biped_comp, Sec. 4.1-4.4) on alpha_0, with M_full, F_full of
- *     alpha_0 from the full model (biped_full.c, backward differences) -> alpha_1;
+ *     alpha_0 from the full model (the emitted generated/<p>/biped_full of issue 7:
+ *     biped_full_leg_ik, biped_full_ground_reaction_bd, backward differences) -> alpha_1;
  *   FB stage (Sec. 4.5) on alpha_1 with the original target ZMP, its full model
  *     evaluated on its own modified pose (alpha_2) from the last three poses -> alpha_2.
  * The ranges come from the vertical reaction (biped_allowed_ranges, [0, 0] in
@@ -28,7 +29,7 @@
 #include <string.h>
 
 #include "biped_comp.h"
-#include "biped_full.h"
+#include "biped_full_model.h"
 
 /* ---------------------------------------------------------------------------------------------
  * Running mode: the gait file and the two-stage loop on the full model.
@@ -53,7 +54,7 @@ typedef char gait_columns_match[(sizeof GAIT_COLUMNS / sizeof GAIT_COLUMNS[0]) =
 static const char *const GAIT_KEYS[] = {
     "dt", "g", "speed", "T_step", "T_flight", "n_step", "steps", "m_total", "m_pend", "h", "I_wheel", "C_wheel",
     "T_conv", "T_target", "wheel_omega", "wheel_zeta", "K_M", "w_mu", "zmp_margin", "F_bias_current",
-    "robot.m_body", "robot.I_body", "robot.c_body", "robot.m_thigh", "robot.I_thigh", "robot.l_thigh",
+    "robot.m_body", "robot.I_body", "robot.cx_body", "robot.c_body", "robot.m_thigh", "robot.I_thigh", "robot.l_thigh",
     "robot.c_thigh", "robot.m_shank", "robot.I_shank", "robot.l_shank", "robot.c_shank", "robot.m_foot",
     "robot.I_foot", "robot.cx_foot", "robot.cz_foot", "robot.sole", "robot.heel", "robot.toe", "robot.z_stand"};
 #define GAIT_NKEY ((int)(sizeof GAIT_KEYS / sizeof GAIT_KEYS[0]))
@@ -255,46 +256,37 @@ static const double *gait_row(const gait_t *g, int k)
     return g->v + (size_t)k * GAIT_NCOL;
 }
 
-static void gait_robot(const gait_t *g, biped_full_robot_t *rb)
-{
-    const double *r = g->key + K_ROBOT;   /* m_body I_body c_body m_thigh I_thigh l_thigh c_thigh m_shank I_shank
-                                              l_shank c_shank m_foot I_foot cx_foot cz_foot ... */
-    const double m[7] = {r[0], r[3], r[7], r[11], r[3], r[7], r[11]};
-    const double I[7] = {r[1], r[4], r[8], r[12], r[4], r[8], r[12]};
-    for (int j = 0; j < 7; ++j) {
-        rb->m[j] = (ipc_real_t)m[j];
-        rb->I[j] = (ipc_real_t)I[j];
-    }
-    rb->c_body = (ipc_real_t)r[2];
-    rb->l_thigh = (ipc_real_t)r[5];
-    rb->c_thigh = (ipc_real_t)r[6];
-    rb->l_shank = (ipc_real_t)r[9];
-    rb->c_shank = (ipc_real_t)r[10];
-    rb->cx_foot = (ipc_real_t)r[13];
-    rb->cz_foot = (ipc_real_t)r[14];
-}
-
-/* Pose of sample k (k may be -2 or -1: the steady gait before the run, i.e. the samples two
- * steps later moved back by two step lengths) with the given body pose. */
-static int gait_pose(const gait_t *g, const biped_full_robot_t *rb, int k, const ipc_real_t body_in[3],
-                     biped_full_pose_t *out)
+/* Generalized coordinates q (issue 7's order: x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1,
+ * knee_1, ankle_1) of sample k with the given body pose (NULL: alpha_0's) by the emitted leg IK.
+ * k may be -2 or -1: the steady gait before the run, i.e. the samples two steps later moved
+ * back by two step lengths.  Returns 0, or the IK status (the knee stretched or out of reach). */
+static int gait_pose(const gait_t *g, int k, const ipc_real_t body_in[3], ipc_real_t q[9])
 {
     const int kk = k >= 0 ? k : k + 2 * g->n_step;
     const double *r = gait_row(g, kk);
     const ipc_real_t back = k >= 0 ? IPC_REAL(0.0) : (ipc_real_t)(2.0 * g->key[K_SPEED] * g->key[K_TSTEP]);
     const ipc_real_t f0[3] = {(ipc_real_t)r[C_F0X] - back, (ipc_real_t)r[C_F0Z], (ipc_real_t)r[C_F0T]};
     const ipc_real_t f1[3] = {(ipc_real_t)r[C_F1X] - back, (ipc_real_t)r[C_F1Z], (ipc_real_t)r[C_F1T]};
-    ipc_real_t body[3];
+    int32_t s0, s1;
     if (body_in == NULL) {     /* alpha_0 */
-        body[0] = (ipc_real_t)r[C_A0X] - back;
-        body[1] = (ipc_real_t)r[C_A0Z];
-        body[2] = (ipc_real_t)r[C_A0T];
+        q[0] = (ipc_real_t)r[C_A0X] - back;
+        q[1] = (ipc_real_t)r[C_A0Z];
+        q[2] = (ipc_real_t)r[C_A0T];
     } else {
-        body[0] = body_in[0];
-        body[1] = body_in[1];
-        body[2] = body_in[2];
+        q[0] = body_in[0];
+        q[1] = body_in[1];
+        q[2] = body_in[2];
     }
-    return biped_full_pose(rb, body, f0, f1, out);
+    s0 = biped_full_leg_ik(q, f0, q + 3);
+    s1 = biped_full_leg_ik(q, f1, q + 6);
+    return s0 != BIPED_FULL_IK_OK ? (int)s0 : (int)s1;
+}
+
+/* The gait's robot must be the one the full model was emitted for (biped_full_constants.h). */
+static int gait_robot_matches(const gait_t *g)
+{
+    const double m = g->key[K_ROBOT + 0] + 2.0 * (g->key[K_ROBOT + 4] + g->key[K_ROBOT + 8] + g->key[K_ROBOT + 12]);
+    return fabs(m - (double)BIPED_FULL_M_TOTAL) < 1e-9 * m && fabs(g->key[K_MTOTAL] - m) < 1e-9 * m;
 }
 
 static const char *const RUN_COLUMNS =
@@ -311,10 +303,9 @@ static const char *const RUN_COLUMNS =
 static int run_gait(const char *gait_path, const char *path, double K_M, int n_samples)
 {
     gait_t g;
-    biped_full_robot_t rb;
     biped_comp_config_t cfg;
     biped_comp_t ff, fb;
-    biped_full_pose_t a0[3], a2[3];      /* [0] now, [1] one sample earlier, [2] two earlier */
+    ipc_real_t a0[3][9], a2[3][9];       /* q of [0] now, [1] one sample earlier, [2] two earlier */
     ipc_real_t ddz[BIPED_MAX_STEPS];
     char tmp[4096];
     FILE *f;
@@ -323,7 +314,12 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
         free(g.v);
         return rc;
     }
-    gait_robot(&g, &rb);
+    if (!gait_robot_matches(&g)) {
+        fprintf(stderr, "error: %s: the gait's robot (m_total %g kg) is not the emitted full model's (%g kg); "
+                        "regenerate the gait\n", gait_path, g.key[K_MTOTAL], (double)BIPED_FULL_M_TOTAL);
+        free(g.v);
+        return 2;
+    }
     biped_comp_default_config(&cfg);
     /* the gait carries the full model's constants and the gains it was made for */
     cfg.m_pend = (ipc_real_t)g.key[K_MPEND];
@@ -359,11 +355,11 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
     }
     fprintf(f, "# K_M_used = %.17g\n# samples = %d\n%s\n", (double)cfg.K_M, n_samples, RUN_COLUMNS);
     rc = 0;
-    if (gait_pose(&g, &rb, -2, NULL, &a0[1]) != BIPED_FULL_OK || gait_pose(&g, &rb, -1, NULL, &a0[0]) != BIPED_FULL_OK) {
+    if (gait_pose(&g, -2, NULL, a0[1]) != 0 || gait_pose(&g, -1, NULL, a0[0]) != 0) {
+        fprintf(stderr, "sim_biped_run: %s: alpha_0 out of the legs' reach before the run\n", gait_path);
         rc = 1;
     }
-    a2[1] = a0[1];
-    a2[0] = a0[0];
+    memcpy(a2, a0, sizeof a2);
     for (int k = 0; k < n_samples && rc == 0; ++k) {
         const double *r = gait_row(&g, k);
         biped_comp_input_t in;
@@ -376,14 +372,13 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
             rc = 1;
             break;
         }
-        a0[2] = a0[1];
-        a0[1] = a0[0];
-        if (gait_pose(&g, &rb, k, NULL, &a0[0]) != BIPED_FULL_OK) {
+        memmove(a0[1], a0[0], 2 * sizeof a0[0]);
+        if (gait_pose(&g, k, NULL, a0[0]) != 0) {
             fprintf(stderr, "sim_biped: %s: alpha_0 out of the legs' reach at sample %d\n", gait_path, k);
             rc = 1;
             break;
         }
-        biped_full_reaction(&rb, &a0[0], &a0[1], &a0[2], cfg.dt, cfg.g, (ipc_real_t)r[C_XZMP], R0);
+        biped_full_ground_reaction_bd(a0[2], a0[1], a0[0], cfg.dt, (ipc_real_t)r[C_XZMP], IPC_REAL(0.0), R0);
         biped_allowed_ranges((ipc_real_t)r[C_FZ], (ipc_real_t)r[C_XZMP], (ipc_real_t)r[C_SMIN], (ipc_real_t)r[C_SMAX],
                              (ipc_real_t)g.key[K_WMU], (ipc_real_t)g.key[K_MARGIN], rg);
         in.x_zmp = (ipc_real_t)r[C_XZMP];
@@ -405,14 +400,13 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
         /* FB stage: the full model of its own modified pose (alpha_2), Sec. 4.5 */
         biped_comp_pose(&fb, o1.x_body_mdfd, o1.theta_body_mdfd, &body2[0], &body2[2]);
         body2[1] = (ipc_real_t)r[C_A0Z];
-        a2[2] = a2[1];
-        a2[1] = a2[0];
-        if (gait_pose(&g, &rb, k, body2, &a2[0]) != BIPED_FULL_OK) {
+        memmove(a2[1], a2[0], 2 * sizeof a2[0]);
+        if (gait_pose(&g, k, body2, a2[0]) != 0) {
             fprintf(stderr, "sim_biped: %s: alpha_2 out of the legs' reach at sample %d\n", gait_path, k);
             rc = 1;
             break;
         }
-        biped_full_reaction(&rb, &a2[0], &a2[1], &a2[2], cfg.dt, cfg.g, (ipc_real_t)r[C_XZMP], R2);
+        biped_full_ground_reaction_bd(a2[2], a2[1], a2[0], cfg.dt, (ipc_real_t)r[C_XZMP], IPC_REAL(0.0), R2);
         in.x_body = o1.x_body_mdfd;
         in.theta_body = o1.theta_body_mdfd;
         in.M_full = R2[2];

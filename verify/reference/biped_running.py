@@ -26,7 +26,7 @@ import numpy as np
 from . import biped as core
 
 FORMAT = "invpend-codegen biped gait v1"
-ROBOT_KEYS = ["m_body", "I_body", "c_body", "m_thigh", "I_thigh", "l_thigh", "c_thigh", "m_shank", "I_shank",
+ROBOT_KEYS = ["m_body", "I_body", "cx_body", "c_body", "m_thigh", "I_thigh", "l_thigh", "c_thigh", "m_shank", "I_shank",
               "l_shank", "c_shank", "m_foot", "I_foot", "cx_foot", "cz_foot", "sole", "heel", "toe", "z_stand"]
 
 
@@ -85,7 +85,7 @@ def links(rb: Robot, body, foot0, foot1):
     """Link CoMs and pitches (7, n) in the order body, thigh0, shank0, foot0, thigh1, shank1, foot1."""
     xb, zb, tb = (np.asarray(v, float) for v in body)
     ux, uz = _unit(tb)
-    X, Z, T = [xb + rb.c_body * ux], [zb + rb.c_body * uz], [tb]
+    X, Z, T = [xb + rb.c_body * ux + rb.cx_body * uz], [zb + rb.c_body * uz - rb.cx_body * ux], [tb]
     l1, l2 = rb.l_thigh, rb.l_shank
     for xf, zf, tf in (foot0, foot1):
         xf, zf, tf = (np.asarray(v, float) for v in (xf, zf, tf))

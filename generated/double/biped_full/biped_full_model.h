@@ -32,7 +32,7 @@
  * @param[out] joints[3] (hip, knee, ankle), knee >= 0 bent forward [rad]
  * @param[out] cos_knee cos(knee) before clamping: outside [-1, 1] = out of reach [-]
  *
- * Total ops: 29
+ * Total ops: 27
  */
 void biped_full_leg_ik_raw(const ipc_real_t body[3], const ipc_real_t foot[3], ipc_real_t joints[3], ipc_real_t *cos_knee);
 
@@ -43,7 +43,7 @@ void biped_full_leg_ik_raw(const ipc_real_t body[3], const ipc_real_t foot[3], i
  * @param[in]  q[9] q = (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] feet[6] (x_f, z_f, theta_f) of leg 0, then leg 1 [m, m, rad]
  *
- * Total ops: 36
+ * Total ops: 30
  */
 void biped_full_feet(const ipc_real_t q[9], ipc_real_t feet[6]);
 
@@ -63,7 +63,7 @@ void biped_full_feet(const ipc_real_t q[9], ipc_real_t feet[6]);
  * @param[in]  z_P z of P (the floor) [m]
  * @param[out] out[3] (F_x, F_z, M_P) the floor exerts on the robot [N, N, N m]
  *
- * Total ops: 401
+ * Total ops: 418
  */
 void biped_full_ground_reaction_bd(const ipc_real_t q_km2[9], const ipc_real_t q_km1[9], const ipc_real_t q_k[9], const ipc_real_t dt, const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3]);
 
@@ -76,7 +76,7 @@ void biped_full_ground_reaction_bd(const ipc_real_t q_km2[9], const ipc_real_t q
  * @param[in]  q[9] q = (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] L_pseudo sum_j C_j m_j (x_j - x_cog) + sum_j I_j theta_j, C_j of BIPED_FULL_C_<link> [kg m^2 rad]
  *
- * Total ops: 49
+ * Total ops: 44
  */
 void biped_full_pseudo_angular_momentum(const ipc_real_t q[9], ipc_real_t *L_pseudo);
 

@@ -8,7 +8,7 @@
 
 #include "dpcart.h"
 
-void dpcart_frames(const ipc_real_t q[3], ipc_real_t frames[9])
+IPC_INLINE void dpcart_frames(const ipc_real_t q[3], ipc_real_t frames[9])
 {
     frames[0] = q[0];
     frames[1] = 0;
@@ -21,7 +21,7 @@ void dpcart_frames(const ipc_real_t q[3], ipc_real_t frames[9])
     frames[8] = q[1] + q[2];
 }
 
-void dpcart_coms(const ipc_real_t q[3], ipc_real_t coms[6])
+IPC_INLINE void dpcart_coms(const ipc_real_t q[3], ipc_real_t coms[6])
 {
     const ipc_real_t _tmp0 = sin(q[1]);
     const ipc_real_t _tmp1 = cos(q[1]);
@@ -34,14 +34,14 @@ void dpcart_coms(const ipc_real_t q[3], ipc_real_t coms[6])
     coms[5] = 0.5*_tmp1 + 0.2*cos(_tmp2);
 }
 
-void dpcart_cog(const ipc_real_t q[3], ipc_real_t cog[2])
+IPC_INLINE void dpcart_cog(const ipc_real_t q[3], ipc_real_t cog[2])
 {
     const ipc_real_t _tmp0 = q[1] + q[2];
     cog[0] = 1.0*q[0] + 0.026086956521739132*sin(_tmp0) + 0.11956521739130437*sin(q[1]);
     cog[1] = 0.026086956521739132*cos(_tmp0) + 0.11956521739130437*cos(q[1]);
 }
 
-void dpcart_points(const ipc_real_t q[3], ipc_real_t points[4])
+IPC_INLINE void dpcart_points(const ipc_real_t q[3], ipc_real_t points[4])
 {
     const ipc_real_t _tmp0 = q[0] + 0.5*sin(q[1]);
     const ipc_real_t _tmp1 = 0.5*cos(q[1]);
@@ -52,198 +52,206 @@ void dpcart_points(const ipc_real_t q[3], ipc_real_t points[4])
     points[3] = _tmp1 + 0.4*cos(_tmp2);
 }
 
-void dpcart_mass_matrix(const ipc_real_t q[3], ipc_real_t M[9])
+IPC_INLINE void dpcart_mass_matrix(const ipc_real_t q[3], ipc_real_t M[9])
 {
-    const ipc_real_t _tmp0 = cos(q[1]);
-    const ipc_real_t _tmp1 = q[1] + q[2];
-    const ipc_real_t _tmp2 = cos(_tmp1);
-    const ipc_real_t _tmp3 = 0.06*_tmp2;
-    const ipc_real_t _tmp4 = 0.275*_tmp0 + _tmp3;
-    const ipc_real_t _tmp5 = sin(q[1]);
-    const ipc_real_t _tmp6 = sin(_tmp1);
-    const ipc_real_t _tmp7 = 0.2*_tmp6;
-    const ipc_real_t _tmp8 = -0.5*_tmp5 - _tmp7;
-    const ipc_real_t _tmp9 = 0.06*_tmp6;
-    const ipc_real_t _tmp10 = -0.15*_tmp5 - _tmp9;
-    const ipc_real_t _tmp11 = 0.15*_tmp0 + _tmp3;
-    const ipc_real_t _tmp12 = 0.2*_tmp2;
-    const ipc_real_t _tmp13 = 0.5*_tmp0 + _tmp12;
+    const ipc_real_t _tmp0 = sin(q[1]);
+    const ipc_real_t _tmp1 = cos(q[1]);
+    const ipc_real_t _tmp2 = q[1] + q[2];
+    const ipc_real_t _tmp3 = sin(_tmp2);
+    const ipc_real_t _tmp4 = -0.15*_tmp0 - 0.06*_tmp3;
+    const ipc_real_t _tmp5 = cos(_tmp2);
+    const ipc_real_t _tmp6 = 0.06*_tmp5;
+    const ipc_real_t _tmp7 = 0.15*_tmp1 + _tmp6;
+    const ipc_real_t _tmp8 = -0.5*_tmp0 - 0.2*_tmp3;
+    const ipc_real_t _tmp9 = 0.5*_tmp1 + 0.2*_tmp5;
+    const ipc_real_t _tmp10 = 0.275*_tmp1 + _tmp6;
+    const ipc_real_t _g0 = (_tmp0*_tmp0) + (_tmp1*_tmp1);
+    const ipc_real_t _g1 = -_tmp3*_tmp4 + _tmp5*_tmp7;
+    const ipc_real_t _g2 = -_tmp3*_tmp8 + _tmp5*_tmp9;
+    const ipc_real_t _g3 = (_tmp3*_tmp3) + (_tmp5*_tmp5);
     M[0] = 2.3;
-    M[1] = _tmp4;
-    M[2] = _tmp3;
-    M[3] = _tmp4;
-    M[4] = 0.03125*(_tmp0*_tmp0) + _tmp10*_tmp8 + _tmp11*_tmp13 + 0.03125*(_tmp5*_tmp5) + 0.016399999999999998;
-    M[5] = -_tmp10*_tmp7 + _tmp11*_tmp12 + 0.004;
-    M[6] = _tmp3;
-    M[7] = _tmp13*_tmp3 - _tmp8*_tmp9 + 0.004;
-    M[8] = 0.012*(_tmp2*_tmp2) + 0.012*(_tmp6*_tmp6) + 0.004;
+    M[1] = _tmp10;
+    M[2] = _tmp6;
+    M[3] = _tmp10;
+    M[4] = 0.03125*_g0 + _tmp4*_tmp8 + _tmp7*_tmp9 + 0.016399999999999998;
+    M[5] = 0.2*_g1 + 0.004;
+    M[6] = _tmp6;
+    M[7] = 0.06*_g2 + 0.004;
+    M[8] = 0.012*_g3 + 0.004;
 }
 
-void dpcart_bias(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t h[3])
+IPC_INLINE void dpcart_bias(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t h[3])
+{
+    const ipc_real_t _tmp0 = q[1] + q[2];
+    const ipc_real_t _tmp1 = sin(_tmp0);
+    const ipc_real_t _tmp2 = _tmp1*dq[2];
+    const ipc_real_t _tmp3 = cos(_tmp0);
+    const ipc_real_t _tmp4 = _tmp3*dq[2];
+    const ipc_real_t _tmp5 = 0.2*dq[2];
+    const ipc_real_t _tmp6 = sin(q[1]);
+    const ipc_real_t _tmp7 = dq[1]*(-0.2*_tmp2 + dq[1]*(-0.2*_tmp1 - 0.5*_tmp6));
+    const ipc_real_t _tmp9 = cos(q[1]);
+    const ipc_real_t _tmp11 = -0.5886*_tmp1;
+    const ipc_real_t _g0 = -_tmp1*dq[1] - _tmp2;
+    const ipc_real_t _tmp8 = _g0*_tmp5 + _tmp7;
+    const ipc_real_t _g1 = -_tmp3*dq[1] - _tmp4;
+    const ipc_real_t _tmp10 = _g1*_tmp5 + dq[1]*(-0.2*_tmp4 + dq[1]*(-0.2*_tmp3 - 0.5*_tmp9));
+    const ipc_real_t _g2 = -_tmp1*_tmp10 + _tmp3*_tmp8;
+    h[0] = 0.06*_g0*dq[2] - 0.125*_tmp6*(dq[1]*dq[1]) + 0.3*_tmp7 + 0.5*dq[0];
+    h[1] = _tmp10*(-0.06*_tmp1 - 0.15*_tmp6) + _tmp11 - 2.69775*_tmp6 + _tmp8*(0.06*_tmp3 + 0.15*_tmp9) + 0.002*dq[1];
+    h[2] = 0.06*_g2 + _tmp11 + 0.001*dq[2];
+}
+
+IPC_INLINE void dpcart_inverse_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t ddq[3], ipc_real_t Q[3])
+{
+    const ipc_real_t _tmp0 = q[1] + q[2];
+    const ipc_real_t _tmp1 = sin(_tmp0);
+    const ipc_real_t _tmp2 = _tmp1*dq[2];
+    const ipc_real_t _tmp4 = cos(_tmp0);
+    const ipc_real_t _tmp5 = sin(q[1]);
+    const ipc_real_t _tmp6 = cos(q[1]);
+    const ipc_real_t _tmp7 = -0.06*_tmp1 - 0.15*_tmp5;
+    const ipc_real_t _tmp8 = 0.06*_tmp4;
+    const ipc_real_t _tmp9 = 0.15*_tmp6 + _tmp8;
+    const ipc_real_t _tmp10 = _tmp4*dq[2];
+    const ipc_real_t _tmp11 = -0.2*_tmp1 - 0.5*_tmp5;
+    const ipc_real_t _tmp12 = 0.2*_tmp4 + 0.5*_tmp6;
+    const ipc_real_t _tmp13 = dq[1]*(_tmp11*dq[1] - 0.2*_tmp2);
+    const ipc_real_t _tmp16 = 0.275*_tmp6 + _tmp8;
+    const ipc_real_t _tmp17 = -0.5886*_tmp1;
+    const ipc_real_t _g0 = -_tmp1*dq[1] - _tmp2;
+    const ipc_real_t _tmp3 = _g0*dq[2];
+    const ipc_real_t _tmp14 = _tmp13 + 0.2*_tmp3;
+    const ipc_real_t _g1 = _tmp3 + _tmp4*ddq[2];
+    const ipc_real_t _g2 = (_tmp5*_tmp5) + (_tmp6*_tmp6);
+    const ipc_real_t _g3 = -_tmp1*_tmp7 + _tmp4*_tmp9;
+    const ipc_real_t _g4 = -_tmp10 - _tmp4*dq[1];
+    const ipc_real_t _tmp15 = 0.2*_g4*dq[2] + dq[1]*(-0.2*_tmp10 - _tmp12*dq[1]);
+    const ipc_real_t _g5 = -_tmp1*_tmp11 + _tmp12*_tmp4;
+    const ipc_real_t _g6 = (_tmp1*_tmp1) + (_tmp4*_tmp4);
+    const ipc_real_t _g7 = -_tmp1*_tmp15 + _tmp14*_tmp4 + _tmp4*ddq[0];
+    Q[0] = 0.06*_g1 + 0.3*_tmp13 + _tmp16*ddq[1] - 0.125*_tmp5*(dq[1]*dq[1]) + 2.3*ddq[0] + 0.5*dq[0];
+    Q[1] = _tmp14*_tmp9 + _tmp15*_tmp7 + _tmp16*ddq[0] + _tmp17 - 2.69775*_tmp5 + ddq[1]*(0.03125*_g2 + _tmp11*_tmp7 + _tmp12*_tmp9 + 0.016399999999999998) + ddq[2]*(0.2*_g3 + 0.004) + 0.002*dq[1];
+    Q[2] = 0.06*_g7 + _tmp17 + ddq[1]*(0.06*_g5 + 0.004) + ddq[2]*(0.012*_g6 + 0.004) + 0.001*dq[2];
+}
+
+IPC_INLINE void dpcart_energy(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t TU[2])
+{
+    const ipc_real_t _tmp0 = q[1] + q[2];
+    const ipc_real_t _tmp1 = 0.2*sin(_tmp0);
+    const ipc_real_t _tmp2 = sin(q[1]);
+    const ipc_real_t _tmp3 = cos(_tmp0);
+    const ipc_real_t _tmp4 = 0.2*_tmp3;
+    const ipc_real_t _tmp5 = cos(q[1]);
+    const ipc_real_t _tmp6 = (dq[1]*dq[1]);
+    const ipc_real_t _g0 = ((-_tmp1*dq[2] + dq[1]*(-_tmp1 - 0.5*_tmp2))*(-_tmp1*dq[2] + dq[1]*(-_tmp1 - 0.5*_tmp2))) + ((_tmp4*dq[2] + dq[1]*(_tmp4 + 0.5*_tmp5) + dq[0])*(_tmp4*dq[2] + dq[1]*(_tmp4 + 0.5*_tmp5) + dq[0]));
+    TU[0] = 0.15*_g0 + 0.015625*(_tmp2*_tmp2)*_tmp6 + 0.0062*_tmp6 + 0.75*(dq[0]*dq[0]) + 0.002*((dq[1] + dq[2])*(dq[1] + dq[2])) + 0.25*((0.25*_tmp5*dq[1] + dq[0])*(0.25*_tmp5*dq[1] + dq[0]));
+    TU[1] = 0.5886*_tmp3 + 2.69775*_tmp5;
+}
+
+IPC_INLINE void dpcart_momentum(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3])
 {
     const ipc_real_t _tmp0 = sin(q[1]);
     const ipc_real_t _tmp1 = q[1] + q[2];
     const ipc_real_t _tmp2 = sin(_tmp1);
     const ipc_real_t _tmp3 = 0.2*_tmp2;
-    const ipc_real_t _tmp4 = _tmp3*dq[2];
-    const ipc_real_t _tmp5 = dq[2]*(-_tmp3*dq[1] - _tmp4);
-    const ipc_real_t _tmp6 = dq[1]*(-_tmp4 + dq[1]*(-0.5*_tmp0 - _tmp3));
-    const ipc_real_t _tmp7 = -0.5886*_tmp2;
-    const ipc_real_t _tmp8 = cos(q[1]);
-    const ipc_real_t _tmp9 = cos(_tmp1);
-    const ipc_real_t _tmp10 = 0.06*_tmp9;
-    const ipc_real_t _tmp11 = _tmp5 + _tmp6;
-    const ipc_real_t _tmp12 = 0.06*_tmp2;
-    const ipc_real_t _tmp13 = 0.2*_tmp9;
-    const ipc_real_t _tmp14 = _tmp13*dq[2];
-    const ipc_real_t _tmp15 = dq[1]*(-_tmp14 + dq[1]*(-_tmp13 - 0.5*_tmp8)) + dq[2]*(-_tmp13*dq[1] - _tmp14);
-    h[0] = -0.125*_tmp0*(dq[1]*dq[1]) + 0.3*_tmp5 + 0.3*_tmp6 + 0.5*dq[0];
-    h[1] = -2.69775*_tmp0 + _tmp11*(_tmp10 + 0.15*_tmp8) + _tmp15*(-0.15*_tmp0 - _tmp12) + _tmp7 + 0.002*dq[1];
-    h[2] = _tmp10*_tmp11 - _tmp12*_tmp15 + _tmp7 + 0.001*dq[2];
+    const ipc_real_t _tmp4 = 0.5*_tmp0 + _tmp3;
+    const ipc_real_t _tmp5 = q[0] - x_P;
+    const ipc_real_t _tmp6 = -_tmp4;
+    const ipc_real_t _tmp7 = cos(q[1]);
+    const ipc_real_t _tmp8 = cos(_tmp1);
+    const ipc_real_t _tmp9 = 0.2*_tmp8;
+    const ipc_real_t _tmp10 = 0.5*_tmp7 + _tmp9;
+    const ipc_real_t _tmp11 = _tmp10*dq[1];
+    const ipc_real_t _tmp12 = 0.125*dq[1];
+    const ipc_real_t _tmp13 = 0.06*dq[2];
+    const ipc_real_t _tmp14 = _tmp0*_tmp12;
+    const ipc_real_t _g0 = (_tmp10 - z_P)*(_tmp11 + _tmp9*dq[2] + dq[0]) - (_tmp4 + _tmp5)*(-_tmp3*dq[2] + _tmp6*dq[1]);
+    out[0] = 0.3*_tmp11 + _tmp12*_tmp7 + _tmp13*_tmp8 + 2.3*dq[0];
+    out[1] = -_tmp13*_tmp2 - _tmp14 + 0.3*_tmp6*dq[1];
+    out[2] = 0.3*_g0 + _tmp14*(0.25*_tmp0 + _tmp5) + 0.0144*dq[1] + 0.004*dq[2] - 1.5*dq[0]*z_P + 0.5*(0.25*_tmp7 - z_P)*(0.25*_tmp7*dq[1] + dq[0]);
 }
 
-void dpcart_inverse_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t ddq[3], ipc_real_t Q[3])
-{
-    const ipc_real_t _tmp0 = q[1] + q[2];
-    const ipc_real_t _tmp1 = cos(_tmp0);
-    const ipc_real_t _tmp2 = 0.06*_tmp1;
-    const ipc_real_t _tmp3 = sin(q[1]);
-    const ipc_real_t _tmp4 = cos(q[1]);
-    const ipc_real_t _tmp5 = _tmp2 + 0.275*_tmp4;
-    const ipc_real_t _tmp6 = sin(_tmp0);
-    const ipc_real_t _tmp7 = 0.2*_tmp6;
-    const ipc_real_t _tmp8 = _tmp7*dq[2];
-    const ipc_real_t _tmp9 = dq[2]*(-_tmp7*dq[1] - _tmp8);
-    const ipc_real_t _tmp10 = -0.5*_tmp3 - _tmp7;
-    const ipc_real_t _tmp11 = dq[1]*(_tmp10*dq[1] - _tmp8);
-    const ipc_real_t _tmp12 = -0.5886*_tmp6;
-    const ipc_real_t _tmp13 = 0.06*_tmp6;
-    const ipc_real_t _tmp14 = -_tmp13 - 0.15*_tmp3;
-    const ipc_real_t _tmp15 = _tmp2 + 0.15*_tmp4;
-    const ipc_real_t _tmp16 = 0.2*_tmp1;
-    const ipc_real_t _tmp17 = _tmp11 + _tmp9;
-    const ipc_real_t _tmp18 = _tmp16*dq[2];
-    const ipc_real_t _tmp19 = _tmp16 + 0.5*_tmp4;
-    const ipc_real_t _tmp20 = dq[1]*(-_tmp18 - _tmp19*dq[1]) + dq[2]*(-_tmp16*dq[1] - _tmp18);
-    Q[0] = 0.3*_tmp11 + _tmp2*ddq[2] - 0.125*_tmp3*(dq[1]*dq[1]) + _tmp5*ddq[1] + 0.3*_tmp9 + 2.3*ddq[0] + 0.5*dq[0];
-    Q[1] = _tmp12 + _tmp14*_tmp20 + _tmp15*_tmp17 - 2.69775*_tmp3 + _tmp5*ddq[0] + ddq[1]*(_tmp10*_tmp14 + _tmp15*_tmp19 + 0.03125*(_tmp3*_tmp3) + 0.03125*(_tmp4*_tmp4) + 0.016399999999999998) + ddq[2]*(-_tmp14*_tmp7 + _tmp15*_tmp16 + 0.004) + 0.002*dq[1];
-    Q[2] = _tmp12 - _tmp13*_tmp20 + _tmp17*_tmp2 + _tmp2*ddq[0] + ddq[1]*(-_tmp10*_tmp13 + _tmp19*_tmp2 + 0.004) + ddq[2]*(0.012*(_tmp1*_tmp1) + 0.012*(_tmp6*_tmp6) + 0.004) + 0.001*dq[2];
-}
-
-void dpcart_energy(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t TU[2])
-{
-    const ipc_real_t _tmp0 = (dq[1]*dq[1]);
-    const ipc_real_t _tmp1 = sin(q[1]);
-    const ipc_real_t _tmp2 = cos(q[1]);
-    const ipc_real_t _tmp3 = q[1] + q[2];
-    const ipc_real_t _tmp4 = 0.2*sin(_tmp3);
-    const ipc_real_t _tmp5 = cos(_tmp3);
-    const ipc_real_t _tmp6 = 0.2*_tmp5;
-    TU[0] = 0.015625*_tmp0*(_tmp1*_tmp1) + 0.0062*_tmp0 + 0.75*(dq[0]*dq[0]) + 0.002*((dq[1] + dq[2])*(dq[1] + dq[2])) + 0.25*((0.25*_tmp2*dq[1] + dq[0])*(0.25*_tmp2*dq[1] + dq[0])) + 0.15*((-_tmp4*dq[2] + dq[1]*(-0.5*_tmp1 - _tmp4))*(-_tmp4*dq[2] + dq[1]*(-0.5*_tmp1 - _tmp4))) + 0.15*((_tmp6*dq[2] + dq[1]*(0.5*_tmp2 + _tmp6) + dq[0])*(_tmp6*dq[2] + dq[1]*(0.5*_tmp2 + _tmp6) + dq[0]));
-    TU[1] = 2.69775*_tmp2 + 0.5886*_tmp5;
-}
-
-void dpcart_momentum(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3])
-{
-    const ipc_real_t _tmp0 = cos(q[1]);
-    const ipc_real_t _tmp1 = 0.125*dq[1];
-    const ipc_real_t _tmp2 = q[1] + q[2];
-    const ipc_real_t _tmp3 = cos(_tmp2);
-    const ipc_real_t _tmp4 = 0.06*dq[2];
-    const ipc_real_t _tmp5 = 0.2*_tmp3;
-    const ipc_real_t _tmp6 = 0.5*_tmp0 + _tmp5;
-    const ipc_real_t _tmp7 = _tmp6*dq[1];
-    const ipc_real_t _tmp8 = sin(q[1]);
-    const ipc_real_t _tmp9 = _tmp1*_tmp8;
-    const ipc_real_t _tmp10 = sin(_tmp2);
-    const ipc_real_t _tmp11 = 0.2*_tmp10;
-    const ipc_real_t _tmp12 = _tmp11 + 0.5*_tmp8;
-    const ipc_real_t _tmp13 = -_tmp12;
-    const ipc_real_t _tmp14 = q[0] - x_P;
-    out[0] = _tmp0*_tmp1 + _tmp3*_tmp4 + 0.3*_tmp7 + 2.3*dq[0];
-    out[1] = -_tmp10*_tmp4 + 0.3*_tmp13*dq[1] - _tmp9;
-    out[2] = _tmp9*(_tmp14 + 0.25*_tmp8) + 0.0144*dq[1] + 0.004*dq[2] - 1.5*dq[0]*z_P + 0.5*(0.25*_tmp0 - z_P)*(0.25*_tmp0*dq[1] + dq[0]) - 0.3*(_tmp12 + _tmp14)*(-_tmp11*dq[2] + _tmp13*dq[1]) + 0.3*(_tmp6 - z_P)*(_tmp5*dq[2] + _tmp7 + dq[0]);
-}
-
-void dpcart_actuation(const ipc_real_t u[2], ipc_real_t Q[3])
+IPC_INLINE void dpcart_actuation(const ipc_real_t u[2], ipc_real_t Q[3])
 {
     Q[0] = 1.0*u[0];
     Q[1] = 10.0*u[1];
     Q[2] = 0;
 }
 
-void dpcart_id_jacobians(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t ddq[3], ipc_real_t Dq[9], ipc_real_t Ddq[9])
+IPC_INLINE void dpcart_id_jacobians(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t ddq[3], ipc_real_t Dq[9], ipc_real_t Ddq[9])
 {
     const ipc_real_t _tmp0 = q[1] + q[2];
-    const ipc_real_t _tmp1 = sin(_tmp0);
-    const ipc_real_t _tmp2 = 0.06*_tmp1;
-    const ipc_real_t _tmp3 = _tmp2*ddq[2];
-    const ipc_real_t _tmp4 = cos(q[1]);
-    const ipc_real_t _tmp5 = sin(q[1]);
-    const ipc_real_t _tmp6 = -_tmp2 - 0.275*_tmp5;
-    const ipc_real_t _tmp7 = cos(_tmp0);
-    const ipc_real_t _tmp8 = 0.2*_tmp7;
-    const ipc_real_t _tmp9 = _tmp8*dq[2];
-    const ipc_real_t _tmp10 = -_tmp8*dq[1] - _tmp9;
-    const ipc_real_t _tmp11 = _tmp10*dq[2];
-    const ipc_real_t _tmp12 = 0.5*_tmp4 + _tmp8;
-    const ipc_real_t _tmp13 = -_tmp12;
-    const ipc_real_t _tmp14 = _tmp13*dq[1];
-    const ipc_real_t _tmp15 = dq[1]*(_tmp14 - _tmp9);
-    const ipc_real_t _tmp16 = 0.5886*_tmp7;
-    const ipc_real_t _tmp17 = -_tmp16;
-    const ipc_real_t _tmp18 = 0.06*_tmp7;
-    const ipc_real_t _tmp19 = _tmp18 + 0.15*_tmp4;
-    const ipc_real_t _tmp20 = -_tmp19;
-    const ipc_real_t _tmp21 = 0.2*_tmp1;
-    const ipc_real_t _tmp22 = _tmp19*_tmp21;
-    const ipc_real_t _tmp23 = -_tmp2 - 0.15*_tmp5;
-    const ipc_real_t _tmp24 = _tmp21*dq[2];
-    const ipc_real_t _tmp25 = _tmp21*dq[1] + _tmp24;
-    const ipc_real_t _tmp26 = _tmp21 + 0.5*_tmp5;
-    const ipc_real_t _tmp27 = -_tmp26;
-    const ipc_real_t _tmp28 = _tmp27*dq[1];
-    const ipc_real_t _tmp29 = -_tmp25*dq[2] + dq[1]*(-_tmp24 + _tmp28);
-    const ipc_real_t _tmp30 = _tmp25*dq[2];
-    const ipc_real_t _tmp31 = _tmp30 + dq[1]*(_tmp24 + _tmp26*dq[1]);
-    const ipc_real_t _tmp32 = _tmp11 + _tmp15;
-    const ipc_real_t _tmp33 = _tmp2*ddq[0];
-    const ipc_real_t _tmp34 = _tmp22 + _tmp23*_tmp8;
-    const ipc_real_t _tmp35 = _tmp2*_tmp29;
-    const ipc_real_t _tmp36 = _tmp18*_tmp32;
-    const ipc_real_t _tmp37 = _tmp25*dq[1] + _tmp30;
-    const ipc_real_t _tmp38 = _tmp10*dq[1] + _tmp11;
-    const ipc_real_t _tmp39 = _tmp12*_tmp2;
-    const ipc_real_t _tmp40 = _tmp18*_tmp27 + _tmp39;
-    const ipc_real_t _tmp41 = _tmp16 + _tmp33 + _tmp35;
-    const ipc_real_t _tmp42 = 0.12*_tmp1;
-    const ipc_real_t _tmp43 = _tmp42*dq[2];
-    const ipc_real_t _tmp44 = 0.4*dq[2];
-    const ipc_real_t _tmp45 = _tmp1*_tmp44;
-    const ipc_real_t _tmp46 = 2*_tmp28 - _tmp45;
-    const ipc_real_t _tmp47 = _tmp44*_tmp7;
-    const ipc_real_t _tmp48 = 2*_tmp14 - _tmp47;
-    const ipc_real_t _tmp49 = 0.4*dq[1];
-    const ipc_real_t _tmp50 = -_tmp1*_tmp49 - _tmp45;
-    const ipc_real_t _tmp51 = -_tmp47 - _tmp49*_tmp7;
+    const ipc_real_t _tmp1 = cos(_tmp0);
+    const ipc_real_t _tmp2 = _tmp1*dq[2];
+    const ipc_real_t _tmp4 = sin(_tmp0);
+    const ipc_real_t _tmp7 = cos(q[1]);
+    const ipc_real_t _tmp8 = 0.06*_tmp1 + 0.15*_tmp7;
+    const ipc_real_t _tmp9 = -_tmp8;
+    const ipc_real_t _tmp10 = _tmp4*_tmp8;
+    const ipc_real_t _tmp11 = _tmp4*dq[2];
+    const ipc_real_t _tmp12 = sin(q[1]);
+    const ipc_real_t _tmp13 = 0.5*_tmp12 + 0.2*_tmp4;
+    const ipc_real_t _tmp14 = -_tmp13;
+    const ipc_real_t _tmp15 = 0.2*_tmp1 + 0.5*_tmp7;
+    const ipc_real_t _tmp16 = _tmp15*_tmp4;
+    const ipc_real_t _tmp17 = 0.06*_tmp4;
+    const ipc_real_t _tmp18 = -0.15*_tmp12 - _tmp17;
+    const ipc_real_t _tmp20 = -_tmp15;
+    const ipc_real_t _tmp21 = _tmp20*dq[1];
+    const ipc_real_t _tmp22 = dq[1]*(-0.2*_tmp2 + _tmp21);
+    const ipc_real_t _tmp25 = 0.2*_tmp11;
+    const ipc_real_t _tmp26 = _tmp14*dq[1];
+    const ipc_real_t _tmp31 = -0.4*_tmp11 + 2*_tmp26;
+    const ipc_real_t _tmp32 = -0.4*_tmp2 + 2*_tmp21;
+    const ipc_real_t _tmp33 = -0.275*_tmp12 - _tmp17;
+    const ipc_real_t _tmp34 = -0.5886*_tmp1;
+    const ipc_real_t _g0 = -_tmp1*dq[1] - _tmp2;
+    const ipc_real_t _tmp3 = _g0*dq[2];
+    const ipc_real_t _tmp5 = _tmp3 - _tmp4*ddq[2];
+    const ipc_real_t _tmp6 = _g0*dq[1];
+    const ipc_real_t _tmp23 = _tmp22 + 0.2*_tmp3;
+    const ipc_real_t _g1 = _tmp5;
+    const ipc_real_t _g2 = -_tmp4*ddq[1] + _tmp5 + _tmp6;
+    const ipc_real_t _g3 = -_tmp10 - _tmp4*_tmp9;
+    const ipc_real_t _g4 = _tmp11 + _tmp4*dq[1];
+    const ipc_real_t _tmp19 = _g4*dq[2];
+    const ipc_real_t _tmp24 = 0.2*_tmp19;
+    const ipc_real_t _tmp27 = -_tmp24 + dq[1]*(-_tmp25 + _tmp26);
+    const ipc_real_t _tmp28 = _tmp27*_tmp4 + _tmp4*ddq[0];
+    const ipc_real_t _tmp29 = _tmp1*_tmp23 + _tmp28;
+    const ipc_real_t _tmp30 = _tmp24 + dq[1]*(_tmp13*dq[1] + _tmp25);
+    const ipc_real_t _g5 = -_tmp1*_tmp14 - _tmp16;
+    const ipc_real_t _g6 = -_tmp1*_tmp18 - _tmp10;
+    const ipc_real_t _g7 = _tmp3 + _tmp6;
+    const ipc_real_t _g8 = _g4*dq[1] + _tmp19;
+    const ipc_real_t _g9 = _g6*ddq[2] + _g7*_tmp8 + _g8*_tmp18;
+    const ipc_real_t _g10 = -_tmp29;
+    const ipc_real_t _g11 = -_tmp16 - _tmp20*_tmp4;
+    const ipc_real_t _g12 = _g11*ddq[1] - _tmp28 - _tmp30*_tmp4;
+    const ipc_real_t _g13 = _g5*ddq[1] - _tmp29;
+    const ipc_real_t _g14 = _g7*_tmp1 - _g8*_tmp4;
+    const ipc_real_t _g15 = _g0*_tmp18 - _g4*_tmp8;
+    const ipc_real_t _g16 = _tmp1*_tmp31 - _tmp32*_tmp4;
+    const ipc_real_t _g17 = -_g0*_tmp4 - _g4*_tmp1;
     Dq[0] = 0;
-    Dq[1] = 0.3*_tmp11 + 0.3*_tmp15 - _tmp3 - 0.125*_tmp4*(dq[1]*dq[1]) + _tmp6*ddq[1];
-    Dq[2] = 0.3*_tmp10*dq[1] + 0.3*_tmp10*dq[2] - _tmp2*ddq[1] - _tmp3;
+    Dq[1] = 0.06*_g1 + 0.3*_tmp22 + _tmp33*ddq[1] - 0.125*_tmp7*(dq[1]*dq[1]);
+    Dq[2] = 0.06*_g2;
     Dq[3] = 0;
-    Dq[4] = _tmp17 + _tmp19*_tmp32 + _tmp20*_tmp32 + _tmp23*_tmp29 + _tmp23*_tmp31 - 2.69775*_tmp4 + _tmp6*ddq[0] + ddq[1]*(_tmp12*_tmp23 + _tmp13*_tmp23 + _tmp19*_tmp27 + _tmp20*_tmp27) + ddq[2]*(-_tmp20*_tmp21 - _tmp22);
-    Dq[5] = _tmp17 + _tmp19*_tmp38 + _tmp23*_tmp37 - _tmp33 - _tmp34*ddq[2] - _tmp35 - _tmp36 + ddq[1]*(-_tmp34 - _tmp40);
+    Dq[4] = 0.2*_g3*ddq[2] + _tmp18*_tmp27 + _tmp18*_tmp30 + _tmp23*_tmp8 + _tmp23*_tmp9 + _tmp33*ddq[0] + _tmp34 - 2.69775*_tmp7 + ddq[1]*(_tmp14*_tmp8 + _tmp14*_tmp9 + _tmp15*_tmp18 + _tmp18*_tmp20);
+    Dq[5] = 0.06*_g10 + 0.2*_g9 + _tmp34 + ddq[1]*(0.06*_g5 + 0.2*_g6);
     Dq[6] = 0;
-    Dq[7] = -_tmp2*_tmp31 - _tmp41 + ddq[1]*(-_tmp13*_tmp2 - _tmp39);
-    Dq[8] = -_tmp2*_tmp37 - _tmp36 + 0.06*_tmp38*_tmp7 - _tmp40*ddq[1] - _tmp41;
+    Dq[7] = 0.06*_g12 + _tmp34;
+    Dq[8] = 0.06*_g13 + 0.012*_g14 + _tmp34;
     Ddq[0] = 0.5;
-    Ddq[1] = 0.6*_tmp27*dq[1] - _tmp43 - 0.25*_tmp5*dq[1];
-    Ddq[2] = -_tmp42*dq[1] - _tmp43;
+    Ddq[1] = -0.12*_tmp11 - 0.25*_tmp12*dq[1] + 0.6*_tmp14*dq[1];
+    Ddq[2] = -0.12*_g4;
     Ddq[3] = 0;
-    Ddq[4] = _tmp19*_tmp46 + _tmp23*_tmp48 + 0.002;
-    Ddq[5] = _tmp19*_tmp50 + _tmp23*_tmp51;
+    Ddq[4] = _tmp18*_tmp32 + _tmp31*_tmp8 + 0.002;
+    Ddq[5] = 0.4*_g15;
     Ddq[6] = 0;
-    Ddq[7] = _tmp18*_tmp46 - _tmp2*_tmp48;
-    Ddq[8] = _tmp18*_tmp50 - _tmp2*_tmp51 + 0.001;
+    Ddq[7] = 0.06*_g16;
+    Ddq[8] = 0.024*_g17 + 0.001;
 }
 
 /* In-place Cholesky M = L L^T (lower triangle of M overwritten by L).

@@ -27,7 +27,7 @@
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] frames[21] (x, z, theta) of torso, thigh_0, shank_0, foot_0, thigh_1, shank_1, foot_1 [m, m, rad]
  *
- * Total ops: 40
+ * Total ops: 38
  */
 void biped_full_frames(const ipc_real_t q[9], ipc_real_t frames[21]);
 
@@ -38,7 +38,7 @@ void biped_full_frames(const ipc_real_t q[9], ipc_real_t frames[21]);
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] coms[14] (x, z) of torso, thigh_0, shank_0, foot_0, thigh_1, shank_1, foot_1 [m]
  *
- * Total ops: 84
+ * Total ops: 90
  */
 void biped_full_coms(const ipc_real_t q[9], ipc_real_t coms[14]);
 
@@ -49,7 +49,7 @@ void biped_full_coms(const ipc_real_t q[9], ipc_real_t coms[14]);
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] cog[2] (x_cog, z_cog) [m]
  *
- * Total ops: 62
+ * Total ops: 57
  */
 void biped_full_cog(const ipc_real_t q[9], ipc_real_t cog[2]);
 
@@ -60,7 +60,7 @@ void biped_full_cog(const ipc_real_t q[9], ipc_real_t cog[2]);
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] points[20] (x, z) of thigh_0.distal, shank_0.distal, foot_0.sole, foot_0.heel, foot_0.toe, thigh_1.distal, shank_1.distal, foot_1.sole, foot_1.heel, foot_1.toe [m]
  *
- * Total ops: 76
+ * Total ops: 66
  */
 void biped_full_points(const ipc_real_t q[9], ipc_real_t points[20]);
 
@@ -72,7 +72,7 @@ void biped_full_points(const ipc_real_t q[9], ipc_real_t points[20]);
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] M[81] M, row-major [kg, kg m, kg m^2]
  *
- * Total ops: 220
+ * Total ops: 252
  */
 void biped_full_mass_matrix(const ipc_real_t q[9], ipc_real_t M[81]);
 
@@ -85,7 +85,7 @@ void biped_full_mass_matrix(const ipc_real_t q[9], ipc_real_t M[81]);
  * @param[in]  dq[9] q' [m/s, rad/s]
  * @param[out] h[9] h [N, N m]
  *
- * Total ops: 422
+ * Total ops: 402
  */
 void biped_full_bias(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t h[9]);
 
@@ -98,7 +98,7 @@ void biped_full_bias(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t h
  * @param[in]  ddq[9] q'' [m/s^2, rad/s^2]
  * @param[out] Q[9] generalized forces [N, N m]
  *
- * Total ops: 669
+ * Total ops: 668
  */
 void biped_full_inverse_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t ddq[9], ipc_real_t Q[9]);
 
@@ -110,7 +110,7 @@ void biped_full_inverse_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9], 
  * @param[in]  dq[9] q' [m/s, rad/s]
  * @param[out] TU[2] (T, U); U = sum m g z_com [J]
  *
- * Total ops: 239
+ * Total ops: 235
  */
 void biped_full_energy(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t TU[2]);
 
@@ -124,7 +124,7 @@ void biped_full_energy(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t
  * @param[in]  z_P z of the point P [m]
  * @param[out] out[3] (p_x, p_z, L_P), L pitch-forward positive [kg m/s, kg m/s, kg m^2/s]
  *
- * Total ops: 324
+ * Total ops: 274
  */
 void biped_full_momentum(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3]);
 
@@ -141,7 +141,7 @@ void biped_full_momentum(const ipc_real_t q[9], const ipc_real_t dq[9], const ip
  * @param[in]  z_P z of the point P [m]
  * @param[out] out[3] (F_x, F_z, M_P): force and moment the floor exerts on the robot [N, N, N m]
  *
- * Total ops: 592
+ * Total ops: 466
  */
 void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t ddq[9], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3]);
 
@@ -166,7 +166,7 @@ void biped_full_actuation(const ipc_real_t u[6], ipc_real_t Q[9]);
  * @param[out] Dq[81] d(M q'' + h)/dq, row-major [-]
  * @param[out] Ddq[81] dh/dq', row-major [-]
  *
- * Total ops: 1537
+ * Total ops: 1440
  */
 void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t ddq[9], ipc_real_t Dq[81], ipc_real_t Ddq[81]);
 

@@ -45,7 +45,7 @@ int wip_trajectory_exact(const ipc_real_t t, const ipc_real_t psi_0, const ipc_r
  * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0f) || !isfinite(t_f) || !isfinite(psi_0) || !isfinite(lam), WIP_ERR_DOMAIN if !(fabsf(psi_0) * (1.0f + 2.1875f * fabsf(lam)) <= 1.0f)
  *         (outputs are then left unwritten)
  *
- * Total ops: 3064
+ * Total ops: 3144
  */
 int wip_stop_residual(const ipc_real_t psi_0, const ipc_real_t t_f, const ipc_real_t lam, ipc_real_t F[2]);
 

@@ -37,7 +37,7 @@ static void advance(void *plant, ipc_real_t tau_cmd, ipc_real_t dt)
         /* On the seat: at rest until the torque accelerates the body off it (towards upright). */
         ipc_real_t dd[2];
         const ipc_real_t tau = (m->motor_lag > IPC_REAL(0.0)) ? m->tau_act : tau_cmd;
-        wip_forward_dynamics_params(&m->params, m->x.q, m->x.dq, tau, dd);
+        wip_forward_dynamics_params(&m->model, m->x.q, m->x.dq, tau, dd);
         const int lifts = (m->psi_seat < IPC_REAL(0.0)) ? (dd[0] > IPC_REAL(0.0)) : (dd[0] < IPC_REAL(0.0));
         if (!lifts) {
             if (m->motor_lag > IPC_REAL(0.0)) {

@@ -110,6 +110,7 @@ static void fuzz_dynamics_params(fz_t *f)
 {
     const wip_model_params_t def = WIP_MODEL_PARAMS_DEFAULT;
     wip_model_params_t mp = def;
+    wip_model_t model;
     const int garbage = fz_int(f, 0, 3) == 0;
     if (garbage) {
         /* each field: its default, 0, an edge value, or a random value; l_g of either sign */
@@ -129,11 +130,12 @@ static void fuzz_dynamics_params(fz_t *f)
             const int may_be_zero = i == 6 || i == 8;   /* I_ra, c_w */
             fields_ok = fields_ok && isfinite(p[i]) && (may_be_zero ? p[i] >= IPC_REAL(0.0) : p[i] > IPC_REAL(0.0));
         }
-        FZ_CALL(f, wip_model_params_check);
-        rc = wip_model_params_check(&mp);
-        FZ_CHECK(f, rc == WIP_OK || rc == WIP_ERR_ARGUMENT, "wip_model_params_check: WIP_OK or WIP_ERR_ARGUMENT");
-        FZ_CHECK(f, rc != WIP_OK || fields_ok, "wip_model_params_check: WIP_OK only with every field in its range");
-        FZ_CHECK(f, garbage || rc == WIP_OK, "wip_model_params_check: the defaults pass");
+        FZ_CALL(f, wip_model_prepare);
+        rc = wip_model_prepare(&mp, &model);
+        FZ_CHECK(f, rc == WIP_OK || rc == WIP_ERR_ARGUMENT, "wip_model_prepare: WIP_OK or WIP_ERR_ARGUMENT");
+        FZ_CHECK(f, rc != WIP_OK || fields_ok, "wip_model_prepare: WIP_OK only with every field in its range");
+        FZ_CHECK(f, garbage || rc == WIP_OK, "wip_model_prepare: the defaults pass");
+        FZ_CHECK(f, rc == WIP_OK || !isfinite(model.c0), "wip_model_prepare: a rejected set gives a NaN model");
     }
     {
         const ipc_real_t q[2] = {fz_real(f, IPC_REAL(-3.2), IPC_REAL(3.2), psi_edges, 6),
@@ -146,13 +148,13 @@ static void fuzz_dynamics_params(fz_t *f)
         ipc_real_t ddq[2], Q[2], M[4], E, out, canary;
         int st;
         FZ_CALL(f, wip_forward_dynamics_params);
-        wip_forward_dynamics_params(&mp, q, dq, tau, ddq);
+        wip_forward_dynamics_params(&model, q, dq, tau, ddq);
         FZ_CALL(f, wip_generalized_forces_params);
-        wip_generalized_forces_params(&mp, q, dq, dq, Q);
+        wip_generalized_forces_params(&model, q, dq, dq, Q);
         FZ_CALL(f, wip_mass_matrix_params);
-        wip_mass_matrix_params(&mp, q, M);
+        wip_mass_matrix_params(&model, q, M);
         FZ_CALL(f, wip_total_energy_params);
-        wip_total_energy_params(&mp, q, dq, &E);
+        wip_total_energy_params(&model, q, dq, &E);
         if (mod) {
             FZ_CHECK(f, fz_all_finite(ddq, 2) && fz_all_finite(Q, 2) && fz_all_finite(M, 4) && isfinite(E),
                      "_params kernels: finite for finite inputs with the default parameters");
@@ -160,7 +162,7 @@ static void fuzz_dynamics_params(fz_t *f)
         canary = fz_real(f, IPC_REAL(-1.0), IPC_REAL(1.0), NULL, 0);
         out = canary;
         FZ_CALL(f, wip_inverse_dynamics_params);
-        st = wip_inverse_dynamics_params(&mp, q[0], dq[0], dq[1], tau, &out);
+        st = wip_inverse_dynamics_params(&model, q[0], dq[0], dq[1], tau, &out);
         check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &out, 1,
                             "wip_inverse_dynamics_params: output unwritten on error");
         FZ_CHECK(f, !(mod && IPC_FABS(q[0]) <= WIP_PSI_DOMAIN) || st == WIP_OK,
@@ -168,7 +170,7 @@ static void fuzz_dynamics_params(fz_t *f)
         canary = fz_real(f, IPC_REAL(-1.0), IPC_REAL(1.0), NULL, 0);
         out = canary;
         FZ_CALL(f, wip_constraint_params);
-        st = wip_constraint_params(&mp, q[0], dq[0], tau, &out);
+        st = wip_constraint_params(&model, q[0], dq[0], tau, &out);
         check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &out, 1,
                             "wip_constraint_params: output unwritten on error");
         FZ_CHECK(f, !(mod && IPC_FABS(q[0]) <= WIP_PSI_DOMAIN) || st == WIP_OK,

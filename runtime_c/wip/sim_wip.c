@@ -141,6 +141,10 @@ int main(int argc, char **argv)
                          "--push T,DPSI (T >= 0)");
         }
     }
+    wip_model_t checked;
+    if (wip_model_prepare(&truth, &checked) != WIP_OK) {   /* the plant model prepares it once, too */
+        return usage("--scale gives a robot outside the ranges of params/wip.toml [plant]");
+    }
     char tmp[4096];
     if (snprintf(tmp, sizeof tmp, "%s.tmp", out) >= (int)sizeof tmp) {
         return usage("output path too long");

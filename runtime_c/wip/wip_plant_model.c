@@ -7,7 +7,7 @@ static void derivative(const wip_plant_model_t *m, const ipc_real_t y[5], ipc_re
     const ipc_real_t tau = (m->motor_lag > IPC_REAL(0.0)) ? y[4] : tau_cmd;
     dy[0] = y[2];
     dy[1] = y[3];
-    wip_forward_dynamics_params(&m->params, &y[0], &y[2], tau, &dy[2]);
+    wip_forward_dynamics_params(&m->model, &y[0], &y[2], tau, &dy[2]);
     dy[4] = (m->motor_lag > IPC_REAL(0.0)) ? (tau_cmd - y[4]) / m->motor_lag : IPC_REAL(0.0);
 }
 
@@ -37,7 +37,7 @@ static void advance(void *plant, ipc_real_t tau_cmd, ipc_real_t dt)
         /* On the seat: at rest until the torque accelerates the body off it (towards upright). */
         ipc_real_t dd[2];
         const ipc_real_t tau = (m->motor_lag > IPC_REAL(0.0)) ? m->tau_act : tau_cmd;
-        wip_forward_dynamics_params(&m->params, m->x.q, m->x.dq, tau, dd);
+        wip_forward_dynamics_params(&m->model, m->x.q, m->x.dq, tau, dd);
         const int lifts = (m->psi_seat < IPC_REAL(0.0)) ? (dd[0] > IPC_REAL(0.0)) : (dd[0] < IPC_REAL(0.0));
         if (!lifts) {
             if (m->motor_lag > IPC_REAL(0.0)) {
@@ -98,12 +98,13 @@ static void observe(const void *plant, wip_plant_state_t *x, ipc_real_t *tau_act
     const wip_plant_model_t *m = (const wip_plant_model_t *)plant;
     *x = m->x;
     *tau_act = m->tau_act;
-    wip_total_energy_params(&m->params, m->x.q, m->x.dq, energy);
+    wip_total_energy_params(&m->model, m->x.q, m->x.dq, energy);
 }
 
 void wip_plant_model_init(wip_plant_model_t *m, const wip_model_params_t *params, ipc_real_t motor_lag)
 {
     m->params = *params;
+    (void)wip_model_prepare(params, &m->model);   /* once per parameter set; NaN model if invalid */
     m->motor_lag = motor_lag > IPC_REAL(0.0) ? motor_lag : IPC_REAL(0.0);
     m->seat = 0;
     m->gyro_bias = IPC_REAL(0.0);

@@ -8,7 +8,7 @@
 
 #include "wip_exact.h"
 
-int wip_trajectory_exact(const ipc_real_t t, const ipc_real_t psi_0, const ipc_real_t t_f, const ipc_real_t lam, ipc_real_t psi[3])
+IPC_INLINE int wip_trajectory_exact(const ipc_real_t t, const ipc_real_t psi_0, const ipc_real_t t_f, const ipc_real_t lam, ipc_real_t psi[3])
 {
     if (!(t_f > 0.0f) || isnan(t) || !isfinite(lam)) {
         return WIP_ERR_ARGUMENT;
@@ -16,62 +16,66 @@ int wip_trajectory_exact(const ipc_real_t t, const ipc_real_t psi_0, const ipc_r
     const ipc_real_t s = (t <= 0.0f) ? 0.0f : ((t >= t_f) ? 1.0f : t / t_f);
     const ipc_real_t _tmp0 = (s*s*s);
     const ipc_real_t _tmp1 = 840*lam;
-    psi[0] = psi_0*(_tmp0*lam*(s*(s*(420 - 140*s) - 420) + 140) + _tmp0*(s*(s*(70*s - 216) + 225) - 80) + 1);
-    psi[1] = psi_0*(s*s)*(420*lam + s*(-1680*lam + s*(2100*lam + s*(420 - _tmp1) - 1080) + 900) - 240)/t_f;
-    psi[2] = psi_0*s*(_tmp1 + s*(-5040*lam + s*(8400*lam + s*(2100 - 4200*lam) - 4320) + 2700) - 480)/(t_f*t_f);
+    const ipc_real_t _out0 = psi_0*(_tmp0*lam*(s*(s*(420 - 140*s) - 420) + 140) + _tmp0*(s*(s*(70*s - 216) + 225) - 80) + 1);
+    const ipc_real_t _out1 = psi_0*(s*s)*(420*lam + s*(-1680*lam + s*(2100*lam + s*(420 - _tmp1) - 1080) + 900) - 240)/t_f;
+    const ipc_real_t _out2 = psi_0*s*(_tmp1 + s*(-5040*lam + s*(8400*lam + s*(2100 - 4200*lam) - 4320) + 2700) - 480)/(t_f*t_f);
+    psi[0] = _out0;
+    psi[1] = _out1;
+    psi[2] = _out2;
     return WIP_OK;
 }
 
-void wip_stop_integrand(const ipc_real_t psi_0, const ipc_real_t t_f, const ipc_real_t lam, const ipc_real_t node[6], ipc_real_t R[2])
+IPC_INLINE void wip_stop_integrand(const ipc_real_t psi_0, const ipc_real_t t_f, const ipc_real_t lam, const ipc_real_t node[6], ipc_real_t R[2])
 {
     const ipc_real_t _tmp0 = (psi_0*psi_0);
     const ipc_real_t _tmp1 = node[3]*lam + node[0];
     const ipc_real_t _tmp2 = (_tmp1*_tmp1);
     const ipc_real_t _tmp3 = _tmp0*_tmp2;
-    const ipc_real_t _tmp4 = (1.1470745e-11f)*_tmp3 - 2.0876756e-09f;
-    const ipc_real_t _tmp5 = _tmp3*_tmp4 + 2.755732e-07f;
-    const ipc_real_t _tmp6 = _tmp3*_tmp5 - 2.4801588e-05f;
-    const ipc_real_t _tmp7 = _tmp3*_tmp6 + 0.0013888889f;
-    const ipc_real_t _tmp8 = _tmp3*_tmp7 - 0.041666668f;
-    const ipc_real_t _tmp9 = _tmp3*_tmp8 + 0.5f;
-    const ipc_real_t _tmp10 = 0.0216f*_tmp9;
-    const ipc_real_t _tmp11 = _tmp10*_tmp3 - 0.0324f;
-    const ipc_real_t _tmp12 = 1.0f/(_tmp11);
-    const ipc_real_t _tmp13 = 1.0f/(t_f*t_f);
-    const ipc_real_t _tmp14 = node[5]*lam + node[2];
-    const ipc_real_t _tmp15 = _tmp12*_tmp13*_tmp14*_tmp9;
-    const ipc_real_t _tmp16 = (psi_0*psi_0*psi_0);
-    const ipc_real_t _tmp17 = _tmp16*_tmp2;
-    const ipc_real_t _tmp18 = 0.04736f*_tmp17;
-    const ipc_real_t _tmp19 = -_tmp11;
-    const ipc_real_t _tmp20 = 1.0f/(_tmp19);
-    const ipc_real_t _tmp21 = (1.6059044e-10f)*_tmp3 - 2.5052108e-08f;
-    const ipc_real_t _tmp22 = _tmp21*_tmp3 + 2.7557319e-06f;
-    const ipc_real_t _tmp23 = _tmp22*_tmp3 - 0.0001984127f;
-    const ipc_real_t _tmp24 = _tmp23*_tmp3 + 0.008333334f;
-    const ipc_real_t _tmp25 = _tmp24*_tmp3 - 0.16666667f;
-    const ipc_real_t _tmp26 = (_tmp1*_tmp1*_tmp1);
-    const ipc_real_t _tmp27 = _tmp16*_tmp26;
-    const ipc_real_t _tmp28 = _tmp25*_tmp27;
-    const ipc_real_t _tmp29 = _tmp1*psi_0 + _tmp28;
-    const ipc_real_t _tmp30 = _tmp0*_tmp13*_tmp20*_tmp29;
-    const ipc_real_t _tmp31 = node[4]*lam + node[1];
-    const ipc_real_t _tmp32 = 0.0216f*(_tmp31*_tmp31);
-    const ipc_real_t _tmp33 = _tmp10*_tmp27 + 0.0324f*_tmp28;
-    const ipc_real_t _tmp34 = 130.8f*_tmp12;
-    const ipc_real_t _tmp35 = _tmp12*_tmp13*_tmp18;
-    const ipc_real_t _tmp36 = _tmp1*node[3];
-    const ipc_real_t _tmp37 = _tmp17*node[3];
-    const ipc_real_t _tmp38 = _tmp25*_tmp37;
-    const ipc_real_t _tmp39 = _tmp0*_tmp36;
-    const ipc_real_t _tmp40 = 2*_tmp39;
-    const ipc_real_t _tmp41 = _tmp26*node[3]*(psi_0*psi_0*psi_0*psi_0);
-    const ipc_real_t _tmp42 = _tmp27*(_tmp24*_tmp40 + _tmp3*(_tmp23*_tmp40 + _tmp3*(_tmp22*_tmp40 + _tmp3*(_tmp21*_tmp40 + (3.211809e-10f)*_tmp41))));
-    const ipc_real_t _tmp43 = _tmp0*_tmp13*_tmp32;
-    const ipc_real_t _tmp44 = _tmp3*(_tmp3*(_tmp3*(_tmp3*(_tmp4*_tmp40 + (2.294149e-11f)*_tmp41) + _tmp40*_tmp5) + _tmp40*_tmp6) + _tmp40*_tmp7) + _tmp40*_tmp8;
-    const ipc_real_t _tmp45 = 0.0216f*_tmp44;
-    const ipc_real_t _tmp46 = _tmp3*_tmp45 + 0.0432f*_tmp39*_tmp9;
-    const ipc_real_t _tmp47 = -_tmp46/(_tmp11*_tmp11);
-    R[0] = _tmp15*_tmp18 + _tmp30*_tmp32 - _tmp33*_tmp34;
-    R[1] = _tmp13*_tmp14*_tmp18*_tmp47*_tmp9 + _tmp14*_tmp35*_tmp44 + 0.09472f*_tmp15*_tmp16*_tmp36 + _tmp20*_tmp43*(3*_tmp38 + _tmp42 + node[3]*psi_0) + 0.0432f*_tmp30*_tmp31*node[4] - 130.8f*_tmp33*_tmp47 - _tmp34*(_tmp27*_tmp45 + 0.0648f*_tmp37*_tmp9 + 0.0972f*_tmp38 + 0.0324f*_tmp42) + _tmp35*_tmp9*node[5] + _tmp29*_tmp43*_tmp46/(_tmp19*_tmp19);
+    const ipc_real_t _tmp4 = (1.6059044e-10f)*_tmp3 - 2.5052108e-08f;
+    const ipc_real_t _tmp5 = _tmp3*_tmp4 + 2.7557319e-06f;
+    const ipc_real_t _tmp6 = _tmp3*_tmp5 - 0.0001984127f;
+    const ipc_real_t _tmp7 = _tmp3*_tmp6 + 0.008333334f;
+    const ipc_real_t _tmp8 = _tmp3*_tmp7 - 0.16666667f;
+    const ipc_real_t _tmp9 = (psi_0*psi_0*psi_0);
+    const ipc_real_t _tmp10 = (_tmp1*_tmp1*_tmp1);
+    const ipc_real_t _tmp11 = _tmp10*_tmp9;
+    const ipc_real_t _tmp12 = _tmp11*_tmp8;
+    const ipc_real_t _tmp13 = (1.1470745e-11f)*_tmp3 - 2.0876756e-09f;
+    const ipc_real_t _tmp14 = _tmp13*_tmp3 + 2.755732e-07f;
+    const ipc_real_t _tmp15 = _tmp14*_tmp3 - 2.4801588e-05f;
+    const ipc_real_t _tmp16 = _tmp15*_tmp3 + 0.0013888889f;
+    const ipc_real_t _tmp17 = _tmp16*_tmp3 - 0.041666668f;
+    const ipc_real_t _tmp18 = _tmp17*_tmp3 + 0.5f;
+    const ipc_real_t _tmp19 = 0.0216f*_tmp18;
+    const ipc_real_t _tmp20 = _tmp11*_tmp19 + 0.0324f*_tmp12;
+    const ipc_real_t _tmp21 = _tmp19*_tmp3 - 0.0324f;
+    const ipc_real_t _tmp22 = _tmp1*node[3];
+    const ipc_real_t _tmp23 = _tmp0*_tmp22;
+    const ipc_real_t _tmp24 = 2*_tmp23;
+    const ipc_real_t _tmp25 = _tmp10*node[3]*(psi_0*psi_0*psi_0*psi_0);
+    const ipc_real_t _tmp26 = _tmp17*_tmp24 + _tmp3*(_tmp16*_tmp24 + _tmp3*(_tmp15*_tmp24 + _tmp3*(_tmp14*_tmp24 + _tmp3*(_tmp13*_tmp24 + (2.294149e-11f)*_tmp25))));
+    const ipc_real_t _tmp27 = 0.0216f*_tmp26;
+    const ipc_real_t _tmp28 = 0.0432f*_tmp18*_tmp23 + _tmp27*_tmp3;
+    const ipc_real_t _tmp29 = -_tmp28/(_tmp21*_tmp21);
+    const ipc_real_t _tmp30 = 1.0f/(_tmp21);
+    const ipc_real_t _tmp31 = _tmp2*_tmp9;
+    const ipc_real_t _tmp32 = _tmp31*node[3];
+    const ipc_real_t _tmp33 = _tmp32*_tmp8;
+    const ipc_real_t _tmp34 = _tmp11*(_tmp24*_tmp7 + _tmp3*(_tmp24*_tmp6 + _tmp3*(_tmp24*_tmp5 + _tmp3*(_tmp24*_tmp4 + (3.211809e-10f)*_tmp25))));
+    const ipc_real_t _tmp35 = -_tmp21;
+    const ipc_real_t _tmp36 = 1.0f/(_tmp35);
+    const ipc_real_t _tmp37 = 1.0f/(t_f*t_f);
+    const ipc_real_t _tmp38 = node[4]*lam + node[1];
+    const ipc_real_t _tmp39 = _tmp0*_tmp37*(_tmp38*_tmp38);
+    const ipc_real_t _tmp40 = _tmp36*_tmp39;
+    const ipc_real_t _tmp41 = _tmp1*psi_0 + _tmp12;
+    const ipc_real_t _tmp42 = _tmp30*_tmp31*_tmp37;
+    const ipc_real_t _tmp43 = _tmp18*_tmp42;
+    const ipc_real_t _tmp44 = node[5]*lam + node[2];
+    const ipc_real_t _tmp45 = _tmp18*_tmp37*_tmp44;
+    const ipc_real_t _g0 = -_tmp20*_tmp29 - _tmp30*(_tmp11*_tmp27 + 0.0648f*_tmp18*_tmp32 + 0.0972f*_tmp33 + 0.0324f*_tmp34);
+    const ipc_real_t _g1 = _tmp28*_tmp39*_tmp41/(_tmp35*_tmp35) + _tmp40*(3*_tmp33 + _tmp34 + node[3]*psi_0);
+    const ipc_real_t _g2 = _tmp26*_tmp42*_tmp44 + _tmp29*_tmp31*_tmp45 + _tmp43*node[5];
+    R[0] = -130.8f*_tmp20*_tmp30 + 0.0216f*_tmp40*_tmp41 + 0.04736f*_tmp43*_tmp44;
+    R[1] = 130.8f*_g0 + 0.0216f*_g1 + 0.04736f*_g2 + 0.0432f*_tmp0*_tmp36*_tmp37*_tmp38*_tmp41*node[4] + 0.09472f*_tmp22*_tmp30*_tmp45*_tmp9;
 }

@@ -37,6 +37,10 @@ Keys and their units (every one is checked; an unknown key is an error):
       radius    m          > 0    wheel only: rolling radius
       damping   N m s/rad or N s/m  >= 0, optional (default 0): viscous damping of each
                                   coordinate (Rayleigh D = 1/2 c q'^2), a number or a list
+      absolute  bool              optional, revolute alone: q is the child's pitch in the world
+                                  (as Kimura's psi) instead of relative to the parent; damping,
+                                  transmission and actuator then act on the relative angle
+                                  q - parent pitch
       gear_ratio      -     > 0   optional transmission: motor angle = gear_ratio q
       rotor_inertia   kg m^2 >= 0 optional: rotor inertia, kinetic energy
                                   1/2 rotor_inertia gear_ratio^2 q'^2 as Kimura (7)
@@ -83,7 +87,7 @@ JOINT_KEYS = {
 }
 BODY_ALLOWED = ("name", "mass", "com", "inertia", "length", "points")
 JOINT_ALLOWED = ("name", "parent", "child", "type", "q", "origin", "radius", "damping",
-                 "gear_ratio", "rotor_inertia")
+                 "gear_ratio", "rotor_inertia", "absolute")
 ACTUATOR_ALLOWED = ("name", "q")
 SECTIONS = ("robot", "body", "joint", "actuator", "reference")
 
@@ -111,6 +115,7 @@ class Joint:
     gear_ratio: float | None = None
     rotor_inertia: float = 0.0
     origin_point: str | None = None   # the parent point the origin names, if any
+    absolute: bool = False            # revolute: q is the world pitch of the child
 
 
 @dataclass(frozen=True)
@@ -284,8 +289,12 @@ def parse(path: Path, data: dict[str, Any]) -> Description:
                            "a transmission on a joint of one coordinate")
             gear = check_value(path, f"{pre}.gear_ratio", JOINT_KEYS["gear_ratio"], _required(path, pre, j, "gear_ratio"))
             rotor = check_value(path, f"{pre}.rotor_inertia", JOINT_KEYS["rotor_inertia"], j.get("rotor_inertia", 0.0))
+        absolute = j.get("absolute", False)
+        if not isinstance(absolute, bool) or (absolute and types != ["revolute"]):
+            raise _err(path, f"{pre}.absolute", absolute, "is not allowed here",
+                       "true or false, true only for a joint of type 'revolute' alone")
         joints.append(Joint(jname, parent, child, tuple(types), tuple(qs), origin, damping, radius, gear, rotor or 0.0,
-                            origin_point))
+                            origin_point, absolute))
 
     # A tree: every body is the child of exactly one joint, and its parents lead to the world.
     by_child: dict[str, Joint] = {}

@@ -196,7 +196,7 @@ def build(desc: Description, runtime: bool = False) -> PlanarModel:
         for t, c in zip(j.types, j.coords):
             qc = qmap[c]
             if t == "revolute":
-                th = th + qc
+                th = qc if j.absolute else th + qc
             elif t == "prismatic_x":
                 dx, dz = rotate(th, (qc, 0))
                 x, z = x + dx, z + dz
@@ -243,7 +243,35 @@ def build(desc: Description, runtime: bool = False) -> PlanarModel:
     D = 0
     hd = sp.zeros(n, 1)
     gear = {}
+    # an absolute revolute joint's relative angle and its Jacobian (else the coordinate itself)
+    rel_rate = {}
     for j in desc.joints:
+        if j.absolute:
+            i = desc.coords.index(j.coords[0])
+            parent_pitch = frames[j.parent][2] if j.parent != "world" else 0
+            J = sp.Matrix([q[i] - parent_pitch]).jacobian(q)
+            rel_rate[j.coords[0]] = (J, (J * dqv)[0])
+    for j in desc.joints:
+        if j.absolute:
+            i = desc.coords.index(j.coords[0])
+            J, w = rel_rate[j.coords[0]]
+            cd = j.damping[0]
+            if runtime:
+                cd = P(f"{j.name}_damping", cd, "N m s/rad", f"viscous damping of {j.name}")
+            elif cd:
+                cd = sp.Float(cd)
+            if cd:
+                D += sp.Rational(1, 2) * cd * w ** 2
+                hd += cd * w * J.T
+            if j.gear_ratio is not None:
+                n_g = P(f"{j.name}_gear_ratio", j.gear_ratio, "-", f"transmission ratio of {j.name}") \
+                    if runtime else sp.Float(j.gear_ratio)
+                gear[j.coords[0]] = n_g
+                Ir = (P(f"{j.name}_rotor_inertia", j.rotor_inertia, "kg m^2", f"rotor inertia of {j.name}, Kimura (7)")
+                      if runtime else sp.Float(j.rotor_inertia)) * n_g ** 2
+                M += Ir * J.T * J                                 # Kimura (7) on the relative angle
+                T += sp.Rational(1, 2) * Ir * w ** 2
+            continue
         for k, (c, cd) in enumerate(zip(j.coords, j.damping)):
             i = desc.coords.index(c)
             if runtime:
@@ -268,7 +296,11 @@ def build(desc: Description, runtime: bool = False) -> PlanarModel:
     u = [sp.Symbol(f"u_{a.name}", real=True) for a in desc.actuators]
     B = sp.zeros(n, len(u))
     for k, a in enumerate(desc.actuators):
-        B[desc.coords.index(a.coord), k] = gear.get(a.coord, 1) if runtime else sp.Float(a.gain)
+        gain = gear.get(a.coord, 1) if runtime else sp.Float(a.gain)
+        if a.coord in rel_rate:          # torque on the child about the joint: virtual work on the relative angle
+            B[:, k] = gain * rel_rate[a.coord][0].T
+        else:
+            B[desc.coords.index(a.coord), k] = gain
     return PlanarModel(desc, q, dq, ddq, u, g, frames, coms, points, M, hv, hg, hd, B, T, U, D,
                        com_acc, theta_acc, mass, inertia, params)
 

@@ -181,3 +181,68 @@ def total_energy() -> sp.Expr:
 def parameter_values(plant: dict[str, float]) -> dict:
     """Map the symbols of Table 2 to the numbers of params/wip.toml [plant]."""
     return {sym: sp.Float(plant[str(sym)], 17) for sym in PARAMETERS}
+
+
+# --- the same robot through the generic planar path (derive/mechanics) -------------------------
+def multibody_description(plant: dict[str, float] | None = None, path: str = "params/wip.toml [plant]"):
+    """The WIP as a planar multibody description, built from the [plant] table (not typed twice):
+    a wheel (m_w, I_wa) rolling on the floor (coordinate theta_w), the body (M_g, I_yy, CoG l_g
+    above the axle) on the axle with its absolute pitch psi, the motor between them
+    (gear gamma, rotors I_ra as Kimura (7), axle viscosity c_w as (11)).  ``plant=None``
+    uses placeholder numbers (only the symbolic form is wanted)."""
+    from pathlib import Path
+    from ..mechanics import description
+    pl = plant or {str(s): 1.0 for s in PARAMETERS}
+    data = {
+        "robot": {"name": "wip_multibody", "gravity": pl["g"]},
+        "body": [{"name": "wheel", "mass": pl["m_w"], "com": [0.0, 0.0], "inertia": pl["I_wa"]},
+                 {"name": "body", "mass": pl["M_g"], "com": [0.0, pl["l_g"]], "inertia": pl["I_yy"]}],
+        "joint": [{"name": "rolling", "parent": "world", "child": "wheel", "type": "wheel", "q": "theta_w",
+                   "origin": [0.0, pl["r_w"]], "radius": pl["r_w"]},
+                  {"name": "axle", "parent": "wheel", "child": "body", "type": "revolute", "q": "psi",
+                   "absolute": True, "damping": pl["c_w"], "gear_ratio": pl["gamma"],
+                   "rotor_inertia": pl["I_ra"]}],
+        "actuator": [{"name": "motor", "q": "psi"}],
+    }
+    return description.parse(Path(path), data)
+
+
+@lru_cache(maxsize=None)
+def general_form():
+    """(M, h, B) of the generic path in Kimura's symbols and order q = (psi, theta_w):
+    M q'' + h = B u, u the motor torque on the body (u = -tau_w / gamma at the motor shaft:
+    the gear multiplies it, and tau_w is the torque on the wheel)."""
+    from ..mechanics import planar
+    pm = planar.build(multibody_description(), runtime=True)
+    names = {"wheel_mass": m_w, "wheel_inertia": I_wa, "wheel_com_x": 0, "wheel_com_z": 0,
+             "body_mass": M_g, "body_inertia": I_yy, "body_com_x": 0, "body_com_z": l_g,
+             "rolling_origin_x": 0, "rolling_origin_z": r_w, "rolling_radius": r_w, "rolling_damping": 0,
+             "axle_origin_x": 0, "axle_origin_z": 0, "axle_damping": c_w, "axle_gear_ratio": gamma,
+             "axle_rotor_inertia": I_ra, "g": g}
+    sub = {s: names[str(s)] for s, _, _, _ in pm.params}
+    sub.update({pm.q[0]: theta_w, pm.q[1]: psi, pm.dq[0]: dtheta_w, pm.dq[1]: dpsi})
+    order = [1, 0]     # description order (theta_w, psi) -> Kimura's (psi, theta_w)
+    M = sp.Matrix(2, 2, lambda i, j: pm.M[order[i], order[j]].subs(sub))
+    h = sp.Matrix([pm.h[order[i]].subs(sub) for i in range(2)])
+    B = sp.Matrix([pm.B[order[i], 0].subs(sub) for i in range(2)])
+    return M, h, B
+
+
+@lru_cache(maxsize=None)
+def constraint_theta_w_dd_general() -> sp.Expr:
+    """Kimura (19) from the generic M, h: eliminate tau_w by adding the rows, whose input
+    columns cancel (B = gamma (1, -1): the motor acts between body and wheel)."""
+    Mg, h, B = general_form()
+    assert sp.simplify(B[0] + B[1]) == 0
+    return sp.simplify(-((Mg[0, 0] + Mg[1, 0]) * ddpsi + h[0] + h[1]) / (Mg[0, 1] + Mg[1, 1]))
+
+
+@lru_cache(maxsize=None)
+def inverse_dynamics_general() -> sp.Expr:
+    """Kimura (21) from the generic M, h: solve M q'' + h = B u for (u, theta_w'') at given psi''
+    and return tau_w = -gamma u (the torque on the wheel)."""
+    Mg, h, B = general_form()
+    u, ddth = sp.symbols("u ddth", real=True)
+    eqs = list(Mg * sp.Matrix([ddpsi, ddth]) + h - B * u)
+    sol = sp.solve(eqs, [u, ddth], dict=True)[0]
+    return sp.simplify(-B[0] * sol[u])

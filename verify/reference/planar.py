@@ -75,7 +75,7 @@ class Robot:
             damp = damp if isinstance(damp, list) else [damp]
             self.joints.append(dict(parent=j["parent"], child=j["child"], types=types, qs=qs, o=o,
                                     r=j.get("radius"), damp=damp, n=j.get("gear_ratio"),
-                                    Ir=float(j.get("rotor_inertia", 0.0))))
+                                    Ir=float(j.get("rotor_inertia", 0.0)), absolute=bool(j.get("absolute", False))))
             self.coords += qs
         self.n = len(self.coords)
         self.actuated = [self.coords.index(a["q"]) for a in data.get("actuator", [])]
@@ -103,7 +103,9 @@ class Robot:
                 th, w, al = par.th, par.w, par.al
                 for t, c in zip(j["types"], j["qs"]):
                     i = self.coords.index(c)
-                    if t == "revolute":
+                    if t == "revolute" and j["absolute"]:     # q is the world pitch
+                        th, w, al = q[i], dq[i], ddq[i]
+                    elif t == "revolute":
                         th, w, al = th + q[i], w + dq[i], al + ddq[i]
                     elif t in ("prismatic_x", "prismatic_z"):
                         e = R(th, (1.0, 0.0) if t == "prismatic_x" else (0.0, 1.0))
@@ -144,6 +146,15 @@ class Robot:
         cols = [self.com_states(q, np.eye(self.n)[k]) for k in range(self.n)]
         return {b: (np.array([c[b][1] for c in cols]).T, np.array([c[b][4] for c in cols])) for b in self.bodies}
 
+    def relative(self, j, q):
+        """A joint's relative angle/coordinate: its Jacobian row (n,). An absolute revolute
+        joint's is e_i - (parent pitch Jacobian); any other joint's is e_i."""
+        i = self.coords.index(j["qs"][0])
+        e = np.eye(self.n)[i]
+        if j["absolute"] and j["parent"] != "world":
+            e = e - self.jacobians(q)[j["parent"]][1]
+        return e
+
     # --- dynamics -----------------------------------------------------------------------
     def mass_matrix(self, q):
         M = np.zeros((self.n, self.n))
@@ -151,8 +162,8 @@ class Robot:
             M += self.bodies[b]["m"] * Jc.T @ Jc + self.bodies[b]["I"] * np.outer(Jt, Jt)
         for j in self.joints:
             if j["n"] is not None:
-                i = self.coords.index(j["qs"][0])
-                M[i, i] += j["Ir"] * j["n"] ** 2
+                e = self.relative(j, q)
+                M += j["Ir"] * j["n"] ** 2 * np.outer(e, e)
         return M
 
     def inverse_dynamics(self, q, dq, ddq):
@@ -164,26 +175,32 @@ class Robot:
             Jc, Jt = J[b]
             Q += Jc.T @ (self.bodies[b]["m"] * (ac + np.array([0.0, self.g]))) + Jt * self.bodies[b]["I"] * al
         for j in self.joints:
-            for c, cd in zip(j["qs"], j["damp"]):
-                i = self.coords.index(c)
-                Q[i] += cd * dq[i]
+            if j["absolute"]:
+                e = self.relative(j, q)
+                Q += e * (j["damp"][0] * (e @ dq))
+            else:
+                for c, cd in zip(j["qs"], j["damp"]):
+                    i = self.coords.index(c)
+                    Q[i] += cd * dq[i]
             if j["n"] is not None:
-                i = self.coords.index(j["qs"][0])
-                Q[i] += j["Ir"] * j["n"] ** 2 * ddq[i]
+                e = self.relative(j, q)
+                Q += e * (j["Ir"] * j["n"] ** 2 * (e @ ddq))   # the relative Jacobian is constant
         return Q
 
     def bias(self, q, dq):
         return self.inverse_dynamics(q, dq, np.zeros(self.n))
 
-    def actuation(self, u):
+    def actuation(self, u, q=None):
+        """B u: on the actuated coordinate, or on an absolute joint's relative angle (virtual work)."""
         Q = np.zeros(self.n)
         for i, k, u_k in zip(self.actuated, self.gain, u):
-            Q[i] += k * u_k
+            j = next(j for j in self.joints if self.coords[i] in j["qs"])
+            Q += k * u_k * (self.relative(j, self.q_ref if q is None else q) if j["absolute"] else np.eye(self.n)[i])
         return Q
 
     def forward_dynamics(self, q, dq, u=()):
         u = list(u) + [0.0] * (len(self.actuated) - len(u))
-        return np.linalg.solve(self.mass_matrix(q), self.actuation(u) - self.bias(q, dq))
+        return np.linalg.solve(self.mass_matrix(q), self.actuation(u, q) - self.bias(q, dq))
 
     def energy(self, q, dq):
         T = U = 0.0
@@ -192,8 +209,7 @@ class Robot:
             U += self.bodies[b]["m"] * self.g * pc[1]
         for j in self.joints:
             if j["n"] is not None:
-                i = self.coords.index(j["qs"][0])
-                T += 0.5 * j["Ir"] * j["n"] ** 2 * dq[i] ** 2
+                T += 0.5 * j["Ir"] * j["n"] ** 2 * (self.relative(j, q) @ dq) ** 2
         return T, U
 
     def cog(self, q):

@@ -128,7 +128,7 @@ typedef struct {
 /**
  * Domain of z = w2 dt^2 = (g + z_pend'') dt^2 / h in the loop (plan and step):
  * |z| <= 100, i.e. the pendulum's time constant is at least dt / 10, far
- * beyond any gait (default: |g + z_pend''| <= 3.2e6 m/s^2); inside it (24)
+ * beyond any gait (default h, dt: |g + z_pend''| <= 3.4e6 m/s^2); inside it (24)
  * is finite (|A| <= cosh 10).  Outside: BIPED_ERR_ARGUMENT.
  */
 #define BIPED_COMP_Z_MAX IPC_REAL(100.0)

@@ -68,7 +68,8 @@ def run_constant(stage, ddz, n_cycles, **inputs):
 def test_infeasible_moment_range_latches_diverged_before_the_bound(precision, mode):
     """The issue's case: default config, scenario gait, F_z = 500, force range
     [-150, 150], moment range [50, 60] (target ZMP outside the allowed band).
-    Before the fix: status OK, |x_pend| > 1e3 m after 355 FB steps, then inf."""
+    Before the fix: status OK, |x_pend| > 1e3 m after 355 FB steps, then inf.
+    Now (default parameters): latched at cycle 42 (FB) / 141 (FF), |x_pend| < 0.5 m."""
     ddz = gait()
     st = CStage(precision, mode)
     assert st.plan(ddz, ddz) == OK

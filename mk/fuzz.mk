@@ -11,7 +11,7 @@ FUZZ_HDR := verify/fuzz/fuzz.h
 SANITIZE := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 FUZZ_CFLAGS := $(CSTD) $(WARN) -O1 -g
 fuzz_inc = -Iverify/fuzz -Igenerated/$(1) -Igenerated/$(1)/wip -Igenerated/$(1)/biped -Igenerated/$(1)/biped_full -Iruntime_c/wip -Iruntime_c/biped
-fuzz_lib_src = $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) runtime_c/wip/wip_controller.c \
+fuzz_lib_src = $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) runtime_c/wip/wip_controller.c runtime_c/wip/wip_stop.c \
                generated/$(1)/biped/biped_kernels.c runtime_c/biped/biped_comp.c \
                generated/$(1)/biped_full/biped_full.c generated/$(1)/biped_full/biped_full_model.c
 FUZZ_CC_LIBFUZZER ?= clang

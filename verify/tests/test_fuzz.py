@@ -18,7 +18,8 @@ from verify.tests.conftest import ROOT, build_target
 
 PRECISIONS = ("double", "float")
 HEADERS = ["generated/{p}/wip/wip_dynamics.h", "generated/{p}/wip/wip_dynamics_params.h",
-           "generated/{p}/wip/wip_trajectory.h", "generated/{p}/biped/biped_kernels.h",
+           "generated/{p}/wip/wip_trajectory.h", "generated/{p}/wip/wip_exact.h", "runtime_c/wip/wip_stop.h",
+           "generated/{p}/biped/biped_kernels.h",
            "generated/{p}/biped_full/biped_full.h", "generated/{p}/biped_full/biped_full_model.h",
            "runtime_c/wip/wip_controller.h", "runtime_c/biped/biped_comp.h"]
 XFAIL_NAME = re.compile(r"^issue9(-item[0-9])?/H[0-9]+:[a-z0-9_]+:[a-z0-9_-]+$", re.I)

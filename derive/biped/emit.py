@@ -56,11 +56,13 @@ def kernel_functions(p: BipedParams, precision: Precision) -> list:
     for kind, eq, note in (
             ("series", "Takenaka (24), Taylor series in z = w2 dt^2",
              f"For |w2 dt^2| <= {m.Z_SERIES:g} (incl. w2 = 0, flight); terms to z^{m.SERIES_ORDER}, "
-             "truncation < 1e-21 relative."),
+             "truncation < 2.5e-17 relative."),
             ("hyperbolic", "Takenaka (24), exact form for w2 > 0",
-             "cosh - 1 written as 2 sinh^2(x/2): no cancellation.  Needs w2 > 0."),
+             "Half angle h = sinh(x/2): cosh x = 1 + 2h^2, sinh x = 2h sqrt(1 + h^2), no cancellation, "
+             "one sinh.  Needs w2 > 0."),
             ("trigonometric", "Takenaka (24), exact form for w2 < 0",
-             "1 - cos written as 2 sin^2(x/2): no cancellation.  Needs w2 < 0.")):
+             "Half angle: cos x = 1 - 2 sin^2(x/2), sin x = 2 sin(x/2) cos(x/2), no cancellation.  "
+             "Needs w2 < 0.")):
         A, B = m.zoh_pendulum_exprs(kind, inv_hm)
         fns.append(build_function(
             f"biped_zoh_{kind}", "Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.", eq,

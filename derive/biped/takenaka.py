@@ -30,8 +30,11 @@ m_pend, h, g, I_wheel, C_wheel = sp.symbols("m_pend h g I_wheel C_wheel", positi
 x_pend, v_pend, a_pend, M_pend, ddz_pend = sp.symbols("x_pend v_pend a_pend M_pend ddz_pend", real=True)
 theta_w, omega_w, M_wheel = sp.symbols("theta_wheel omega_wheel M_wheel", real=True)
 
-Z_SERIES = 1.0      # |w2 dt^2| at or below which the series is used
-SERIES_ORDER = 10   # highest power of z kept: remainder <= 1/22! ~ 9e-22 relative at |z| = 1
+# The series covers |w2 dt^2| <= Z_SERIES (w2 = 0, flight, and every w2 of walking at dt = 5 ms, w2 up
+# to 40 1/s^2); above it the half-angle closed forms have no cancellation.  A small Z_SERIES keeps the
+# series short: the first dropped term is z^4/8! <= 2.5e-17 relative (< 1/4 ulp of double) at |z| = 1e-3.
+Z_SERIES = 1e-3     # |w2 dt^2| at or below which the series is used
+SERIES_ORDER = 3    # highest power of z kept
 
 
 # --- perturbation models (Sec. 3) -----------------------------------------------
@@ -71,14 +74,18 @@ def zoh_unit_closed_forms():
     """(A, b) for a unit-gain input (x'' = w2 x + u), w2 > 0 and w2 < 0, as written in C.
 
     A = [[C, S], [w2 S, C]], b = (Bx, S) with, for w2 > 0, x = w dt:
-    C = cosh x, S = sinh(x)/w, Bx = (cosh x - 1)/w2 = 2 sinh^2(x/2)/w2;
-    for w2 < 0: C = cos x, S = sin(x)/w, Bx = 2 sin^2(x/2)/w^2.
+    C = cosh x = 1 + 2 sinh^2(x/2), S = sinh(x)/w = 2 sinh(x/2) cosh(x/2)/w,
+    Bx = (cosh x - 1)/w2 = 2 sinh^2(x/2)/w2; for w2 < 0: C = cos x = 1 - 2 sin^2(x/2),
+    S = sin(x)/w = 2 sin(x/2) cos(x/2)/w, Bx = 2 sin^2(x/2)/w^2.
     Each is checked against the matrix exponential.
     """
     forms = {}
     for sign, (C, S, Bx) in {
-        +1: (sp.cosh(w * dt), sp.sinh(w * dt) / w, 2 * sp.sinh(w * dt / 2) ** 2 / w ** 2),
-        -1: (sp.cos(w * dt), sp.sin(w * dt) / w, 2 * sp.sin(w * dt / 2) ** 2 / w ** 2),
+        # Half angles only: one sinh (its cosh is sqrt(1 + sinh^2) in C) or one sin/cos pair.
+        +1: (1 + 2 * sp.sinh(w * dt / 2) ** 2, 2 * sp.sinh(w * dt / 2) * sp.cosh(w * dt / 2) / w,
+             2 * sp.sinh(w * dt / 2) ** 2 / w ** 2),
+        -1: (1 - 2 * sp.sin(w * dt / 2) ** 2, 2 * sp.sin(w * dt / 2) * sp.cos(w * dt / 2) / w,
+             2 * sp.sin(w * dt / 2) ** 2 / w ** 2),
     }.items():
         Ac = sp.Matrix([[0, 1], [sign * w ** 2, 0]])
         A_ref, B_ref = _zoh(Ac, sp.Matrix([0, 1]))
@@ -129,6 +136,10 @@ def zoh_pendulum_exprs(kind: str, gain=None):
         root = sp.sqrt(sign * w2)
         A = [e.subs(w, root) for e in A_]
         b = [e.subs(w, root) for e in b_]
+        if sign > 0:   # cosh(x/2) = sqrt(1 + sinh(x/2)^2) for real x: one sinh call, no cosh
+            half = sp.sinh(root * dt / 2)
+            A = [e.subs(sp.cosh(root * dt / 2), sp.sqrt(1 + half ** 2)) for e in A]
+            b = [e.subs(sp.cosh(root * dt / 2), sp.sqrt(1 + half ** 2)) for e in b]
         A[2] = w2 * b[1]   # sign w^2 = w2: use the input itself, not sqrt(|w2|)^2
         b[0] = 2 * (sp.sinh(root * dt / 2) if sign > 0 else sp.sin(root * dt / 2)) ** 2 / (sign * w2)
     gain = 1 / (h * m_pend) if gain is None else gain

@@ -73,7 +73,10 @@ def ours(k: KN.Kernel, mode: str, precision: str, generated: Path):
     if not re.search(rf"\b{fn}\(", text):
         raise NotApplicable(f"{fn} not in {cfile.name}")
     struct = "wip_model_t" if mode == "runtime" else None
-    if mode == "runtime":   # the derived constants, once per parameter set (wip_model_prepare)
+    if mode == "runtime" and "wip_model_prepare" not in text:   # an older generated/ (before/after figures)
+        struct = "wip_model_params_t"
+        prepare = _default_prepare(len(k.params))
+    elif mode == "runtime":   # the derived constants, once per parameter set (wip_model_prepare)
         prepare = ("void bench_prepare(const real *params, real *ctx);\n"
                    "void bench_prepare(const real *params, real *ctx)\n{\n"
                    "    (void)wip_model_prepare((const wip_model_params_t *)(const void *)params, "

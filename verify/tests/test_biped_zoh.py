@@ -89,11 +89,13 @@ def test_symbolic_closed_forms_are_the_matrix_exponential():
     m.zoh_unit_closed_forms()       # raises if a closed form differs from exp(Ac t)
     C, S, Bx = m.zoh_unit_series()
     import sympy as sp
-    for z0 in (0.3, -0.7, 1.0):
+    import mpmath
+    for z0 in (0.3 * m.Z_SERIES, -0.7 * m.Z_SERIES, m.Z_SERIES):   # the series' own range
         val = {m.z: z0, m.dt: 1.0}
-        x = math.sqrt(abs(z0))
-        ref = (math.cosh(x), math.sinh(x) / x, (math.cosh(x) - 1) / z0) if z0 > 0 else \
-              (math.cos(x), math.sin(x) / x, (math.cos(x) - 1) / z0)
+        x = mpmath.sqrt(abs(mpmath.mpf(z0)))
+        ref = (mpmath.cosh(x), mpmath.sinh(x) / x, (mpmath.cosh(x) - 1) / z0) if z0 > 0 else \
+              (mpmath.cos(x), mpmath.sin(x) / x, (mpmath.cos(x) - 1) / z0)
+        ref = [float(v) for v in ref]
         got = [float(sp.N(e.subs(val), 30)) for e in (C, S, Bx)]
         assert got == pytest.approx(ref, rel=1e-16)
 

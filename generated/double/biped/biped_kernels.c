@@ -12,43 +12,47 @@ IPC_INLINE void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const
 {
     const ipc_real_t _tmp0 = (dt*dt);
     const ipc_real_t _tmp1 = _tmp0*w2;
-    const ipc_real_t _tmp2 = _tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*((4.110317623312165e-19)*_tmp1 + 1.5619206968586225e-16) + 4.779477332387385e-14) + 1.1470745597729725e-11) + 2.08767569878681e-09) + 2.755731922398589e-07) + 2.48015873015873e-05) + 0.001388888888888889) + 0.041666666666666664) + 0.5) + 1;
-    const ipc_real_t _tmp3 = dt*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*((1.9572941063391263e-20)*_tmp1 + 8.22063524662433e-18) + 2.8114572543455206e-15) + 7.647163731819816e-13) + 1.6059043836821613e-10) + 2.505210838544172e-08) + 2.7557319223985893e-06) + 0.0001984126984126984) + 0.008333333333333333) + 0.16666666666666666) + 1);
+    const ipc_real_t _tmp2 = _tmp1*(_tmp1*((0.001388888888888889)*_tmp1 + 0.041666666666666664) + 0.5) + 1;
+    const ipc_real_t _tmp3 = dt*(_tmp1*(_tmp1*((0.0001984126984126984)*_tmp1 + 0.008333333333333333) + 0.16666666666666666) + 1);
     A[0] = _tmp2;
     A[1] = _tmp3;
     A[2] = _tmp3*w2;
     A[3] = _tmp2;
-    B[0] = _tmp0*inv_hm*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*((8.896791392450574e-22)*_tmp1 + 4.110317623312165e-19) + 1.5619206968586225e-16) + 4.779477332387385e-14) + 1.1470745597729725e-11) + 2.08767569878681e-09) + 2.755731922398589e-07) + 2.48015873015873e-05) + 0.001388888888888889) + 0.041666666666666664) + 0.5);
+    B[0] = _tmp0*inv_hm*(_tmp1*(_tmp1*((2.48015873015873e-05)*_tmp1 + 0.001388888888888889) + 0.041666666666666664) + 0.5);
     B[1] = _tmp3*inv_hm;
 }
 
 IPC_INLINE void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t _tmp0 = sqrt(w2);
-    const ipc_real_t _tmp1 = _tmp0*dt;
-    const ipc_real_t _tmp2 = cosh(_tmp1);
-    const ipc_real_t _tmp3 = sinh(_tmp1);
-    const ipc_real_t _tmp4 = _tmp3/_tmp0;
-    A[0] = _tmp2;
-    A[1] = _tmp4;
-    A[2] = _tmp0*_tmp3;
-    A[3] = _tmp2;
-    B[0] = 2*inv_hm*(sinh((0.5)*_tmp1)*sinh((0.5)*_tmp1))/w2;
-    B[1] = _tmp4*inv_hm;
+    const ipc_real_t _tmp1 = sinh((0.5)*_tmp0*dt);
+    const ipc_real_t _tmp2 = (_tmp1*_tmp1);
+    const ipc_real_t _tmp3 = 2*_tmp2;
+    const ipc_real_t _tmp4 = _tmp3 + 1;
+    const ipc_real_t _tmp5 = 2*_tmp1*sqrt(_tmp2 + 1);
+    const ipc_real_t _tmp6 = _tmp5/_tmp0;
+    A[0] = _tmp4;
+    A[1] = _tmp6;
+    A[2] = _tmp0*_tmp5;
+    A[3] = _tmp4;
+    B[0] = _tmp3*inv_hm/w2;
+    B[1] = _tmp6*inv_hm;
 }
 
 IPC_INLINE void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t _tmp0 = sqrt(-w2);
-    const ipc_real_t _tmp1 = _tmp0*dt;
-    const ipc_real_t _tmp2 = cos(_tmp1);
-    const ipc_real_t _tmp3 = sin(_tmp1)/_tmp0;
-    A[0] = _tmp2;
-    A[1] = _tmp3;
-    A[2] = _tmp3*w2;
-    A[3] = _tmp2;
-    B[0] = -2*inv_hm*(sin((0.5)*_tmp1)*sin((0.5)*_tmp1))/w2;
-    B[1] = _tmp3*inv_hm;
+    const ipc_real_t _tmp1 = (0.5)*_tmp0*dt;
+    const ipc_real_t _tmp2 = sin(_tmp1);
+    const ipc_real_t _tmp3 = 2*(_tmp2*_tmp2);
+    const ipc_real_t _tmp4 = 1 - _tmp3;
+    const ipc_real_t _tmp5 = 2*_tmp2*cos(_tmp1)/_tmp0;
+    A[0] = _tmp4;
+    A[1] = _tmp5;
+    A[2] = _tmp5*w2;
+    A[3] = _tmp4;
+    B[0] = -_tmp3*inv_hm/w2;
+    B[1] = _tmp5*inv_hm;
 }
 
 IPC_INLINE void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *ddx_pend)
@@ -154,7 +158,7 @@ IPC_INLINE void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, const i
 
 void biped_zoh(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
-    const ipc_real_t z = w2 * dt * dt;
+    const ipc_real_t z = (dt * dt) * w2;   /* as biped_zoh_series computes it: one product once inlined */
     if (IPC_FABS(z) <= BIPED_Z_SERIES) {
         biped_zoh_series(w2, dt, inv_hm, A, B);
     } else if (z > 0.0) {

@@ -12,43 +12,47 @@ IPC_INLINE void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const
 {
     const ipc_real_t _tmp0 = (dt*dt);
     const ipc_real_t _tmp1 = _tmp0*w2;
-    const ipc_real_t _tmp2 = _tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*((4.1103176e-19f)*_tmp1 + 1.5619207e-16f) + 4.7794773e-14f) + 1.1470745e-11f) + 2.0876756e-09f) + 2.755732e-07f) + 2.4801588e-05f) + 0.0013888889f) + 0.041666668f) + 0.5f) + 1;
-    const ipc_real_t _tmp3 = dt*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*((1.9572942e-20f)*_tmp1 + 8.220635e-18f) + 2.8114574e-15f) + 7.6471636e-13f) + 1.6059044e-10f) + 2.5052108e-08f) + 2.7557319e-06f) + 0.0001984127f) + 0.008333334f) + 0.16666667f) + 1);
+    const ipc_real_t _tmp2 = _tmp1*(_tmp1*((0.0013888889f)*_tmp1 + 0.041666668f) + 0.5f) + 1;
+    const ipc_real_t _tmp3 = dt*(_tmp1*(_tmp1*((0.0001984127f)*_tmp1 + 0.008333334f) + 0.16666667f) + 1);
     A[0] = _tmp2;
     A[1] = _tmp3;
     A[2] = _tmp3*w2;
     A[3] = _tmp2;
-    B[0] = _tmp0*inv_hm*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*(_tmp1*((8.896791e-22f)*_tmp1 + 4.1103176e-19f) + 1.5619207e-16f) + 4.7794773e-14f) + 1.1470745e-11f) + 2.0876756e-09f) + 2.755732e-07f) + 2.4801588e-05f) + 0.0013888889f) + 0.041666668f) + 0.5f);
+    B[0] = _tmp0*inv_hm*(_tmp1*(_tmp1*((2.4801588e-05f)*_tmp1 + 0.0013888889f) + 0.041666668f) + 0.5f);
     B[1] = _tmp3*inv_hm;
 }
 
 IPC_INLINE void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t _tmp0 = sqrtf(w2);
-    const ipc_real_t _tmp1 = _tmp0*dt;
-    const ipc_real_t _tmp2 = coshf(_tmp1);
-    const ipc_real_t _tmp3 = sinhf(_tmp1);
-    const ipc_real_t _tmp4 = _tmp3/_tmp0;
-    A[0] = _tmp2;
-    A[1] = _tmp4;
-    A[2] = _tmp0*_tmp3;
-    A[3] = _tmp2;
-    B[0] = 2*inv_hm*(sinhf((0.5f)*_tmp1)*sinhf((0.5f)*_tmp1))/w2;
-    B[1] = _tmp4*inv_hm;
+    const ipc_real_t _tmp1 = sinhf((0.5f)*_tmp0*dt);
+    const ipc_real_t _tmp2 = (_tmp1*_tmp1);
+    const ipc_real_t _tmp3 = 2*_tmp2;
+    const ipc_real_t _tmp4 = _tmp3 + 1;
+    const ipc_real_t _tmp5 = 2*_tmp1*sqrtf(_tmp2 + 1);
+    const ipc_real_t _tmp6 = _tmp5/_tmp0;
+    A[0] = _tmp4;
+    A[1] = _tmp6;
+    A[2] = _tmp0*_tmp5;
+    A[3] = _tmp4;
+    B[0] = _tmp3*inv_hm/w2;
+    B[1] = _tmp6*inv_hm;
 }
 
 IPC_INLINE void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t _tmp0 = sqrtf(-w2);
-    const ipc_real_t _tmp1 = _tmp0*dt;
-    const ipc_real_t _tmp2 = cosf(_tmp1);
-    const ipc_real_t _tmp3 = sinf(_tmp1)/_tmp0;
-    A[0] = _tmp2;
-    A[1] = _tmp3;
-    A[2] = _tmp3*w2;
-    A[3] = _tmp2;
-    B[0] = -2*inv_hm*(sinf((0.5f)*_tmp1)*sinf((0.5f)*_tmp1))/w2;
-    B[1] = _tmp3*inv_hm;
+    const ipc_real_t _tmp1 = (0.5f)*_tmp0*dt;
+    const ipc_real_t _tmp2 = sinf(_tmp1);
+    const ipc_real_t _tmp3 = 2*(_tmp2*_tmp2);
+    const ipc_real_t _tmp4 = 1 - _tmp3;
+    const ipc_real_t _tmp5 = 2*_tmp2*cosf(_tmp1)/_tmp0;
+    A[0] = _tmp4;
+    A[1] = _tmp5;
+    A[2] = _tmp5*w2;
+    A[3] = _tmp4;
+    B[0] = -_tmp3*inv_hm/w2;
+    B[1] = _tmp5*inv_hm;
 }
 
 IPC_INLINE void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *ddx_pend)
@@ -154,7 +158,7 @@ IPC_INLINE void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, const i
 
 void biped_zoh(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
-    const ipc_real_t z = w2 * dt * dt;
+    const ipc_real_t z = (dt * dt) * w2;   /* as biped_zoh_series computes it: one product once inlined */
     if (IPC_FABS(z) <= BIPED_Z_SERIES) {
         biped_zoh_series(w2, dt, inv_hm, A, B);
     } else if (z > 0.0f) {

@@ -15,7 +15,7 @@
 /**
  * Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.
  * Paper: Takenaka (24), Taylor series in z = w2 dt^2.
- * For |w2 dt^2| <= 1 (incl. w2 = 0, flight); terms to z^10, truncation < 1e-21 relative.
+ * For |w2 dt^2| <= 0.001 (incl. w2 = 0, flight); terms to z^3, truncation < 2.5e-17 relative.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
@@ -23,14 +23,14 @@
  * @param[out] A[4] state transition, row-major [-, s, 1/s, -]
  * @param[out] B[2] input matrix for M_pend [m/(N m), 1/(N m s)]
  *
- * Total ops: 95
+ * Total ops: 32
  */
 void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
 
 /**
  * Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.
  * Paper: Takenaka (24), exact form for w2 > 0.
- * cosh - 1 written as 2 sinh^2(x/2): no cancellation.  Needs w2 > 0.
+ * Half angle h = sinh(x/2): cosh x = 1 + 2h^2, sinh x = 2h sqrt(1 + h^2), no cancellation, one sinh.  Needs w2 > 0.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
@@ -38,14 +38,14 @@ void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t
  * @param[out] A[4] state transition, row-major [-, s, 1/s, -]
  * @param[out] B[2] input matrix for M_pend [m/(N m), 1/(N m s)]
  *
- * Total ops: 14
+ * Total ops: 18
  */
 void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
 
 /**
  * Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.
  * Paper: Takenaka (24), exact form for w2 < 0.
- * 1 - cos written as 2 sin^2(x/2): no cancellation.  Needs w2 < 0.
+ * Half angle: cos x = 1 - 2 sin^2(x/2), sin x = 2 sin(x/2) cos(x/2), no cancellation.  Needs w2 < 0.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
@@ -53,7 +53,7 @@ void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_re
  * @param[out] A[4] state transition, row-major [-, s, 1/s, -]
  * @param[out] B[2] input matrix for M_pend [m/(N m), 1/(N m s)]
  *
- * Total ops: 16
+ * Total ops: 18
  */
 void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
 

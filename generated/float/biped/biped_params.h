@@ -29,6 +29,6 @@
 #define BIPED_KD_WHEEL 48.0f /* flywheel PD, 2 zeta I_wheel omega [N m s/rad] */
 #define BIPED_W_MU 0.3f /* limits.w_mu, Sec. 4.2 */
 #define BIPED_ZMP_MARGIN 0.02f /* limits.zmp_margin [m] */
-#define BIPED_Z_SERIES 1.0f /* |w2 dt^2| up to which (24) uses the series */
+#define BIPED_Z_SERIES 0.001f /* |w2 dt^2| up to which (24) uses the series */
 
 #endif /* BIPED_PARAMS_H */

@@ -32,6 +32,6 @@
 #define BIPED_ZMP_MARGIN 0.02 /* limits.zmp_margin [m] */
 #define BIPED_X_PEND_MAX 0.5 /* limits.x_pend_max [m], bound of |x_pend| */
 #define BIPED_THETA_WHEEL_MAX 0.8 /* limits.theta_wheel_max [rad], bound of |theta_wheel| */
-#define BIPED_Z_SERIES 1.0 /* |w2 dt^2| up to which (24) uses the series */
+#define BIPED_Z_SERIES 0.001 /* |w2 dt^2| up to which (24) uses the series */
 
 #endif /* BIPED_PARAMS_H */

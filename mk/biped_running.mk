@@ -32,7 +32,7 @@ BIPED_RUN_REPORT := $(BUILD)/report/biped_running_summary.md
 
 $(BIPED_RUN_REPORT): $(BIPED_RUN_LOOPS) $(GAIT_FILES) $(wildcard verify/report/biped_running.py verify/reference/biped_running.py verify/reference/biped.py) | $(VENV_STAMP)
 	@$(PY) -m verify.report.biped_running --gait $(BUILD)/gait --runs $(BUILD)/runs --out $(BUILD)/report --km "$(BIPED_KM_SWEEP)" || { rm -f $@; exit 1; }
-	@sed -n '/^## Summary/,$$p' $@
+	@sed -n '/^## Summary/,/^## Per run/p' $@ | sed '$$d'
 
 .PHONY: biped-running gait
 gait: $(GAIT_FILES)

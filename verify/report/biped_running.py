@@ -274,14 +274,15 @@ def report_run(name: str, gait_dir: Path, runs: Path, out: Path, kms: list[float
               f"C_wheel = {h['C_wheel']:.4f} m/rad; mapping: Newton iterations <= "
               f"{int(np.max(gait['newton_iterations']))} (mean {np.mean(gait['newton_iterations']):.2f}), "
               f"residual <= {np.max(gait['newton_residual']):.1e}.", "",
-              "| motion | M rms [N m] | M peak [N m] | M rms, central diff. | F excess max [N] | "
-              "samples outside > 1 % m g | flight max abs F [N] | flight max abs M [N m] |",
+              "| motion | M rms [N m] | M peak [N m] | F excess max [N] | samples outside > 1 % m g | "
+              "flight max abs F [N] | flight max abs M [N m] | central: M rms, F excess, flight F, M |",
               "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    cen["p0"] = metrics(h, gait, run, "p0", central=True)
     for m in ("b0", "p0", "a0", "a1", "a2"):
-        e = mets[m]
-        c = cen[m]["rms"] if m in cen else float("nan")
-        lines.append(f"| {LABEL[m]} | {e['rms']:.2f} | {e['peak']:.1f} | {c:.2f} | {e['exc']:.1f} | "
-                     f"{100 * e['frac']:.1f} % | {e['flight_F']:.1f} | {e['flight_M']:.1f} |")
+        e, c = mets[m], cen[m]
+        lines.append(f"| {LABEL[m]} | {e['rms']:.2f} | {e['peak']:.1f} | {e['exc']:.1f} | "
+                     f"{100 * e['frac']:.1f} % | {e['flight_F']:.1f} | {e['flight_M']:.1f} | "
+                     f"{c['rms']:.2f}, {c['exc']:.1f}, {c['flight_F']:.1f}, {c['flight_M']:.1f} |")
     holds = [order[i] > order[i + 1] for i in range(3)]
     lines += ["", f"Ordering beta_0 > alpha_0 > alpha_1 > alpha_2 (M rms): "
               f"{' , '.join(('holds' if ok else 'FAILS') + ' for ' + LABEL[MOTIONS[i]] + ' > ' + LABEL[MOTIONS[i + 1]] for i, ok in enumerate(holds))}; "
@@ -331,7 +332,9 @@ def main(argv=None) -> int:
             "Approximate gait from the simple model (derive/biped/gait.py), corrected by the FF and then the FB "
             "stage on the seven-link full model (sim_biped_run); every number below is recomputed from the "
             "motions' poses by the reference full model (backward differences, as the loop sees it, unless "
-            "marked central).", "", "## Checks", ""]
+            "marked central: the acceleration at the sample itself, without the half-sample lag). Steady steps: "
+            "3 to the last but one. Flight: the samples with F_z = 0 (lift-off, flight, touch-down).", "",
+            "## Checks", ""]
     head += [f"- {'ok' if v <= tol else 'FAIL'}: {what}: {v:.2e} (tolerance {tol:.0e})" for what, v, tol in checks]
     head += ["", "## Summary", "", "| speed | M rms beta_0 / alpha_0 / alpha_1 / alpha_2 [N m] | ordering | "
              "alpha_2/beta_0 | alpha_2 F excess / m g | alpha_2 flight max abs F, M | ripple |",

@@ -280,3 +280,21 @@ def test_sim_biped_run_under_sanitizers(tmp_path, precision):
         assert r.returncode == 0 and r.stderr == "", r.stderr
         outs.append(o.read_text())
     assert outs[0] == outs[1]
+
+
+def test_lower_K_M_trades_ripple_for_low_frequency_error(tmp_path, gaits):
+    """Sec. 5: K_M = 1/dt keeps M_err's low-frequency part smallest; a lower K_M leaves more of it
+    (6 km/h, K_M = 200, 100, 50 1/s), and the FB stage's ripple sits between 15 and 50 Hz."""
+    exe = build_target("build/double/sim_biped_run")
+    h, g = gaits["run6"]
+    low, rip = [], []
+    for km in (200, 100, 50):
+        out = tmp_path / f"km{km}.csv"
+        subprocess.run([str(exe), "--gait", str(ROOT / "build/gait/run6.csv"), "--out", str(out), "--K_M", str(km)],
+                       check=True)
+        c = RR.read_gait(out)[1]
+        low.append(REP.lowpass_rms(h, c["fb_M_err"]))
+        x, z, th = REP.motion_pose(g, c, "a2")
+        rip.append(REP.ripple(h, RR.motion_reaction(h, g, x, z, th)[2]))
+    assert low[0] < low[1] < low[2], low
+    assert 15.0 <= rip[0][0] <= 50.0, rip

@@ -51,10 +51,11 @@ static double uniform(uint32_t *s, double lo, double hi)
 
 /* Ground reaction of the floor on the robot, Newton on the whole body:
  * F_x = M_g x_g'' + m_w x_c'', F_z = (M_g + m_w) g + M_g z_g''. */
-static ipc_real_t friction_ratio(const wip_model_params_t *mp, const wip_plant_state_t *x, ipc_real_t tau)
+static ipc_real_t friction_ratio(const wip_plant_model_t *plant, const wip_plant_state_t *x, ipc_real_t tau)
 {
+    const wip_model_params_t *mp = &plant->params;
     ipc_real_t dd[2];
-    wip_forward_dynamics_params(mp, x->q, x->dq, tau, dd);
+    wip_forward_dynamics_params(&plant->model, x->q, x->dq, tau, dd);
     const ipc_real_t c = IPC_COS(x->q[0]), s = IPC_SIN(x->q[0]), w = x->dq[0];
     const ipc_real_t xc = mp->r_w * dd[1];
     const ipc_real_t xg = xc + mp->l_g * (dd[0] * c - w * w * s);
@@ -71,7 +72,7 @@ static void sink(void *user, const wip_standup_sample_t *s)
     if (IPC_FABS(s->out.tau_w) > m->peak_tau) {
         m->peak_tau = IPC_FABS(s->out.tau_w);
     }
-    const ipc_real_t fr = friction_ratio(&m->model->params, &s->x, s->tau_act);
+    const ipc_real_t fr = friction_ratio(m->model, &s->x, s->tau_act);
     if (fr > m->peak_friction) {
         m->peak_friction = fr;
     }

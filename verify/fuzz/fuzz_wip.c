@@ -16,6 +16,8 @@
 #include "wip_controller.h"
 #include "wip_dynamics.h"
 #include "wip_dynamics_params.h"
+#include "wip_exact.h"
+#include "wip_stop.h"
 #include "wip_trajectory.h"
 
 /* "Moderate": finite inputs whose products cannot overflow in this precision. */
@@ -67,6 +69,14 @@ static void fuzz_dynamics(fz_t *f)
     wip_mass_matrix(q, M);
     FZ_CALL(f, wip_total_energy);
     wip_total_energy(q, dq, &E);
+    {
+        ipc_real_t A[16], Bl[4];
+        FZ_CALL(f, wip_linearization);
+        wip_linearization(q, dq, tau, A, Bl);
+        if (mod) {
+            FZ_CHECK(f, fz_all_finite(A, 16) && fz_all_finite(Bl, 4), "wip_linearization: finite for finite inputs");
+        }
+    }
     if (mod) {
         FZ_CHECK(f, fz_all_finite(ddq, 2), "wip_forward_dynamics: finite for finite inputs (no domain limit)");
         FZ_CHECK(f, fz_all_finite(Q, 2), "wip_generalized_forces: finite for finite inputs");
@@ -110,7 +120,6 @@ static void fuzz_dynamics_params(fz_t *f)
 {
     const wip_model_params_t def = WIP_MODEL_PARAMS_DEFAULT;
     wip_model_params_t mp = def;
-    wip_model_t model;
     const int garbage = fz_int(f, 0, 3) == 0;
     if (garbage) {
         /* each field: its default, 0, an edge value, or a random value; l_g of either sign */
@@ -122,20 +131,35 @@ static void fuzz_dynamics_params(fz_t *f)
             p[i] = c == 0 ? d : fz_real(f, IPC_REAL(-2.0) * d, IPC_REAL(2.0) * d, edges, 3);
         }
     }
+    wip_model_t model;
     {
         /* the documented ranges: every field finite, > 0 except I_ra, c_w >= 0 */
         const ipc_real_t *p = &mp.M_g;
         int fields_ok = 1, rc;
+        wip_model_t before;
         for (int i = 0; i < 10; ++i) {
             const int may_be_zero = i == 6 || i == 8;   /* I_ra, c_w */
             fields_ok = fields_ok && isfinite(p[i]) && (may_be_zero ? p[i] >= IPC_REAL(0.0) : p[i] > IPC_REAL(0.0));
         }
+        fz_garbage(f, &model, sizeof model);
+        before = model;
         FZ_CALL(f, wip_model_prepare);
         rc = wip_model_prepare(&mp, &model);
         FZ_CHECK(f, rc == WIP_OK || rc == WIP_ERR_ARGUMENT, "wip_model_prepare: WIP_OK or WIP_ERR_ARGUMENT");
         FZ_CHECK(f, rc != WIP_OK || fields_ok, "wip_model_prepare: WIP_OK only with every field in its range");
         FZ_CHECK(f, garbage || rc == WIP_OK, "wip_model_prepare: the defaults pass");
-        FZ_CHECK(f, rc == WIP_OK || !isfinite(model.c0), "wip_model_prepare: a rejected set gives a NaN model");
+        if (rc == WIP_OK) {
+            FZ_CHECK(f, fz_all_finite(&model.c0, (int)(sizeof model / sizeof model.c0)),
+                     "wip_model_prepare: WIP_OK only with finite constants");
+        } else {
+            /* the header says both "every field of *model is NaN" and "outputs unwritten": accept either */
+            int all_nan = 1;
+            for (int i = 0; i < (int)(sizeof model / sizeof model.c0); ++i) {
+                all_nan = all_nan && isnan((&model.c0)[i]);
+            }
+            FZ_CHECK(f, all_nan || memcmp(&before, &model, sizeof model) == 0,
+                     "wip_model_prepare: on error *model all NaN (or unwritten)");
+        }
     }
     {
         const ipc_real_t q[2] = {fz_real(f, IPC_REAL(-3.2), IPC_REAL(3.2), psi_edges, 6),
@@ -145,7 +169,7 @@ static void fuzz_dynamics_params(fz_t *f)
         const ipc_real_t tau = fz_real(f, -WIP_TAU_MAX, WIP_TAU_MAX, NULL, 0);
         const int mod = !garbage && moderate(q[0]) && moderate(q[1]) && moderate(dq[0]) && moderate(dq[1])
                         && moderate(tau);
-        ipc_real_t ddq[2], Q[2], M[4], E, out, canary;
+        ipc_real_t ddq[2], Q[2], M[4], E, out, canary, A[16], Bl[4];
         int st;
         FZ_CALL(f, wip_forward_dynamics_params);
         wip_forward_dynamics_params(&model, q, dq, tau, ddq);
@@ -155,8 +179,11 @@ static void fuzz_dynamics_params(fz_t *f)
         wip_mass_matrix_params(&model, q, M);
         FZ_CALL(f, wip_total_energy_params);
         wip_total_energy_params(&model, q, dq, &E);
+        FZ_CALL(f, wip_linearization_params);
+        wip_linearization_params(&model, q, dq, tau, A, Bl);
         if (mod) {
-            FZ_CHECK(f, fz_all_finite(ddq, 2) && fz_all_finite(Q, 2) && fz_all_finite(M, 4) && isfinite(E),
+            FZ_CHECK(f, fz_all_finite(ddq, 2) && fz_all_finite(Q, 2) && fz_all_finite(M, 4) && isfinite(E)
+                            && fz_all_finite(A, 16) && fz_all_finite(Bl, 4),
                      "_params kernels: finite for finite inputs with the default parameters");
         }
         canary = fz_real(f, IPC_REAL(-1.0), IPC_REAL(1.0), NULL, 0);
@@ -216,8 +243,58 @@ static void fuzz_trajectory(fz_t *f)
     }
 }
 
+/* The exact stand-up (issue 10): wip_trajectory_exact, wip_stop_residual, wip_stop_solve. */
+static void fuzz_exact(fz_t *f)
+{
+    const ipc_real_t tf_edges[] = {IPC_REAL(0.0), IPC_REAL(0.4), IPC_REAL(2.0)};
+    const ipc_real_t t_f = fz_real(f, IPC_REAL(0.4), IPC_REAL(2.0), tf_edges, 3);
+    const ipc_real_t t = fz_real(f, IPC_REAL(-0.5), IPC_REAL(2.5), NULL, 0);
+    const ipc_real_t psi_0 = fz_real(f, IPC_REAL(-0.4), IPC_REAL(-0.15), psi_edges, 6);
+    const ipc_real_t lam = fz_real(f, IPC_REAL(-0.2), IPC_REAL(0.2), NULL, 0);
+    ipc_real_t canary[3], out[3], lambda, residual;
+    int st;
+    for (int i = 0; i < 3; ++i) {
+        canary[i] = out[i] = fz_real(f, IPC_REAL(-1.0), IPC_REAL(1.0), NULL, 0);
+    }
+    FZ_CALL(f, wip_trajectory_exact);
+    st = wip_trajectory_exact(t, psi_0, t_f, lam, out);
+    FZ_CHECK(f, (st == WIP_ERR_ARGUMENT) == (!(t_f > IPC_REAL(0.0)) || isnan(t) || !isfinite(lam)),
+             "wip_trajectory_exact: WIP_ERR_ARGUMENT exactly as documented");
+    FZ_CHECK(f, st == WIP_OK || st == WIP_ERR_ARGUMENT || st == WIP_ERR_NUMERIC, "wip_trajectory_exact: documented status");
+    if (st != WIP_OK) {
+        FZ_CHECK(f, memcmp(canary, out, 3 * sizeof *out) == 0, "wip_trajectory_exact: outputs unwritten on error");
+    } else {   /* issue 9 item 5's rule for every status function; the issue 10 kernel predates it */
+        FZ_XCHECK(f, fz_all_finite(out, 3), "issue9-item5/H10:wip_trajectory_exact:ok-implies-finite");
+    }
+    for (int i = 0; i < 2; ++i) {
+        canary[i] = out[i];
+    }
+    FZ_CALL(f, wip_stop_residual);
+    st = wip_stop_residual(psi_0, t_f, lam, out);
+    FZ_CHECK(f, st == WIP_OK || st == WIP_ERR_ARGUMENT || st == WIP_ERR_DOMAIN || st == WIP_ERR_NUMERIC,
+             "wip_stop_residual: documented status");
+    if (st != WIP_OK) {
+        FZ_CHECK(f, memcmp(canary, out, 2 * sizeof *out) == 0, "wip_stop_residual: outputs unwritten on error");
+    } else {
+        FZ_XCHECK(f, fz_all_finite(out, 2), "issue9-item5/H10:wip_stop_residual:ok-implies-finite");
+    }
+    if (fz_int(f, 0, 15) == 0) {   /* up to WIP_STOP_MAX_ITER residuals of 3144 ops */
+        lambda = residual = IPC_REAL(7.0);
+        FZ_CALL(f, wip_stop_solve);
+        st = wip_stop_solve(psi_0, t_f, &lambda, fz_int(f, 0, 1) ? &residual : NULL);
+        FZ_CHECK(f, st == WIP_OK || st == WIP_ERR_ARGUMENT || st == WIP_ERR_DOMAIN || st == WIP_ERR_NUMERIC,
+                 "wip_stop_solve: documented status");
+        if (st != WIP_OK) {
+            FZ_CHECK(f, lambda == IPC_REAL(7.0), "wip_stop_solve: lambda written only on WIP_OK");
+        } else {
+            FZ_CHECK(f, isfinite(lambda), "wip_stop_solve: a finite lambda on WIP_OK");
+        }
+    }
+}
+
 void fz_wip_kernels(fz_t *f)
 {
+    fuzz_exact(f);
     fuzz_dynamics(f);
     fuzz_dynamics_params(f);
     fuzz_trajectory(f);
@@ -296,19 +373,37 @@ void fz_wip_controller(fz_t *f, int steps)
     /* the same init over garbage and over zeros: bit for bit the same from then on */
     fz_garbage(f, &a, sizeof a);
     memset(&b, 0, sizeof b);
-    FZ_CALL(f, wip_controller_init);
-    st_a = wip_controller_init(&a, psi_seat, t_f, order);
-    FZ_CALL(f, wip_controller_init);
-    st_b = wip_controller_init(&b, psi_seat, t_f, order);
+    const int use_config = fz_int(f, 0, 1) == 0;
+    wip_controller_config_t cfg;
+    cfg.psi_seat = psi_seat;
+    cfg.t_f = t_f;
+    cfg.trajectory = fz_int(f, 0, 3) == 0 ? WIP_TRAJECTORY_EXACT : order;
+    cfg.machine = (int)fz_int(f, 0, 1);
+    cfg.seat_time = fz_real(f, WIP_PERIOD, IPC_REAL(0.05), NULL, 0);
+    if (use_config) {
+        FZ_CALL(f, wip_controller_init_config);
+        st_a = wip_controller_init_config(&a, &cfg);
+        FZ_CALL(f, wip_controller_init_config);
+        st_b = wip_controller_init_config(&b, &cfg);
+    } else {
+        FZ_CALL(f, wip_controller_init);
+        st_a = wip_controller_init(&a, psi_seat, t_f, order);
+        FZ_CALL(f, wip_controller_init);
+        st_b = wip_controller_init(&b, psi_seat, t_f, order);
+    }
     FZ_CHECK(f, st_a == st_b, "wip_controller_init: result independent of the memory before");
     if (c == NULL) {
         fz_fail(f, __FILE__, __LINE__, "malloc", "out of memory");
         return;
     }
-    FZ_CALL(f, wip_controller_init);
-    FZ_CHECK(f, wip_controller_init(c, psi_seat, t_f, order) == st_b, "wip_controller_init: over unwritten memory the same");
+    FZ_CHECK(f, (use_config ? wip_controller_init_config(c, &cfg) : wip_controller_init(c, psi_seat, t_f, order)) == st_b,
+             "wip_controller_init: over unwritten memory the same");
     FZ_CHECK(f, st_a == WIP_OK || st_a == WIP_ERR_ARGUMENT, "wip_controller_init: WIP_OK or WIP_ERR_ARGUMENT");
-    FZ_CHECK(f, (st_a == WIP_OK) == valid, "wip_controller_init: WIP_OK exactly for a valid seat, t_f, order");
+    if (!use_config) {
+        FZ_CHECK(f, (st_a == WIP_OK) == valid, "wip_controller_init: WIP_OK exactly for a valid seat, t_f, order");
+    } else if (!isfinite(t_f) || !(t_f >= WIP_PERIOD) || !(t_f <= WIP_T_F_MAX) || !isfinite(psi_seat)) {
+        FZ_CHECK(f, st_a == WIP_ERR_ARGUMENT, "wip_controller_init_config: rejects a seat or t_f out of range");
+    }
     FZ_CALL(f, wip_controller_init);
     FZ_CHECK(f, wip_controller_init(NULL, psi_seat, t_f, order) == WIP_ERR_ARGUMENT,
              "wip_controller_init(NULL): WIP_ERR_ARGUMENT");

@@ -269,6 +269,20 @@ static void fuzz_exact(fz_t *f)
     for (int i = 0; i < 2; ++i) {
         canary[i] = out[i];
     }
+    {
+        /* wip_stop_integrand (void): finite wherever |psi| <= WIP_STOP_PSI_MAX at the nodes, which
+         * t_f in [0.4, 2] s, psi_0 in [-0.40, -0.15] rad and |lambda| <= 0.2 guarantee
+         * (|psi| <= |psi_0| (1 + WIP_STOP_LAMBDA_GROWTH |lambda|) = 0.575 rad). */
+        static const ipc_real_t nodes[WIP_STOP_NODES][7] = WIP_STOP_NODE_TABLE;
+        const int n = (int)fz_int(f, 0, WIP_STOP_NODES - 1);
+        ipc_real_t R[2];
+        FZ_CALL(f, wip_stop_integrand);
+        wip_stop_integrand(psi_0, t_f, lam, &nodes[n][1], R);
+        if (t_f >= IPC_REAL(0.4) && t_f <= IPC_REAL(2.0) && psi_0 >= IPC_REAL(-0.4) && psi_0 <= IPC_REAL(-0.15)
+            && IPC_FABS(lam) <= IPC_REAL(0.2)) {
+            FZ_CHECK(f, fz_all_finite(R, 2), "wip_stop_integrand: finite inside its documented domain");
+        }
+    }
     FZ_CALL(f, wip_stop_residual);
     st = wip_stop_residual(psi_0, t_f, lam, out);
     FZ_CHECK(f, st == WIP_OK || st == WIP_ERR_ARGUMENT || st == WIP_ERR_DOMAIN || st == WIP_ERR_NUMERIC,

@@ -84,7 +84,7 @@ def constants_defines(S: fm.Symbolic, precision: Precision) -> list:
         ("BIPED_FULL_I_WHEEL", L(c["I_wheel"]), "I_wheel [kg m^2]: dM / d theta_b'' with the CoG put, (6)"),
         ("BIPED_FULL_C_WHEEL", L(c["C_wheel"]), "C_wheel [m/rad]: d x_b / d theta_b keeping the CoG, (7)"),
         ("BIPED_FULL_Z_WHEEL", L(c["Z_wheel"]), "d z_b / d theta_b of the same motion [m/rad]"),
-        ("BIPED_FULL_H", L(c["h"]), "h [m]: height of m_pend above the sole, upright, (3)"),
+        ("BIPED_FULL_H_PEND", L(c["h"]), "h [m]: height of m_pend above the sole, upright, (3) (not BIPED_FULL_H: that is the include guard of biped_full.h)"),
         ("BIPED_FULL_X_OFFSET", L(c["x_offset"]), "x_offset [m]: x_body = x_pend + x_offset, (2)"),
         ("BIPED_FULL_X_COG_UPRIGHT", L(c["x_cog"]), "whole-body CoG x at the upright pose [m]"),
         ("BIPED_FULL_Z_COG_UPRIGHT", L(c["z_cog"]), "whole-body CoG z at the upright pose [m]"),

@@ -1,9 +1,7 @@
 /*
  * Contracts of the seven-link full model's BIPED-loop functions
  * (biped_full_model.h, issue 7): see fuzz_biped_full.c.  A translation unit of
- * its own: biped_full_constants.h defines BIPED_FULL_H (the pendulum height),
- * which is also the include guard of biped_full.h, so the two headers cannot
- * be included together (reported to the lead).
+ * its own, one header family per file.
  */
 #include <math.h>
 

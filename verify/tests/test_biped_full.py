@@ -238,7 +238,7 @@ def test_simple_model_constants(R):
     reference (feet-held Jacobians of its own kinematics)."""
     L = lib("double")
     r = ref.simple_constants(R)
-    d = {k: float(L.defines[f"BIPED_FULL_{k.upper()}"].strip("()")) for k in r}
+    d = {k: float(L.defines["BIPED_FULL_H_PEND" if k == "h" else f"BIPED_FULL_{k.upper()}"].strip("()")) for k in r}
     print({k: f"{v:.6g}" for k, v in d.items()})
     for k in r:
         assert d[k] == pytest.approx(r[k], rel=1e-12, abs=1e-14), k
@@ -262,3 +262,23 @@ def test_linearization_equals_reference_differences(R):
     Bn = np.array([(f(x, u + eps * e) - f(x, u - eps * e)) / (2 * eps) for e in np.eye(6)]).T
     assert np.max(np.abs(A - An)) < 1e-6 * np.max(np.abs(An)), np.max(np.abs(A - An))
     assert np.max(np.abs(B - Bn)) < 1e-6 * np.max(np.abs(Bn))
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_all_headers_of_the_module_include_together(tmp_path, precision):
+    """biped_full_constants.h, biped_full.h and biped_full_model.h in one translation unit,
+    in either order: no macro of one header may be another's include guard."""
+    import subprocess
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    inc = root / "generated" / precision
+    for order in (("biped_full_constants.h", "biped_full.h", "biped_full_model.h"),
+                  ("biped_full.h", "biped_full_model.h", "biped_full_constants.h")):
+        src = tmp_path / "both.c"
+        src.write_text("".join(f'#include "{h}"\n' for h in order) +
+                       "double use(const ipc_real_t q[9]);\n"
+                       "double use(const ipc_real_t q[9]) { ipc_real_t c[2]; biped_full_cog(q, c);"
+                       " return (double)(c[0] + BIPED_FULL_H_PEND); }\n")
+        r = subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-fsyntax-only",
+                            f"-I{inc}", f"-I{inc / 'biped_full'}", str(src)], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr

@@ -18,7 +18,7 @@
 #define BIPED_FULL_I_WHEEL 2.1038247373701715 /* I_wheel [kg m^2]: dM / d theta_b'' with the CoG put, (6) */
 #define BIPED_FULL_C_WHEEL (-0.18890429606560585) /* C_wheel [m/rad]: d x_b / d theta_b keeping the CoG, (7) */
 #define BIPED_FULL_Z_WHEEL 0.013267134973312219 /* d z_b / d theta_b of the same motion [m/rad] */
-#define BIPED_FULL_H 0.8577864562854352 /* h [m]: height of m_pend above the sole, upright, (3) */
+#define BIPED_FULL_H_PEND 0.8577864562854352 /* h [m]: height of m_pend above the sole, upright, (3) (not BIPED_FULL_H: that is the include guard of biped_full.h) */
 #define BIPED_FULL_X_OFFSET (-0.024828246812927966) /* x_offset [m]: x_body = x_pend + x_offset, (2) */
 #define BIPED_FULL_X_COG_UPRIGHT 0.020855727322859487 /* whole-body CoG x at the upright pose [m] */
 #define BIPED_FULL_Z_COG_UPRIGHT 0.7317406232797641 /* whole-body CoG z at the upright pose [m] */

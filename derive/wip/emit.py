@@ -296,7 +296,9 @@ def exact_stop_functions(params: WipParams, precision: Precision) -> list:
             [Arg("psi", outs, "rad, rad/s, rad/s^2", "(psi, psi', psi'')", array=True)],
             precision, ct, guards=[("!(t_f > " + zero + ") || isnan(t) || !isfinite(lam)", "WIP_ERR_ARGUMENT")],
             status=(STATUS, OK), prelude=[(traj.s, f"(t <= {zero}) ? {zero} : ((t >= t_f) ? {one} : t / t_f)")],
-            notes=["s = t / t_f clamped to [0, 1]; b(s) = 140 s^3 (1 - s)^3, so lambda = 0 is (27)."]),
+            finite_status=NUMERIC,
+            notes=["s = t / t_f clamped to [0, 1]; b(s) = 140 s^3 (1 - s)^3, so lambda = 0 is (27).",
+                   "A t_f so small that psi'' overflows, or a non-finite psi_0, gives WIP_ERR_NUMERIC."]),
         build_function(
             "wip_stop_integrand",
             "Nonlinear remainder of (19) at one quadrature node of the stop family, and its derivative in lambda.",

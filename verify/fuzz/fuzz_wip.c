@@ -264,7 +264,7 @@ static void fuzz_exact(fz_t *f)
     if (st != WIP_OK) {
         FZ_CHECK(f, memcmp(canary, out, 3 * sizeof *out) == 0, "wip_trajectory_exact: outputs unwritten on error");
     } else {   /* issue 9 item 5's rule for every status function; the issue 10 kernel predates it */
-        FZ_XCHECK(f, fz_all_finite(out, 3), "issue9-item5/H10:wip_trajectory_exact:ok-implies-finite");
+        FZ_CHECK(f, fz_all_finite(out, 3), "wip_trajectory_exact: WIP_OK only with finite outputs");
     }
     for (int i = 0; i < 2; ++i) {
         canary[i] = out[i];
@@ -290,7 +290,7 @@ static void fuzz_exact(fz_t *f)
     if (st != WIP_OK) {
         FZ_CHECK(f, memcmp(canary, out, 2 * sizeof *out) == 0, "wip_stop_residual: outputs unwritten on error");
     } else {
-        FZ_XCHECK(f, fz_all_finite(out, 2), "issue9-item5/H10:wip_stop_residual:ok-implies-finite");
+        FZ_CHECK(f, fz_all_finite(out, 2), "wip_stop_residual: WIP_OK only with finite outputs");
     }
     if (fz_int(f, 0, 15) == 0) {   /* up to WIP_STOP_MAX_ITER residuals of 3144 ops */
         lambda = residual = IPC_REAL(7.0);

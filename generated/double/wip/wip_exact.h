@@ -21,13 +21,14 @@
  * Stand-up reference of the stop family: psi_0 (p6(s) + lambda b(s)), psi, psi', psi'', held at the ends.
  * Paper: Kimura (23) with (26) replaced by integral_0^tf psi dt = lambda psi_0 t_f (exact stop: lambda from wip_stop_solve).
  * s = t / t_f clamped to [0, 1]; b(s) = 140 s^3 (1 - s)^3, so lambda = 0 is (27).
+ * A t_f so small that psi'' overflows, or a non-finite psi_0, gives WIP_ERR_NUMERIC.
  *
  * @param[in]  t time since the start of the stand-up [s]
  * @param[in]  psi_0 seated angle at the start [rad]
  * @param[in]  t_f stand-up time, > 0 [s]
  * @param[in]  lam lambda: mean of psi / psi_0 over the stand-up (0: Kimura (27)) [-]
  * @param[out] psi[3] (psi, psi', psi'') [rad, rad/s, rad/s^2]
- * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0) || isnan(t) || !isfinite(lam)
+ * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0) || isnan(t) || !isfinite(lam), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
  * Total ops: 54

@@ -22,7 +22,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .codegen import PRECISIONS, render_template, write_atomic
+from .codegen import PRECISIONS, render_template
 from .params import ParamError, file_hash
 
 
@@ -50,10 +50,7 @@ def main(argv=None) -> int:
     except ParamError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    for path, text in sorted(texts.items()):
-        write_atomic(path, text)
-    print(f"generated {len(texts)} files into {args.out}/")
-    return 0
+    return generate.write_texts(texts, args.out)
 
 
 if __name__ == "__main__":

@@ -74,6 +74,15 @@ def _robots(params_dir: Path):
 MODULES = {"common": _common, "wip": _wip, "biped": _biped, "biped_full": _biped_full, "robots": _robots}
 
 
+def write_texts(texts: dict, out: Path) -> int:
+    """Write every rendered file (each atomically: temporary file, then rename) and say so; exit status 0.
+    Called only after every file rendered, so a bad input leaves the output folder untouched."""
+    for path, text in sorted(texts.items()):
+        write_atomic(path, text)
+    print(f"generated {len(texts)} files into {out}/")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m derive.generate", description=__doc__.splitlines()[0])
     ap.add_argument("--params", type=Path, default=Path("params"), help="folder of the parameter files")
@@ -91,10 +100,7 @@ def main(argv=None) -> int:
     except ParamError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    for path, text in sorted(texts.items()):
-        write_atomic(path, text)
-    print(f"generated {len(texts)} files into {args.out}/")
-    return 0
+    return write_texts(texts, args.out)
 
 
 if __name__ == "__main__":

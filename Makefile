@@ -25,7 +25,7 @@ CFLAGS_HOST := $(CSTD) $(WARN) -O2 -fPIC
 # What each module's generation reads: the shared emitter, then its own files.
 GEN_SHARED_SRC := derive/__init__.py derive/generate.py derive/params.py $(wildcard derive/codegen/*.py) \
                   $(wildcard templates/common/*.jinja)
-WIP_GEN_SRC := $(GEN_SHARED_SRC) $(wildcard derive/wip/*.py) $(wildcard templates/wip/*.jinja) params/wip.toml
+WIP_GEN_SRC := $(GEN_SHARED_SRC) $(wildcard derive/wip/*.py) $(wildcard derive/mechanics/*.py) $(wildcard templates/wip/*.jinja) params/wip.toml
 VERIFY_SRC := $(sort $(wildcard verify/*.py verify/reference/*.py verify/report/*.py verify/clib/*.py))
 
 .PHONY: all test generate check-generated bench clean venv wip-runs report

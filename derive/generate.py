@@ -51,7 +51,7 @@ def _biped_full(params_dir: Path):
 
 
 # Descriptions that a robot-specific module emits (with its generic functions).
-SPECIFIC = {"biped_full.toml": "biped_full"}
+SPECIFIC = {"biped_full.toml": "biped_full", "wip.toml": "wip"}
 
 
 def _robots(params_dir: Path):

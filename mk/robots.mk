@@ -1,8 +1,8 @@
 # Robots described by a file alone (issue 7): every params/<name>.toml with a
-# [robot] table except those with their own module (biped_full.toml) goes
+# [robot] table except those with their own module (biped_full.toml, wip.toml) goes
 # through derive/mechanics into generated/<p>/<name>/<name>.{h,c}; the host
 # libraries build/<p>/lib<name>.so are what the tests load.
-ROBOT_FILES := $(filter-out params/biped_full.toml,$(shell grep -l '^\[robot\]' params/*.toml 2>/dev/null))
+ROBOT_FILES := $(filter-out params/biped_full.toml params/wip.toml,$(shell grep -l '^\[robot\]' params/*.toml 2>/dev/null))
 ROBOT_NAMES := $(basename $(notdir $(ROBOT_FILES)))
 ROBOTS_GEN := $(foreach p,$(PRECISIONS),$(foreach r,$(ROBOT_NAMES),generated/$(p)/$(r)/$(r).h generated/$(p)/$(r)/$(r).c))
 

@@ -26,7 +26,7 @@ from ..codegen.structure import forward_derivatives, solve_linear
 from ..codegen.derived import DerivedSet
 from ..codegen import Arg, CAbs, CPrinter, EmittedFile, Precision, build_function
 from ..params import ParamError
-from .params import SCHEMA, WipParams
+from .params import PLANT, PLANT_SOURCES, WipParams
 
 STATUS = "int"
 OK = "WIP_OK"
@@ -50,7 +50,7 @@ def check_domain(params: WipParams) -> None:
             f"of its upright value)")
 
 
-def run_time_domain() -> sp.Rel:
+def run_time_domain(robot=None) -> sp.Rel:
     """alpha + beta cos(psi) >= margin (alpha + |beta|), for parameters given at run time.
 
     The margin is relative to the largest |alpha + beta cos psi| over psi, so
@@ -59,7 +59,7 @@ def run_time_domain() -> sp.Rel:
     negative; a zero struct leaves 0 >= 0, whose NaN output the finite check
     catches.
     """
-    den = m.inverse_dynamics_denominator()
+    den = m.inverse_dynamics_denominator(robot)
     c = sp.cos(m.psi)
     beta = den.expand().coeff(c)
     alpha = sp.simplify(den.expand() - beta * c)
@@ -71,15 +71,15 @@ def prepare_function(precision: Precision, derived: DerivedSet):
     """wip_model_prepare: validate a run-time parameter set once and compute its derived constants.
 
     The one validation function of the run-time struct: every field finite
-    and inside the bounds of params/wip.toml [plant] (derive/wip/params.py
-    SCHEMA, what derive.generate rejects in the file), and every derived
+    and inside the bounds of Kimura Table 2 (derive/wip/params.py PLANT, what
+    derive.generate rejects in the file's description), and every derived
     constant finite; then the fields of wip_model_t (products and sums of
     Kimura (19)-(20), the domain floor of (21)) that the _params kernels read.
     On error every field of the model is NaN: each kernel then refuses or
     returns NaN, never a number from an unchecked robot.
     """
     zero = precision.literal(0.0)
-    schema = SCHEMA["plant"]
+    schema = PLANT
     conds = []
     for sym in m.PARAMETERS:
         key = schema[str(sym)]
@@ -95,7 +95,7 @@ def prepare_function(precision: Precision, derived: DerivedSet):
               struct="wip_model_t", fields=[s.name[1:] for s, _ in fields])
     return build_function(
         "wip_model_prepare", "Check a run-time parameter set once and compute the constants the _params kernels use.",
-        "Kimura Table 2 (the schema of params/wip.toml [plant]), (19)-(21)", [struct], [out], precision, "ipc_real_t",
+        "Kimura Table 2 (the robot description of params/wip.toml), (19)-(21)", [struct], [out], precision, "ipc_real_t",
         notes=["Call once per parameter set (not per step).  Rejects what the generator rejects in",
                "params/wip.toml: a field that is NaN, infinite or outside its range; and a set whose",
                "derived constants overflow.  On error every field of *model is NaN.  Ranges:",
@@ -105,7 +105,7 @@ def prepare_function(precision: Precision, derived: DerivedSet):
         on_error=[f"model->{s.name[1:]} = (ipc_real_t)NAN;" for s, _ in fields])
 
 
-def state_jacobians() -> tuple[list, list]:
+def state_jacobians(robot=None) -> tuple[list, list]:
     """A = df/dx (4x4, row-major), B = df/dtau_w (4) of x' = f(x, tau_w), x = (psi, theta_w, psi', theta_w').
 
     f = (q', M^-1 (Q - P)): the forward dynamics of (20), differentiated
@@ -113,24 +113,25 @@ def state_jacobians() -> tuple[list, list]:
     state, not only upright).
     """
     x = [m.psi, m.theta_w, m.dpsi, m.dtheta_w]
-    rhs = [m.dpsi, m.dtheta_w, *m.forward_dynamics()]
+    rhs = [m.dpsi, m.dtheta_w, *m.forward_dynamics(robot)]
     A = [sp.diff(r, v) for r in rhs for v in x]
     B = [sp.diff(r, m.tau_w) for r in rhs]
     return A, B
 
 
-def structured_dynamics(values: dict) -> dict:
+def structured_dynamics(values: dict, robot=None) -> dict:
     """Forward dynamics, (21) and the Jacobians over named intermediates (derive/codegen/structure.py).
 
     The entries of M(q) and P(q, q') of (20) stay named, q'' = adj(M) (Q - P) / det M
     reuses them (det from d11, d12, d22, not from sin^2; one reciprocal), (21)
     is written over d12, p1, p2, and A, B differentiate through the same
-    intermediates.  Each is checked against the flat derivation of kimura.py.
+    intermediates.  Each is checked against the flat derivation of kimura.py.  M, P and
+    Q = (-tau_w, tau_w) are the generic path's (kimura.general_form of ``robot``'s description).
     Returns {name: (intermediates, outputs)}.
     """
-    Mm = m.mass_matrix().xreplace(values)
-    P = m.bias_forces().xreplace(values)
-    fd_defs, fd = solve_linear(Mm, list(m.GENERALIZED_FORCE - P), prefix="_m")
+    Mm = m.mass_matrix(robot).xreplace(values)
+    P = m.bias_forces(robot).xreplace(values)
+    fd_defs, fd = solve_linear(Mm, list(m.generalized_force(robot) - P), prefix="_m")
     d12, p1, p2 = sp.symbols("_d12 _p1 _p2", real=True)
     d11, d22 = Mm[0, 0], Mm[1, 1]
     id_defs = [(d12, Mm[0, 1]), (p1, P[0]), (p2, P[1])]
@@ -180,15 +181,15 @@ def dynamics_functions(params: WipParams, precision: Precision, folded: bool = T
         domain_note = [f"Valid for |psi| <= WIP_PSI_DOMAIN = {domain:g} rad, where the denominator",
                        "alpha + beta cos(psi) stays away from zero."]
     else:
-        guard = [(run_time_domain(), "WIP_ERR_DOMAIN")]
+        guard = [(run_time_domain(params), "WIP_ERR_DOMAIN")]
         domain_note = [f"Valid where alpha + beta cos(psi) >= {DENOMINATOR_MARGIN:g} (alpha + |beta|), checked",
                        "at run time for the given parameters (|beta|: a zero denominator fails it",
                        "whatever the sign of l_g); the model comes from wip_model_prepare (once)."]
     st = (STATUS, OK)
     qa = Arg("q", [m.psi, m.theta_w], "rad", "(psi, theta_w): body inclination, wheel angle", array=True)
     dqa = Arg("dq", [m.dpsi, m.dtheta_w], "rad/s", "(psi', theta_w')", array=True)
-    Mm = m.mass_matrix()
-    sd = structured_dynamics(values)
+    Mm = m.mass_matrix(params)       # the generic path's M of the description (kimura.general_form)
+    sd = structured_dynamics(values, params)
 
     def bf(*args, **kw):
         return build_function(*args, derived=derived, **kw)
@@ -214,7 +215,7 @@ def dynamics_functions(params: WipParams, precision: Precision, folded: bool = T
             "Kimura (19)",
             extra + [Arg("psi", [m.psi], "rad", "body inclination"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
              Arg("ddpsi", [m.ddpsi], "rad/s^2", "psi''")],
-            [Arg("ddtheta_w", [_fold(m.constraint_theta_w_dd(), values)], "rad/s^2", "theta_w''")],
+            [Arg("ddtheta_w", [_fold(m.constraint_theta_w_dd(params), values)], "rad/s^2", "theta_w''")],
             precision, ct, guards=guard, status=st, finite_status=NUMERIC,
             notes=["Same denominator alpha + beta cos(psi) as (21), same domain."]),
         bf(
@@ -230,7 +231,7 @@ def dynamics_functions(params: WipParams, precision: Precision, folded: bool = T
             "wip_generalized_forces" + suffix, "Generalized forces Q = M(q) q'' + P(q, q') (left side of (13)-(14)).",
             "Kimura (15)/(20)",
             extra + [qa, dqa, Arg("ddq", [m.ddpsi, m.ddtheta_w], "rad/s^2", "(psi'', theta_w'')", array=True)],
-            [Arg("Q", [_fold(e, values) for e in m.euler_lagrange()], "N m", "(Q_psi, Q_theta_w) = (-tau_w, tau_w)",
+            [Arg("Q", [_fold(e, values) for e in m.generalized_forces(params)], "N m", "(Q_psi, Q_theta_w) = (-tau_w, tau_w)",
                  array=True)],
             precision, ct),
         bf(
@@ -240,7 +241,7 @@ def dynamics_functions(params: WipParams, precision: Precision, folded: bool = T
             precision, ct),
         bf(
             "wip_total_energy" + suffix, "Total energy T + U = T_g + T_w + U_g.", "Kimura (8)-(10)",
-            extra + [qa, dqa], [Arg("energy", [_fold(m.total_energy(), values)], "J", "kinetic plus potential energy")],
+            extra + [qa, dqa], [Arg("energy", [_fold(m.total_energy(params), values)], "J", "kinetic plus potential energy")],
             precision, ct),
     ]
     return fns
@@ -337,7 +338,8 @@ def params_defines(params: WipParams, precision: Precision) -> list:
         ("WIP_ERR_DOMAIN", "1", "|psi| beyond WIP_PSI_DOMAIN: (19)/(21) not evaluated"),
         ("WIP_ERR_ARGUMENT", "2", "bad argument (t_f <= 0, NaN time, unknown order)"),
         ("WIP_ERR_NUMERIC", "3", "non-finite result (outputs unwritten); the controller latches it, motors off"),
-        *[(f"WIP_{k.upper()}", L(v), f"plant.{k}, Kimura Table 2") for k, v in p.items()],
+        *[(f"WIP_{k.upper()}", L(v), f"{k}, Kimura Table 2 ({params.roles.key(*PLANT_SOURCES[k])})")
+          for k, v in p.items()],
         ("WIP_K_P", L(c["K_p"]), "control.K_p [1/s^2], Kimura (18)"),
         ("WIP_K_V", L(c["K_v"]), "control.K_v [1/s], Kimura (18)"),
         ("WIP_PERIOD", L(c["period"]), "control.period [s]"),

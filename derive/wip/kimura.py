@@ -1,16 +1,30 @@
-"""WIP dynamics by Euler-Lagrange, from the kinematics of Kimura et al. Sec. 2.
+"""WIP dynamics of Kimura et al. Sec. 2-3, by two roads.
 
-Nothing here is typed from the equations of motion: (13)-(14) come out of
-the Lagrangian (1)-(11) by (12); verify/tests checks they equal the paper's.
+Nothing here is typed from the equations of motion.
+
+* The emitted road (what derive/wip/emit.py prints as C): the robot
+  description of params/wip.toml through the generic planar path
+  (derive/mechanics/planar.py) gives M(q), h(q, q'), B of M q'' + h = B u;
+  :func:`general_form` renames them to Kimura's symbols, (20) is that M, h,
+  (19) and (21) follow by eliminating tau_w, and the forward dynamics,
+  generalized forces and total energy come from the same M, h, T, U.
+* The paper's road: the Lagrangian (1)-(11) by Euler-Lagrange (12), giving
+  (13)-(14) (:func:`lagrangian`, :func:`euler_lagrange`); verify/tests checks
+  it against the equations printed in the paper and against the emitted road.
+
 Coordinates q = (psi, theta_w): psi body inclination (positive leans
 forward), theta_w absolute wheel angle, x_c = r_w theta_w.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 
 import sympy as sp
+
+ROOT = Path(__file__).resolve().parents[2]
 
 t = sp.Symbol("t", real=True)
 
@@ -116,133 +130,186 @@ GENERALIZED_FORCE = sp.Matrix([-tau_w, tau_w])
 
 
 @lru_cache(maxsize=None)
-def mass_matrix() -> sp.Matrix:
-    """Kimura (20): [[d11, d12], [d21, d22]] = d(EL)/d(q'')."""
+def mass_matrix_lagrange() -> sp.Matrix:
+    """Kimura (20) by the paper's road: [[d11, d12], [d21, d22]] = d(EL)/d(q'')."""
     return sp.simplify(euler_lagrange().jacobian(ddq))
 
 
 @lru_cache(maxsize=None)
-def bias_forces() -> sp.Matrix:
-    """Kimura (20): (p1, p2) = EL with q'' = 0."""
+def bias_forces_lagrange() -> sp.Matrix:
+    """Kimura (20) by the paper's road: (p1, p2) = EL with q'' = 0."""
     return sp.simplify(euler_lagrange().subs({ddpsi: 0, ddtheta_w: 0}))
 
 
-@lru_cache(maxsize=None)
-def constraint_theta_w_dd() -> sp.Expr:
-    """Kimura (19): theta_w'' from psi, psi', psi'' by eliminating tau_w.
-
-    Adding (13) and (14) cancels tau_w:
-    (d11 + d21) psi'' + (d12 + d22) theta_w'' + p1 + p2 = 0.
-    """
-    Mm, P = mass_matrix(), bias_forces()
-    return -((Mm[0, 0] + Mm[1, 0]) * ddpsi + P[0] + P[1]) / (Mm[0, 1] + Mm[1, 1])
-
-
-@lru_cache(maxsize=None)
-def inverse_dynamics() -> sp.Expr:
-    """Kimura (21): tau_w from psi, psi', theta_w', psi'' (theta_w'' eliminated from (20)).
-
-    Row 2 of (20) gives theta_w'' = (tau_w - p2 - d21 psi'') / d22; put into
-    row 1 and solve for tau_w.
-    """
-    Mm, P = mass_matrix(), bias_forces()
-    sol = sp.solve(sp.Eq(Mm[0, 0] * ddpsi + Mm[0, 1] * (tau_w - P[1] - Mm[1, 0] * ddpsi) / Mm[1, 1] + P[0],
-                         -tau_w), tau_w)[0]
-    d11, d12, d22 = Mm[0, 0], Mm[0, 1], Mm[1, 1]
-    structured = ((d12**2 - d11 * d22) * ddpsi + P[1] * d12 - P[0] * d22) / (d12 + d22)
-    # Keep the paper's structure for emission (fewer operations), but only if
-    # it is what the elimination gives.
-    assert sp.simplify(sol - structured) == 0
-    return structured
-
-
-def inverse_dynamics_denominator() -> sp.Expr:
-    """d12 + d22 = alpha + beta cos(psi): where (19) and (21) are singular."""
-    Mm = mass_matrix()
-    return sp.simplify(Mm[0, 1] + Mm[1, 1])
-
-
-@lru_cache(maxsize=None)
-def forward_dynamics() -> sp.Matrix:
-    """q'' = M(q)^-1 (Q - P(q, q')) for a given tau_w (Kimura (20) solved for q'')."""
-    Mm, P = mass_matrix(), bias_forces()
-    det = sp.simplify(Mm.det())
-    adj = Mm.adjugate()
-    return sp.Matrix([sp.simplify(e / det) for e in adj * (GENERALIZED_FORCE - P)])
-
-
-@lru_cache(maxsize=None)
-def total_energy() -> sp.Expr:
-    """T + U: T_g + T_w + U_g of Kimura (8)-(10)."""
-    lag = lagrangian()
-    return sp.simplify(lag.T_g + lag.T_w + lag.U_g)
-
-
 def parameter_values(plant: dict[str, float]) -> dict:
-    """Map the symbols of Table 2 to the numbers of params/wip.toml [plant]."""
+    """Map the symbols of Table 2 to the numbers of params/wip.toml (WipParams.plant)."""
     return {sym: sp.Float(plant[str(sym)], 17) for sym in PARAMETERS}
 
 
-# --- the same robot through the generic planar path (derive/mechanics) -------------------------
-def multibody_description(plant: dict[str, float] | None = None, path: str = "params/wip.toml [plant]"):
-    """The WIP as a planar multibody description, built from the [plant] table (not typed twice):
-    a wheel (m_w, I_wa) rolling on the floor (coordinate theta_w), the body (M_g, I_yy, CoG l_g
-    above the axle) on the axle with its absolute pitch psi, the motor between them
-    (gear gamma, rotors I_ra as Kimura (7), axle viscosity c_w as (11)).  ``plant=None``
-    uses placeholder numbers (only the symbolic form is wanted)."""
-    from pathlib import Path
-    from ..mechanics import description
-    pl = plant or {str(s): 1.0 for s in PARAMETERS}
-    data = {
-        "robot": {"name": "wip_multibody", "gravity": pl["g"]},
-        "body": [{"name": "wheel", "mass": pl["m_w"], "com": [0.0, 0.0], "inertia": pl["I_wa"]},
-                 {"name": "body", "mass": pl["M_g"], "com": [0.0, pl["l_g"]], "inertia": pl["I_yy"]}],
-        "joint": [{"name": "rolling", "parent": "world", "child": "wheel", "type": "wheel", "q": "theta_w",
-                   "origin": [0.0, pl["r_w"]], "radius": pl["r_w"]},
-                  {"name": "axle", "parent": "wheel", "child": "body", "type": "revolute", "q": "psi",
-                   "absolute": True, "damping": pl["c_w"], "gear_ratio": pl["gamma"],
-                   "rotor_inertia": pl["I_ra"]}],
-        "actuator": [{"name": "motor", "q": "psi"}],
-    }
-    return description.parse(Path(path), data)
-
-
+# --- the emitted road: the robot description through the generic planar path ------------------
 @lru_cache(maxsize=None)
-def general_form():
-    """(M, h, B) of the generic path in Kimura's symbols and order q = (psi, theta_w):
-    M q'' + h = B u, u the motor torque on the body (u = -tau_w / gamma at the motor shaft:
-    the gear multiplies it, and tau_w is the torque on the wheel)."""
+def _default_robot():
+    from . import params
+    return params.load(ROOT / "params" / "wip.toml")
+
+
+def per_robot(fn):
+    """Memoize a form of the emitted road per robot structure.  ``robot`` is a
+    derive.wip.params.WipParams (default: params/wip.toml).  Its description is checked
+    to be Kimura's robot (params.kimura_robot), so the symbolic forms depend only on the
+    names of its parts (WipParams.roles), never on its numbers."""
+    memo: dict = {}
+
+    @functools.wraps(fn)
+    def wrapper(robot=None):
+        r = robot if robot is not None else _default_robot()
+        if r.roles not in memo:
+            memo[r.roles] = fn(r)
+        return memo[r.roles]
+    return wrapper
+
+
+def canonical(e) -> sp.Expr:
+    """The normal form of the emitted entries of M and h: expanded in the parameters, rates,
+    sin psi and cos psi, with sin^2 + cos^2 = 1 applied.  The generic path builds M from
+    the CoM Jacobians (l_g^2 sin^2 psi + l_g^2 cos^2 psi ...) and h with grouped
+    damping c_w (psi' - theta_w'); the normal form removes both, so that the C (after the
+    emitter's CSE) is as short as Kimura's printed (20)."""
+    return sp.expand(sp.trigsimp(sp.expand(e)))
+
+
+def _names(roles) -> dict:
+    """Kimura's symbol for each run-time parameter of planar.build (named <part>_<what>).
+
+    The zeros are what params.kimura_robot enforces (wheels' CoG on the axle, body CoG on
+    its axis, the axle r_w above the floor, no rolling damping, the body pivoting on the axle)."""
+    w, b, r, a = roles.wheel, roles.body, roles.rolling, roles.axle
+    return {f"{w}_mass": m_w, f"{w}_inertia": I_wa, f"{w}_com_x": 0, f"{w}_com_z": 0,
+            f"{b}_mass": M_g, f"{b}_inertia": I_yy, f"{b}_com_x": 0, f"{b}_com_z": l_g,
+            f"{r}_origin_x": 0, f"{r}_origin_z": r_w, f"{r}_radius": r_w, f"{r}_damping": 0,
+            f"{a}_origin_x": 0, f"{a}_origin_z": 0, f"{a}_damping": c_w, f"{a}_gear_ratio": gamma,
+            f"{a}_rotor_inertia": I_ra, "g": g}
+
+
+@dataclass(frozen=True)
+class GeneralForm:
+    """M q'' + h = B u of the description in Kimura's symbols and order q = (psi, theta_w);
+    u the motor torque on the body at the motor shaft (the gear multiplies it; the wheel gets
+    tau_w = -gamma u).  M, h in the normal form :func:`canonical`; T, U, z_axle as built."""
+    M: sp.Matrix
+    h: sp.Matrix
+    B: sp.Matrix
+    T: sp.Expr          # kinetic energy (bodies and rotors, Kimura (5)-(9))
+    U: sp.Expr          # potential energy, zero at the floor
+    m_total: sp.Expr    # M_g + m_w
+    z_axle: sp.Expr     # height of the axle (the wheel frame) above the floor
+
+
+@per_robot
+def general_form(robot) -> GeneralForm:
+    """The WIP's description (params/wip.toml [[body]], [[joint]], [[actuator]]) through
+    derive/mechanics/planar.py, its parameters renamed to Kimura Table 2's symbols."""
     from ..mechanics import planar
-    pm = planar.build(multibody_description(), runtime=True)
-    names = {"wheel_mass": m_w, "wheel_inertia": I_wa, "wheel_com_x": 0, "wheel_com_z": 0,
-             "body_mass": M_g, "body_inertia": I_yy, "body_com_x": 0, "body_com_z": l_g,
-             "rolling_origin_x": 0, "rolling_origin_z": r_w, "rolling_radius": r_w, "rolling_damping": 0,
-             "axle_origin_x": 0, "axle_origin_z": 0, "axle_damping": c_w, "axle_gear_ratio": gamma,
-             "axle_rotor_inertia": I_ra, "g": g}
-    sub = {s: names[str(s)] for s, _, _, _ in pm.params}
-    sub.update({pm.q[0]: theta_w, pm.q[1]: psi, pm.dq[0]: dtheta_w, pm.dq[1]: dpsi})
-    order = [1, 0]     # description order (theta_w, psi) -> Kimura's (psi, theta_w)
-    M = sp.Matrix(2, 2, lambda i, j: pm.M[order[i], order[j]].subs(sub))
-    h = sp.Matrix([pm.h[order[i]].subs(sub) for i in range(2)])
-    B = sp.Matrix([pm.B[order[i], 0].subs(sub) for i in range(2)])
-    return M, h, B
+    pm = planar.build(robot.description, runtime=True)
+    names = _names(robot.roles)
+    sub = {s: names[str(s)] for s, _, _, _ in pm.params if str(s) in names}
+    iw, ip = pm.desc.coords.index("theta_w"), pm.desc.coords.index("psi")
+    sub.update({pm.q[iw]: theta_w, pm.q[ip]: psi, pm.dq[iw]: dtheta_w, pm.dq[ip]: dpsi})
+    order = [ip, iw]
+    M = sp.Matrix(2, 2, lambda i, j: canonical(pm.M[order[i], order[j]].xreplace(sub)))
+    h = sp.Matrix([canonical(pm.h[order[i]].xreplace(sub)) for i in range(2)])
+    B = sp.Matrix([pm.B[order[i], 0].xreplace(sub) for i in range(2)])
+    T, U = pm.T.xreplace(sub), pm.U.xreplace(sub)
+    known = set(PARAMETERS) | {psi, theta_w, dpsi, dtheta_w}
+    for e in (*M, *h, *B, T, U):
+        assert e.free_symbols <= known, e.free_symbols - known
+    z_axle = pm.frames[robot.roles.wheel][1].xreplace(sub)
+    return GeneralForm(M, h, B, T, U, pm.m_total.xreplace(sub), z_axle)
 
 
-@lru_cache(maxsize=None)
-def constraint_theta_w_dd_general() -> sp.Expr:
-    """Kimura (19) from the generic M, h: eliminate tau_w by adding the rows, whose input
-    columns cancel (B = gamma (1, -1): the motor acts between body and wheel)."""
-    Mg, h, B = general_form()
-    assert sp.simplify(B[0] + B[1]) == 0
-    return sp.simplify(-((Mg[0, 0] + Mg[1, 0]) * ddpsi + h[0] + h[1]) / (Mg[0, 1] + Mg[1, 1]))
+@per_robot
+def mass_matrix(robot) -> sp.Matrix:
+    """Kimura (20): [[d11, d12], [d21, d22]], the generic M."""
+    return general_form(robot).M
 
 
-@lru_cache(maxsize=None)
-def inverse_dynamics_general() -> sp.Expr:
-    """Kimura (21) from the generic M, h: solve M q'' + h = B u for (u, theta_w'') at given psi''
+@per_robot
+def bias_forces(robot) -> sp.Matrix:
+    """Kimura (20): (p1, p2), the generic h (Coriolis, gravity, axle viscosity)."""
+    return general_form(robot).h
+
+
+@per_robot
+def generalized_force(robot) -> sp.Matrix:
+    """B u with u = -tau_w / gamma: (-tau_w, tau_w), the motor between body and wheel (15)."""
+    B = general_form(robot).B
+    return sp.Matrix([sp.simplify(b * -tau_w / B[0]) for b in B])
+
+
+@per_robot
+def generalized_forces(robot) -> sp.Matrix:
+    """Q = M q'' + h (the left sides of (13)-(14)), expanded."""
+    Mm, P = mass_matrix(robot), bias_forces(robot)
+    return sp.Matrix([sp.expand(e) for e in Mm * ddq + P])
+
+
+@per_robot
+def constraint_theta_w_dd(robot) -> sp.Expr:
+    """Kimura (19): theta_w'' from psi, psi', psi'' by eliminating tau_w.
+
+    w^T B = 0 for w = (1, -B_1/B_2) = (1, 1) (the motor acts between body and wheel):
+    w^T (M q'' + h) = 0, i.e. adding (13) and (14) cancels tau_w,
+    (d11 + d21) psi'' + (d12 + d22) theta_w'' + p1 + p2 = 0.
+    """
+    Mm, P, B = mass_matrix(robot), bias_forces(robot), general_form(robot).B
+    w = (sp.Integer(1), sp.simplify(-B[0] / B[1]))
+    assert w[1] == 1
+    return -((w[0] * Mm[0, 0] + w[1] * Mm[1, 0]) * ddpsi + w[0] * P[0] + w[1] * P[1]) / \
+        (w[0] * Mm[0, 1] + w[1] * Mm[1, 1])
+
+
+@per_robot
+def inverse_dynamics_general(robot) -> sp.Expr:
+    """Kimura (21) by elimination: solve M q'' + h = B u for (u, theta_w'') at a given psi''
     and return tau_w = -gamma u (the torque on the wheel)."""
-    Mg, h, B = general_form()
+    Mg, h, B = mass_matrix(robot), bias_forces(robot), general_form(robot).B
     u, ddth = sp.symbols("u ddth", real=True)
-    eqs = list(Mg * sp.Matrix([ddpsi, ddth]) + h - B * u)
-    sol = sp.solve(eqs, [u, ddth], dict=True)[0]
-    return sp.simplify(-B[0] * sol[u])
+    sol = sp.solve(list(Mg * sp.Matrix([ddpsi, ddth]) + h - B * u), [u, ddth], dict=True)[0]
+    return -B[0] * sol[u]
+
+
+@per_robot
+def inverse_dynamics(robot) -> sp.Expr:
+    """Kimura (21): tau_w from psi, psi', theta_w', psi'' (theta_w'' eliminated from (20)).
+
+    Row 2 of (20) gives theta_w'' = (tau_w - p2 - d21 psi'') / d22; put into
+    row 1 and solve for tau_w: the paper's structure over d11, d12, d22, p1, p2
+    (fewer operations), checked to be what the elimination gives.
+    """
+    Mm, P = mass_matrix(robot), bias_forces(robot)
+    d11, d12, d22 = Mm[0, 0], Mm[0, 1], Mm[1, 1]
+    structured = ((d12**2 - d11 * d22) * ddpsi + P[1] * d12 - P[0] * d22) / (d12 + d22)
+    assert sp.simplify(inverse_dynamics_general(robot) - structured) == 0
+    return structured
+
+
+def inverse_dynamics_denominator(robot=None) -> sp.Expr:
+    """d12 + d22 = alpha + beta cos(psi): where (19) and (21) are singular."""
+    Mm = mass_matrix(robot)
+    return sp.simplify(Mm[0, 1] + Mm[1, 1])
+
+
+@per_robot
+def forward_dynamics(robot) -> sp.Matrix:
+    """q'' = M(q)^-1 (Q - P(q, q')) for a given tau_w (Kimura (20) solved for q'')."""
+    Mm, P = mass_matrix(robot), bias_forces(robot)
+    det = sp.simplify(Mm.det())
+    adj = Mm.adjugate()
+    return sp.Matrix([sp.simplify(e / det) for e in adj * (generalized_force(robot) - P)])
+
+
+@per_robot
+def total_energy(robot) -> sp.Expr:
+    """T + U with U zero at the axle height, as Kimura (10): T_g + T_w + U_g of (8)-(10)."""
+    G = general_form(robot)
+    return sp.simplify(G.T) + sp.simplify(G.U - g * G.m_total * G.z_axle)

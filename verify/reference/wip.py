@@ -67,10 +67,24 @@ class Params:
         return self.M_g * self.g * self.l_g
 
 
+def table2(d: dict) -> dict:
+    """Kimura Table 2 read from the robot description of params/wip.toml (parsed here, not by
+    derive/): the joint of type "wheel" carries the wheels (its child: m_w, I_wa; its radius:
+    r_w); the other joint is the axle (damping c_w, gear_ratio gamma, rotor_inertia I_ra)
+    carrying the body (M_g, I_yy, CoG (0, l_g))."""
+    rolling = next(j for j in d["joint"] if j["type"] == "wheel")
+    axle = next(j for j in d["joint"] if j is not rolling)
+    bodies = {b["name"]: b for b in d["body"]}
+    wheel, body = bodies[rolling["child"]], bodies[axle["child"]]
+    return {"M_g": body["mass"], "m_w": wheel["mass"], "l_g": body["com"][1], "r_w": rolling["radius"],
+            "I_yy": body["inertia"], "I_wa": wheel["inertia"], "I_ra": axle.get("rotor_inertia", 0.0),
+            "gamma": axle["gear_ratio"], "c_w": axle.get("damping", 0.0), "g": d["robot"]["gravity"]}
+
+
 def load_params(path: str | Path = ROOT / "params" / "wip.toml") -> Params:
     with open(path, "rb") as f:
         d = tomllib.load(f)
-    flat = {**d["plant"], **d["control"], **d["sensors"], **d["motor"], **d["simulation"]}
+    flat = {**table2(d), **d["control"], **d["sensors"], **d["motor"], **d["simulation"]}
     return Params(**{k: flat[k] for k in Params.__dataclass_fields__})
 
 

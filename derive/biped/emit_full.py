@@ -94,9 +94,17 @@ def constants_defines(S: fm.Symbolic, precision: Precision) -> list:
     out += [("BIPED_FULL_IK_OK", "0", "leg IK: solved"),
             ("BIPED_FULL_IK_STRETCHED", "1", f"leg IK: solved, but knee < {fm.KNEE_MIN:g} rad (near the singularity)"),
             ("BIPED_FULL_IK_OUT_OF_REACH", "2", "leg IK: foot out of reach; leg stretched towards it"),
-            ("BIPED_FULL_IK_ERR_ARGUMENT", "3", "leg IK: non-finite input; joints set to 0"),
+            ("BIPED_FULL_IK_ERR_ARGUMENT", "3", "leg IK: input outside the domain (non-finite or beyond "
+             "BIPED_FULL_IK_POSE_MAX); joints set to 0"),
+            ("BIPED_FULL_IK_POSE_MAX", L(IK_POSE_MAX), "m or rad, largest |entry| of the body and foot poses the "
+             "leg IK accepts"),
             ("BIPED_FULL_KNEE_MIN", L(fm.KNEE_MIN), "rad, knee angle below which the IK reports STRETCHED")]
     return out
+
+
+# The leg IK's domain: |pose entry| <= this [m or rad].  Far beyond any run (1000 km), and
+# the squared hip-ankle distance (<= 8e12 m^2) stays finite and exact enough in float.
+IK_POSE_MAX = 1e6
 
 
 def files(S: fm.Symbolic, precision: Precision) -> list[EmittedFile]:

@@ -3,16 +3,17 @@
  * the kinematic and dynamic kernels give finite results for moderate finite
  * inputs and never trap for any input; the status functions follow their
  * headers (forward dynamics / linearization: BIPED_FULL_ERR_SINGULAR with
- * all-NaN outputs, else finite for moderate inputs; leg IK: outputs always
- * written and finite, BIPED_FULL_IK_ERR_ARGUMENT with zeros for non-finite
- * input).  A WIP_OK-style "OK only with finite outputs" for huge but finite
- * inputs is not promised by these headers; it is counted as
- * issue9/H7:<fn>:ok-implies-finite (reported, not failed) for the lead.
+ * all-NaN outputs, BIPED_FULL_ERR_NUMERIC with the outputs unwritten, OK only
+ * with finite outputs, OK for moderate inputs; leg IK: outputs always written
+ * and finite, BIPED_FULL_IK_ERR_ARGUMENT with zeros exactly outside its
+ * domain |entry| <= BIPED_FULL_IK_POSE_MAX, see fuzz_biped_full_model.c).
  */
 #include <math.h>
 
 #include "biped_full.h"
 #include "fuzz.h"
+
+#define FZ_UNWRITTEN IPC_REAL(777.0)   /* sentinel: an output left unwritten keeps it */
 
 #if IPC_REAL_IS_FLOAT
 #define FZ_FULL_TOL IPC_REAL(1e-3)
@@ -95,27 +96,51 @@ void fz_biped_full(fz_t *f)
     }
 
     FZ_CALL(f, biped_full_forward_dynamics);
+    for (int i = 0; i < 9; ++i) {
+        out_ddq[i] = FZ_UNWRITTEN;
+    }
     rc = biped_full_forward_dynamics(q, dq, u, out_ddq);
-    FZ_CHECK(f, rc == BIPED_FULL_OK || rc == BIPED_FULL_ERR_SINGULAR, "biped_full_forward_dynamics: status");
-    if (rc != BIPED_FULL_OK) {
+    FZ_CHECK(f, rc == BIPED_FULL_OK || rc == BIPED_FULL_ERR_SINGULAR || rc == BIPED_FULL_ERR_NUMERIC,
+             "biped_full_forward_dynamics: status");
+    if (rc == BIPED_FULL_ERR_SINGULAR) {
         int all_nan = 1;
         for (int i = 0; i < 9; ++i) {
             all_nan = all_nan && isnan(out_ddq[i]);
         }
         FZ_CHECK(f, all_nan, "biped_full_forward_dynamics: ddq all NaN on BIPED_FULL_ERR_SINGULAR");
-    } else if (mod) {
-        FZ_CHECK(f, fz_all_finite(out_ddq, 9), "biped_full_forward_dynamics: finite for moderate finite inputs");
+    } else if (rc == BIPED_FULL_ERR_NUMERIC) {
+        int unwritten = 1;
+        for (int i = 0; i < 9; ++i) {
+            unwritten = unwritten && out_ddq[i] == FZ_UNWRITTEN;
+        }
+        FZ_CHECK(f, unwritten, "biped_full_forward_dynamics: ddq unwritten on BIPED_FULL_ERR_NUMERIC");
     } else {
-        FZ_XCHECK(f, fz_all_finite(out_ddq, 9), "issue9/H7:biped_full_forward_dynamics:ok-implies-finite");
+        FZ_CHECK(f, fz_all_finite(out_ddq, 9), "biped_full_forward_dynamics: OK only with a finite ddq");
     }
     if (mod) {
         FZ_CHECK(f, rc == BIPED_FULL_OK, "biped_full_forward_dynamics: M positive definite for moderate q");
     }
     if (fz_int(f, 0, 7) == 0) {   /* the linearization costs ~20 forward dynamics */
         FZ_CALL(f, biped_full_linearize);
+        for (int i = 0; i < 324; ++i) {
+            A[i] = FZ_UNWRITTEN;
+        }
+        for (int i = 0; i < 108; ++i) {
+            B[i] = FZ_UNWRITTEN;
+        }
         rc = biped_full_linearize(q, dq, u, A, B);
-        FZ_CHECK(f, rc == BIPED_FULL_OK || rc == BIPED_FULL_ERR_SINGULAR, "biped_full_linearize: status");
-        if (rc != BIPED_FULL_OK) {
+        FZ_CHECK(f, rc == BIPED_FULL_OK || rc == BIPED_FULL_ERR_SINGULAR || rc == BIPED_FULL_ERR_NUMERIC,
+                 "biped_full_linearize: status");
+        if (rc == BIPED_FULL_ERR_NUMERIC) {
+            int unwritten = 1;
+            for (int i = 0; i < 324; ++i) {
+                unwritten = unwritten && A[i] == FZ_UNWRITTEN;
+            }
+            for (int i = 0; i < 108; ++i) {
+                unwritten = unwritten && B[i] == FZ_UNWRITTEN;
+            }
+            FZ_CHECK(f, unwritten, "biped_full_linearize: A, B unwritten on BIPED_FULL_ERR_NUMERIC");
+        } else if (rc != BIPED_FULL_OK) {
             int all_nan = 1;
             for (int i = 0; i < 324; ++i) {
                 all_nan = all_nan && isnan(A[i]);
@@ -124,10 +149,11 @@ void fz_biped_full(fz_t *f)
                 all_nan = all_nan && isnan(B[i]);
             }
             FZ_CHECK(f, all_nan, "biped_full_linearize: A, B all NaN on BIPED_FULL_ERR_SINGULAR");
-        } else if (mod) {
-            FZ_CHECK(f, fz_all_finite(A, 324) && fz_all_finite(B, 108), "biped_full_linearize: finite for moderate inputs");
         } else {
-            FZ_XCHECK(f, fz_all_finite(A, 324) && fz_all_finite(B, 108), "issue9/H7:biped_full_linearize:ok-implies-finite");
+            FZ_CHECK(f, fz_all_finite(A, 324) && fz_all_finite(B, 108), "biped_full_linearize: OK only with finite A, B");
+        }
+        if (mod) {
+            FZ_CHECK(f, rc == BIPED_FULL_OK, "biped_full_linearize: OK for moderate inputs");
         }
     }
 

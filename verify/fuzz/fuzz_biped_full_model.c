@@ -42,32 +42,21 @@ void fz_biped_full_model(fz_t *f, const ipc_real_t q[9], const ipc_real_t dq[9],
         rc = biped_full_leg_ik(body, foot, joints);
         FZ_CHECK(f, rc == BIPED_FULL_IK_OK || rc == BIPED_FULL_IK_STRETCHED || rc == BIPED_FULL_IK_OUT_OF_REACH
                         || rc == BIPED_FULL_IK_ERR_ARGUMENT, "biped_full_leg_ik: status");
+        FZ_CHECK(f, fz_all_finite(joints, 3), "biped_full_leg_ik: outputs always written and finite");
         {
-            int small = 1;
+            int in_domain = 1;
             for (int i = 0; i < 3; ++i) {
-                small = small && (!isfinite(body[i]) || IPC_FABS(body[i]) <= IPC_REAL(1e3))
-                        && (!isfinite(foot[i]) || IPC_FABS(foot[i]) <= IPC_REAL(1e3));
+                in_domain = in_domain && IPC_FABS(body[i]) <= BIPED_FULL_IK_POSE_MAX
+                            && IPC_FABS(foot[i]) <= BIPED_FULL_IK_POSE_MAX;   /* false for NaN */
             }
-            if (small) {
-                FZ_CHECK(f, fz_all_finite(joints, 3), "biped_full_leg_ik: outputs always written and finite");
-            } else {   /* the header promises finite outputs for every input; huge finite poses overflow in float */
-                FZ_XCHECK(f, fz_all_finite(joints, 3), "issue9/H7:biped_full_leg_ik:outputs-finite-for-every-input");
+            if (!in_domain) {
+                FZ_CHECK(f, rc == BIPED_FULL_IK_ERR_ARGUMENT && joints[0] == IPC_REAL(0.0) && joints[1] == IPC_REAL(0.0)
+                                && joints[2] == IPC_REAL(0.0),
+                         "biped_full_leg_ik: outside the domain (non-finite or > BIPED_FULL_IK_POSE_MAX) ERR_ARGUMENT, joints 0");
+            } else {
+                FZ_CHECK(f, rc != BIPED_FULL_IK_ERR_ARGUMENT, "biped_full_leg_ik: solved inside the domain");
+                FZ_CHECK(f, rc == BIPED_FULL_IK_OUT_OF_REACH || joints[1] >= IPC_REAL(0.0), "biped_full_leg_ik: knee >= 0");
             }
-        }
-        if (!fz_all_finite(body, 3) || !fz_all_finite(foot, 3)) {
-            FZ_CHECK(f, rc == BIPED_FULL_IK_ERR_ARGUMENT && joints[0] == IPC_REAL(0.0) && joints[1] == IPC_REAL(0.0)
-                            && joints[2] == IPC_REAL(0.0), "biped_full_leg_ik: non-finite input gives ERR_ARGUMENT, joints 0");
-        } else {
-            int small = 1;
-            for (int i = 0; i < 3; ++i) {
-                small = small && IPC_FABS(body[i]) <= IPC_REAL(1e3) && IPC_FABS(foot[i]) <= IPC_REAL(1e3);
-            }
-            if (small) {
-                FZ_CHECK(f, rc != BIPED_FULL_IK_ERR_ARGUMENT, "biped_full_leg_ik: solved for moderate finite poses");
-            } else {   /* huge finite poses: the header promises ERR_ARGUMENT only for non-finite ones */
-                FZ_XCHECK(f, rc != BIPED_FULL_IK_ERR_ARGUMENT, "issue9/H7:biped_full_leg_ik:err-argument-only-for-non-finite");
-            }
-            FZ_CHECK(f, rc == BIPED_FULL_IK_OUT_OF_REACH || joints[1] >= IPC_REAL(0.0), "biped_full_leg_ik: knee >= 0");
         }
         FZ_CALL(f, biped_full_leg_ik_raw);
         biped_full_leg_ik_raw(body, foot, joints, &cos_knee);

@@ -282,3 +282,61 @@ def test_all_headers_of_the_module_include_together(tmp_path, precision):
         r = subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-fsyntax-only",
                             f"-I{inc}", f"-I{inc / 'biped_full'}", str(src)], capture_output=True, text=True)
         assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_c_never_ok_with_non_finite_outputs(R, precision):
+    """biped_full_forward_dynamics / _linearize: BIPED_FULL_ERR_NUMERIC with the outputs unwritten
+    (the wrapper's zeroed buffers stay 0) when q'' or A, B would not be finite (huge or NaN q', u);
+    BIPED_FULL_ERR_SINGULAR with all NaN for a NaN q; OK with finite outputs otherwise.  The leg IK's
+    domain |entry| <= BIPED_FULL_IK_POSE_MAX: ERR_ARGUMENT and joints 0 exactly outside it."""
+    L = lib(precision)
+    num, sing = int(L.defines["BIPED_FULL_ERR_NUMERIC"]), int(L.defines["BIPED_FULL_ERR_SINGULAR"])
+    big = 1e200 if precision == "double" else 1e30         # its square overflows
+    huge = 0.5 * float(np.finfo(np.float64 if precision == "double" else np.float32).max)   # M^-1 u overflows
+    q, dq, u = R.q_ref, np.zeros(9), np.zeros(6)
+    for dq_bad, u_bad in ((dq + big, u), (dq + np.nan, u), (dq, u + huge), (dq, u + np.inf)):
+        dd, st = L.call("biped_full_forward_dynamics", q, dq_bad, u_bad)
+        assert st == num and np.all(dd == 0), (dq_bad[0], u_bad[0], st, dd)
+        A, B, st = L.call("biped_full_linearize", q, dq_bad, u_bad)
+        assert st == num and np.all(A == 0) and np.all(B == 0)
+    dd, st = L.call("biped_full_forward_dynamics", q + np.nan, dq, u)
+    assert st == sing and np.all(np.isnan(dd))
+    A, B, st = L.call("biped_full_linearize", q + np.nan, dq, u)
+    assert st == sing and np.all(np.isnan(A)) and np.all(np.isnan(B))
+    dd, st = L.call("biped_full_forward_dynamics", q, dq + 3.0, u + 10.0)
+    assert st == 0 and np.all(np.isfinite(dd))
+    # leg IK: inside the domain every status but ERR_ARGUMENT, finite joints; outside ERR_ARGUMENT, zeros
+    pose_max = float(L.defines["BIPED_FULL_IK_POSE_MAX"].strip("()f"))
+    assert pose_max == 1e6
+    foot = np.array([0.0, 0.1, 0.0])
+    for x, expect_arg in ((0.9 * pose_max, False), (-pose_max, False), (1.01 * pose_max, True), (1e30, True),
+                          (np.inf, True)):
+        for body in (np.array([x, 0.7, 0.0]), np.array([0.0, 0.7, x])):
+            j, st = L.call("biped_full_leg_ik", body, foot)
+            assert np.all(np.isfinite(j))
+            if expect_arg:
+                assert st == int(L.defines["BIPED_FULL_IK_ERR_ARGUMENT"]) and np.all(j == 0)
+            else:
+                assert st != int(L.defines["BIPED_FULL_IK_ERR_ARGUMENT"])
+
+
+def test_c_linearize_numeric_where_forward_dynamics_is_finite(R):
+    """Float: a finite q'' can still give A, B entries that overflow (the Jacobians carry q'^2 and
+    q'' q'): biped_full_linearize then returns BIPED_FULL_ERR_NUMERIC with A, B unwritten."""
+    L = lib("float")
+    num = int(L.defines["BIPED_FULL_ERR_NUMERIC"])
+    rng = np.random.default_rng(1)
+    hits = 0
+    for _ in range(3000):
+        q = R.q_ref + rng.normal(0, 0.5, 9)
+        dq = rng.normal(0, 1, 9) * 10 ** rng.uniform(0, 21)
+        u = rng.normal(0, 1, 6) * 10 ** rng.uniform(0, 38)
+        _, st = L.call("biped_full_forward_dynamics", q, dq, u)
+        A, B, st2 = L.call("biped_full_linearize", q, dq, u)
+        if st2 == 0:
+            assert st == 0 and np.all(np.isfinite(A)) and np.all(np.isfinite(B))
+        elif st == 0:
+            assert st2 == num and np.all(A == 0) and np.all(B == 0)
+            hits += 1
+    assert hits >= 1

@@ -1594,6 +1594,18 @@ static int32_t biped_full_cholesky(ipc_real_t M[81])
     return BIPED_FULL_OK;
 }
 
+/* 1 if every v[i] is finite: v - v is 0 for a finite v and NaN for inf and NaN, and the
+ * NaNs survive the sum (one subtraction per value, no libm call; not under -ffast-math). */
+static int biped_full_all_finite(const ipc_real_t *v, int n)
+{
+    ipc_real_t s = 0.0;
+    int i;
+    for (i = 0; i < n; ++i) {
+        s += v[i] - v[i];
+    }
+    return s == 0.0;
+}
+
 /* Solve L L^T x = b in place (b becomes x). */
 static void biped_full_cholesky_solve(const ipc_real_t L[81], ipc_real_t b[9])
 {
@@ -1618,6 +1630,7 @@ int32_t biped_full_forward_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9
 {
     ipc_real_t M[81];
     ipc_real_t h[9];
+    ipc_real_t x[9];
     ipc_real_t Bu[9];
     int i;
     biped_full_mass_matrix(q, M);
@@ -1630,9 +1643,15 @@ int32_t biped_full_forward_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9
         return BIPED_FULL_ERR_SINGULAR;
     }
     for (i = 0; i < 9; ++i) {
-        ddq[i] = Bu[i] - h[i];
+        x[i] = Bu[i] - h[i];
     }
-    biped_full_cholesky_solve(M, ddq);
+    biped_full_cholesky_solve(M, x);
+    if (!biped_full_all_finite(x, 9)) {
+        return BIPED_FULL_ERR_NUMERIC;   /* ddq unwritten */
+    }
+    for (i = 0; i < 9; ++i) {
+        ddq[i] = x[i];
+    }
     return BIPED_FULL_OK;
 }
 
@@ -1643,32 +1662,34 @@ int32_t biped_full_linearize(const ipc_real_t q[9], const ipc_real_t dq[9], cons
     ipc_real_t Dq[81];
     ipc_real_t Ddq[81];
     ipc_real_t col[9];
-    int i, j;
-    if (biped_full_forward_dynamics(q, dq, u, ddq) != BIPED_FULL_OK) {
+    ipc_real_t Bl[54];   /* lower block of B, M^-1 B */
+    int i, j, st;
+    st = biped_full_forward_dynamics(q, dq, u, ddq);
+    if (st == BIPED_FULL_ERR_SINGULAR) {
         for (i = 0; i < 324; ++i) {
             A[i] = (ipc_real_t)NAN;
         }
         for (i = 0; i < 108; ++i) {
             B[i] = (ipc_real_t)NAN;
         }
-        return BIPED_FULL_ERR_SINGULAR;
+        return st;
+    }
+    if (st != BIPED_FULL_OK) {
+        return st;   /* ERR_NUMERIC: A, B unwritten */
     }
     biped_full_mass_matrix(q, L);
     (void)biped_full_cholesky(L);   /* succeeded inside forward_dynamics on the same M */
     biped_full_id_jacobians(q, dq, ddq, Dq, Ddq);
-    for (i = 0; i < 324; ++i) {
-        A[i] = 0.0;
-    }
-    for (i = 0; i < 9; ++i) {
-        A[i * 18 + 9 + i] = 1.0;
-    }
+    /* the lower blocks -M^-1 Dq, -M^-1 Ddq, column by column, in place */
     for (j = 0; j < 18; ++j) {
+        ipc_real_t *D = j < 9 ? Dq : Ddq;
+        const int c = j < 9 ? j : j - 9;
         for (i = 0; i < 9; ++i) {
-            col[i] = j < 9 ? -Dq[i * 9 + j] : -Ddq[i * 9 + (j - 9)];
+            col[i] = -D[i * 9 + c];
         }
         biped_full_cholesky_solve(L, col);
         for (i = 0; i < 9; ++i) {
-            A[(9 + i) * 18 + j] = col[i];
+            D[i * 9 + c] = col[i];
         }
     }
     for (j = 0; j < 6; ++j) {
@@ -1680,8 +1701,26 @@ int32_t biped_full_linearize(const ipc_real_t q[9], const ipc_real_t dq[9], cons
         biped_full_actuation(e, col);
         biped_full_cholesky_solve(L, col);
         for (i = 0; i < 9; ++i) {
+            Bl[i * 6 + j] = col[i];
+        }
+    }
+    if (!biped_full_all_finite(Dq, 81) || !biped_full_all_finite(Ddq, 81) || !biped_full_all_finite(Bl, 54)) {
+        return BIPED_FULL_ERR_NUMERIC;   /* A, B unwritten */
+    }
+    for (i = 0; i < 324; ++i) {
+        A[i] = 0.0;
+    }
+    for (i = 0; i < 9; ++i) {
+        A[i * 18 + 9 + i] = 1.0;
+        for (j = 0; j < 9; ++j) {
+            A[(9 + i) * 18 + j] = Dq[i * 9 + j];
+            A[(9 + i) * 18 + 9 + j] = Ddq[i * 9 + j];
+        }
+    }
+    for (i = 0; i < 9; ++i) {
+        for (j = 0; j < 6; ++j) {
             B[i * 6 + j] = 0.0;
-            B[(9 + i) * 6 + j] = col[i];
+            B[(9 + i) * 6 + j] = Bl[i * 6 + j];
         }
     }
     return BIPED_FULL_OK;

@@ -19,6 +19,7 @@
 #define BIPED_FULL_NU 6   /* number of actuator inputs */
 #define BIPED_FULL_OK 0   /* success */
 #define BIPED_FULL_ERR_SINGULAR 1   /* M not positive-definite to working precision, or non-finite */
+#define BIPED_FULL_ERR_NUMERIC 2   /* a non-finite result (huge or non-finite q', u): outputs unwritten */
 
 /**
  * Pose of every body frame.
@@ -178,8 +179,11 @@ void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t dq[9], cons
  * @param[in]  dq[9] q' [m/s, rad/s]
  * @param[in]  u[6] actuator inputs [N m or N]
  * @param[out] ddq[9] q'' [m/s^2, rad/s^2]
- * @return BIPED_FULL_OK, or BIPED_FULL_ERR_SINGULAR if a Cholesky pivot is not > 0 (NaN
- *         input included); ddq is then all NaN
+ * @return BIPED_FULL_OK (ddq finite); BIPED_FULL_ERR_SINGULAR if a Cholesky pivot of M(q)
+ *         is not > 0 (a non-finite q included): ddq is then all NaN;
+ *         BIPED_FULL_ERR_NUMERIC if M is regular but q'' is not finite (q' or u
+ *         non-finite, or so large that h or the solve overflows): ddq unwritten.
+ *         Never BIPED_FULL_OK with a non-finite output.
  */
 int32_t biped_full_forward_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t u[6], ipc_real_t ddq[9]);
 
@@ -194,7 +198,8 @@ int32_t biped_full_forward_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9
  * @param[in]  u[6] actuator inputs [N m or N]
  * @param[out] A[324] df/dx, 18 x 18 row-major [1/s, 1/s^2]
  * @param[out] B[108] df/du, 18 x 6 row-major [1/(kg s) ...]
- * @return BIPED_FULL_OK or BIPED_FULL_ERR_SINGULAR (A, B then all NaN)
+ * @return BIPED_FULL_OK (A, B finite); BIPED_FULL_ERR_SINGULAR as biped_full_forward_dynamics
+ *         (A, B then all NaN); BIPED_FULL_ERR_NUMERIC if q'' or an entry of A, B *         would not be finite: A, B unwritten.  Never BIPED_FULL_OK with a non-finite output.
  */
 int32_t biped_full_linearize(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t u[6], ipc_real_t A[324], ipc_real_t B[108]);
 

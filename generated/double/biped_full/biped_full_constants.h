@@ -32,7 +32,8 @@
 #define BIPED_FULL_IK_OK 0 /* leg IK: solved */
 #define BIPED_FULL_IK_STRETCHED 1 /* leg IK: solved, but knee < 0.001 rad (near the singularity) */
 #define BIPED_FULL_IK_OUT_OF_REACH 2 /* leg IK: foot out of reach; leg stretched towards it */
-#define BIPED_FULL_IK_ERR_ARGUMENT 3 /* leg IK: non-finite input; joints set to 0 */
+#define BIPED_FULL_IK_ERR_ARGUMENT 3 /* leg IK: input outside the domain (non-finite or beyond BIPED_FULL_IK_POSE_MAX); joints set to 0 */
+#define BIPED_FULL_IK_POSE_MAX 1000000.0 /* m or rad, largest |entry| of the body and foot poses the leg IK accepts */
 #define BIPED_FULL_KNEE_MIN 0.001 /* rad, knee angle below which the IK reports STRETCHED */
 
 #endif /* BIPED_FULL_CONSTANTS_H */

@@ -188,7 +188,7 @@ int32_t biped_full_leg_ik(const ipc_real_t body[3], const ipc_real_t foot[3], ip
     ipc_real_t cos_knee;
     int i;
     for (i = 0; i < 3; ++i) {
-        if (!(IPC_FABS(body[i]) <= 1e+30) || !(IPC_FABS(foot[i]) <= 1e+30)) {
+        if (!(IPC_FABS(body[i]) <= BIPED_FULL_IK_POSE_MAX) || !(IPC_FABS(foot[i]) <= BIPED_FULL_IK_POSE_MAX)) {
             joints[0] = joints[1] = joints[2] = 0.0;
             return BIPED_FULL_IK_ERR_ARGUMENT;
         }

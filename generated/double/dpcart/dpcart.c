@@ -280,6 +280,18 @@ static int32_t dpcart_cholesky(ipc_real_t M[9])
     return DPCART_OK;
 }
 
+/* 1 if every v[i] is finite: v - v is 0 for a finite v and NaN for inf and NaN, and the
+ * NaNs survive the sum (one subtraction per value, no libm call; not under -ffast-math). */
+static int dpcart_all_finite(const ipc_real_t *v, int n)
+{
+    ipc_real_t s = 0.0;
+    int i;
+    for (i = 0; i < n; ++i) {
+        s += v[i] - v[i];
+    }
+    return s == 0.0;
+}
+
 /* Solve L L^T x = b in place (b becomes x). */
 static void dpcart_cholesky_solve(const ipc_real_t L[9], ipc_real_t b[3])
 {
@@ -304,6 +316,7 @@ int32_t dpcart_forward_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], c
 {
     ipc_real_t M[9];
     ipc_real_t h[3];
+    ipc_real_t x[3];
     ipc_real_t Bu[3];
     int i;
     dpcart_mass_matrix(q, M);
@@ -316,9 +329,15 @@ int32_t dpcart_forward_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], c
         return DPCART_ERR_SINGULAR;
     }
     for (i = 0; i < 3; ++i) {
-        ddq[i] = Bu[i] - h[i];
+        x[i] = Bu[i] - h[i];
     }
-    dpcart_cholesky_solve(M, ddq);
+    dpcart_cholesky_solve(M, x);
+    if (!dpcart_all_finite(x, 3)) {
+        return DPCART_ERR_NUMERIC;   /* ddq unwritten */
+    }
+    for (i = 0; i < 3; ++i) {
+        ddq[i] = x[i];
+    }
     return DPCART_OK;
 }
 
@@ -329,32 +348,34 @@ int32_t dpcart_linearize(const ipc_real_t q[3], const ipc_real_t dq[3], const ip
     ipc_real_t Dq[9];
     ipc_real_t Ddq[9];
     ipc_real_t col[3];
-    int i, j;
-    if (dpcart_forward_dynamics(q, dq, u, ddq) != DPCART_OK) {
+    ipc_real_t Bl[6];   /* lower block of B, M^-1 B */
+    int i, j, st;
+    st = dpcart_forward_dynamics(q, dq, u, ddq);
+    if (st == DPCART_ERR_SINGULAR) {
         for (i = 0; i < 36; ++i) {
             A[i] = (ipc_real_t)NAN;
         }
         for (i = 0; i < 12; ++i) {
             B[i] = (ipc_real_t)NAN;
         }
-        return DPCART_ERR_SINGULAR;
+        return st;
+    }
+    if (st != DPCART_OK) {
+        return st;   /* ERR_NUMERIC: A, B unwritten */
     }
     dpcart_mass_matrix(q, L);
     (void)dpcart_cholesky(L);   /* succeeded inside forward_dynamics on the same M */
     dpcart_id_jacobians(q, dq, ddq, Dq, Ddq);
-    for (i = 0; i < 36; ++i) {
-        A[i] = 0.0;
-    }
-    for (i = 0; i < 3; ++i) {
-        A[i * 6 + 3 + i] = 1.0;
-    }
+    /* the lower blocks -M^-1 Dq, -M^-1 Ddq, column by column, in place */
     for (j = 0; j < 6; ++j) {
+        ipc_real_t *D = j < 3 ? Dq : Ddq;
+        const int c = j < 3 ? j : j - 3;
         for (i = 0; i < 3; ++i) {
-            col[i] = j < 3 ? -Dq[i * 3 + j] : -Ddq[i * 3 + (j - 3)];
+            col[i] = -D[i * 3 + c];
         }
         dpcart_cholesky_solve(L, col);
         for (i = 0; i < 3; ++i) {
-            A[(3 + i) * 6 + j] = col[i];
+            D[i * 3 + c] = col[i];
         }
     }
     for (j = 0; j < 2; ++j) {
@@ -366,8 +387,26 @@ int32_t dpcart_linearize(const ipc_real_t q[3], const ipc_real_t dq[3], const ip
         dpcart_actuation(e, col);
         dpcart_cholesky_solve(L, col);
         for (i = 0; i < 3; ++i) {
+            Bl[i * 2 + j] = col[i];
+        }
+    }
+    if (!dpcart_all_finite(Dq, 9) || !dpcart_all_finite(Ddq, 9) || !dpcart_all_finite(Bl, 6)) {
+        return DPCART_ERR_NUMERIC;   /* A, B unwritten */
+    }
+    for (i = 0; i < 36; ++i) {
+        A[i] = 0.0;
+    }
+    for (i = 0; i < 3; ++i) {
+        A[i * 6 + 3 + i] = 1.0;
+        for (j = 0; j < 3; ++j) {
+            A[(3 + i) * 6 + j] = Dq[i * 3 + j];
+            A[(3 + i) * 6 + 3 + j] = Ddq[i * 3 + j];
+        }
+    }
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 2; ++j) {
             B[i * 2 + j] = 0.0;
-            B[(3 + i) * 2 + j] = col[i];
+            B[(3 + i) * 2 + j] = Bl[i * 2 + j];
         }
     }
     return DPCART_OK;

@@ -19,6 +19,7 @@
 #define DPCART_NU 2   /* number of actuator inputs */
 #define DPCART_OK 0   /* success */
 #define DPCART_ERR_SINGULAR 1   /* M not positive-definite to working precision, or non-finite */
+#define DPCART_ERR_NUMERIC 2   /* a non-finite result (huge or non-finite q', u): outputs unwritten */
 
 /**
  * Pose of every body frame.
@@ -161,8 +162,11 @@ void dpcart_id_jacobians(const ipc_real_t q[3], const ipc_real_t dq[3], const ip
  * @param[in]  dq[3] q' [m/s, rad/s]
  * @param[in]  u[2] actuator inputs [N m or N]
  * @param[out] ddq[3] q'' [m/s^2, rad/s^2]
- * @return DPCART_OK, or DPCART_ERR_SINGULAR if a Cholesky pivot is not > 0 (NaN
- *         input included); ddq is then all NaN
+ * @return DPCART_OK (ddq finite); DPCART_ERR_SINGULAR if a Cholesky pivot of M(q)
+ *         is not > 0 (a non-finite q included): ddq is then all NaN;
+ *         DPCART_ERR_NUMERIC if M is regular but q'' is not finite (q' or u
+ *         non-finite, or so large that h or the solve overflows): ddq unwritten.
+ *         Never DPCART_OK with a non-finite output.
  */
 int32_t dpcart_forward_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t u[2], ipc_real_t ddq[3]);
 
@@ -177,7 +181,8 @@ int32_t dpcart_forward_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], c
  * @param[in]  u[2] actuator inputs [N m or N]
  * @param[out] A[36] df/dx, 6 x 6 row-major [1/s, 1/s^2]
  * @param[out] B[12] df/du, 6 x 2 row-major [1/(kg s) ...]
- * @return DPCART_OK or DPCART_ERR_SINGULAR (A, B then all NaN)
+ * @return DPCART_OK (A, B finite); DPCART_ERR_SINGULAR as dpcart_forward_dynamics
+ *         (A, B then all NaN); DPCART_ERR_NUMERIC if q'' or an entry of A, B *         would not be finite: A, B unwritten.  Never DPCART_OK with a non-finite output.
  */
 int32_t dpcart_linearize(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t u[2], ipc_real_t A[36], ipc_real_t B[12]);
 

@@ -85,14 +85,19 @@ void biped_full_pseudo_angular_momentum(const ipc_real_t q[9], ipc_real_t *L_pse
  * foot pose, knee bending forward (knee >= 0).
  * Paper: Takenaka Sec. 2.1 (geometric mapping to the full model's posture).
  *
+ * Domain: every entry of body and foot finite with |value| <= BIPED_FULL_IK_POSE_MAX
+ * (1e6 m or rad: positions far beyond any run, and the squared hip-ankle distance
+ * stays far from overflow in float).
+ *
  * @param[in]  body[3] (x_b, z_b, theta_b) [m, m, rad]
  * @param[in]  foot[3] (x_f, z_f, theta_f) of the ankle point [m, m, rad]
  * @param[out] joints[3] (hip, knee, ankle), relative angles [rad]
  * @return BIPED_FULL_IK_OK; BIPED_FULL_IK_STRETCHED if knee < BIPED_FULL_KNEE_MIN
  *         (exact solution still written); BIPED_FULL_IK_OUT_OF_REACH if the ankle is
  *         farther from the hip than thigh + shank (the stretched leg pointing at the
- *         foot is written, knee 0, foot pitch met); BIPED_FULL_IK_ERR_ARGUMENT for a
- *         non-finite input (joints set to 0).  The outputs are always written and finite.
+ *         foot is written, knee 0, foot pitch met); BIPED_FULL_IK_ERR_ARGUMENT for an
+ *         input outside the domain (NaN, infinite or beyond BIPED_FULL_IK_POSE_MAX):
+ *         joints set to 0.  The outputs are always written and finite.
  */
 int32_t biped_full_leg_ik(const ipc_real_t body[3], const ipc_real_t foot[3], ipc_real_t joints[3]);
 

@@ -19,7 +19,7 @@ import math
 
 import sympy as sp
 
-from . import balance, exact_stop
+from . import balance, exact_stop, limits
 from . import trajectory as traj
 from . import kimura as m
 from ..codegen.structure import forward_derivatives, solve_linear
@@ -358,6 +358,7 @@ def params_defines(params: WipParams, precision: Precision) -> list:
 
 def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
     check_domain(params)
+    limits.check_cases(params)
     common = {"precision": precision, "source": "derive/wip/kimura.py"}
     dyn = dynamics_functions(params, precision)
     ds = DerivedSet(m.PARAMETERS, "wip_model_t")
@@ -397,6 +398,12 @@ def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
                      "description": "Balancing (issue 10): LQR gain and Kalman filter (with gyro bias) of the upright "
                                     "model, discretized for the control period; x = (psi, theta_w, psi', theta_w', b).",
                      "defines": balance.defines(params, precision)}),
+        EmittedFile(f"{d}/wip_limits.h", "common/module.h.jinja",
+                    {**common, "source": "derive/wip/limits.py", "guard": "WIP_LIMITS_H",
+                     "includes": ["wip_params.h"], "functions": [],
+                     "description": "The robot's limits (params/wip.toml [limits]), what stand-up times meet them "
+                                    "per seated angle, and the plant's realism values [realism] (issue 10).",
+                     "defines": limits.defines(params, precision)}),
         EmittedFile(f"{d}/wip_exact.h", "common/module.h.jinja",
                     {**common, "source": "derive/wip/exact_stop.py", "guard": "WIP_EXACT_H",
                      "includes": ["wip_params.h"], "functions": stop,

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from ..params import Key, ParamError, check_sections, check_table, check_value, nonnegative, positive, read_toml
+from .limits import SCHEMA as LIMITS_SCHEMA, check_section as check_limits_section
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "plant": {
@@ -46,6 +47,18 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "simulation": {
         "dt_plant": positive("s", "RK4 step of the plant", maximum=0.01),
     },
+    # issue 10: the robot's limits (derive/wip/limits.py) and the plant's realism (sim_wip, mc_wip)
+    "limits": LIMITS_SCHEMA,
+    "realism": {
+        "motor_lag": nonnegative("s", "motor electrical time constant L/R (first-order torque lag)", maximum=0.1),
+        "motor_lag_spread": nonnegative("-", "Monte Carlo: lag drawn in [1 - this, 1 + this] x motor_lag",
+                                        maximum=1.0),
+        "gyro_bias": nonnegative("rad/s", "gyro bias (Monte Carlo: uniform in +-this)"),
+        "gyro_noise": nonnegative("rad/s", "gyro white noise, rms per reading"),
+        "param_spread": nonnegative("-", "Monte Carlo: each physical parameter off by up to +-this (relative)",
+                                    maximum=0.5),
+        "slip_max": positive("m", "Monte Carlo success: the wheel slips by at most this on the floor"),
+    },
 }
 
 CASE_SCHEMA: dict[str, Key] = {
@@ -73,6 +86,8 @@ class WipParams:
     sensors: dict[str, Any]
     motor: dict[str, float]
     simulation: dict[str, float]
+    limits: dict[str, float]
+    realism: dict[str, float]
     cases: list[dict[str, Any]]
     mismatch: list[dict[str, Any]]
 
@@ -125,6 +140,7 @@ def load(path: str | Path) -> WipParams:
     if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
         raise ParamError(f"{path}: key 'simulation.dt_plant': value {dtp!r} is not allowed; "
                          f"allowed: control.period / dt_plant must be a whole number")
+    check_limits_section(path, sections["limits"], ctl, sections["motor"], sections["sensors"])
     return WipParams(path=path, cases=cases, mismatch=mismatch, **sections)
 
 

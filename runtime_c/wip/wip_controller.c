@@ -41,6 +41,50 @@ int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t
     return wip_controller_init_config(ctl, &cfg);
 }
 
+int wip_controller_limits(ipc_real_t psi_seat, ipc_real_t t_f, int trajectory, int *binding)
+{
+    static const ipc_real_t t5[WIP_LIMIT_NODES][2] = WIP_LIMIT_T_ORDER5;
+    static const ipc_real_t t6[WIP_LIMIT_NODES][2] = WIP_LIMIT_T_ORDER6;
+    static const ipc_real_t tx[WIP_LIMIT_NODES][2] = WIP_LIMIT_T_EXACT;
+    static const uint8_t b5[WIP_LIMIT_NODES][2] = WIP_LIMIT_BIND_ORDER5_TABLE;
+    static const uint8_t b6[WIP_LIMIT_NODES][2] = WIP_LIMIT_BIND_ORDER6_TABLE;
+    static const uint8_t bx[WIP_LIMIT_NODES][2] = WIP_LIMIT_BIND_EXACT_TABLE;
+    int bits = 0;
+    if (binding != NULL) {
+        *binding = 0;
+    }
+    if ((trajectory != 5 && trajectory != 6 && trajectory != WIP_TRAJECTORY_EXACT) || !isfinite(t_f)) {
+        return WIP_ERR_ARGUMENT;
+    }
+    const ipc_real_t a = IPC_FABS(psi_seat);
+    if (!(a <= WIP_LIMIT_PSI_MAX)) {
+        bits = WIP_LIMIT_BIND_RANGE;
+    } else {
+        /* the node at or above |psi_seat| (t_min grows, t_max shrinks with |psi_0|: checked at generation) */
+        int k = (int)(a / WIP_LIMIT_PSI_STEP);
+        if ((ipc_real_t)k * WIP_LIMIT_PSI_STEP < a) {
+            k += 1;
+        }
+        if (k > WIP_LIMIT_NODES - 1) {
+            k = WIP_LIMIT_NODES - 1;
+        }
+        const ipc_real_t (*t)[2] = trajectory == 5 ? t5 : (trajectory == 6 ? t6 : tx);
+        const uint8_t (*b)[2] = trajectory == 5 ? b5 : (trajectory == 6 ? b6 : bx);
+        if (t_f < t[k][0]) {
+            bits = b[k][0];
+        } else if (t_f > t[k][1]) {
+            bits = b[k][1];
+        }
+        if (!(t_f >= t[k][0] && t_f <= t[k][1]) && bits == 0) {
+            bits = WIP_LIMIT_BIND_RANGE;
+        }
+    }
+    if (binding != NULL) {
+        *binding = bits;
+    }
+    return bits != 0 ? WIP_ERR_LIMIT : WIP_OK;
+}
+
 int wip_controller_init_config(wip_controller_t *ctl, const wip_controller_config_t *cfg)
 {
     if (ctl == NULL) {
@@ -55,6 +99,12 @@ int wip_controller_init_config(wip_controller_t *ctl, const wip_controller_confi
               (order != 5 && order != 6 && order != WIP_TRAJECTORY_EXACT) ||
               !(IPC_FABS(psi_seat) <= WIP_PSI_DOMAIN);
     ipc_real_t lambda = IPC_REAL(0.0), residual = IPC_REAL(0.0);
+    int limit_binding = 0;
+    int status_bad = WIP_ERR_ARGUMENT;
+    if (!bad && cfg->check_limits && wip_controller_limits(psi_seat, t_f, order, &limit_binding) != WIP_OK) {
+        bad = 1;
+        status_bad = WIP_ERR_LIMIT;
+    }
     if (!bad && order == WIP_TRAJECTORY_EXACT) {
         bad = wip_stop_solve(psi_seat, t_f, &lambda, &residual) != WIP_OK;
     }
@@ -113,7 +163,8 @@ int wip_controller_init_config(wip_controller_t *ctl, const wip_controller_confi
     ctl->dtheta_w_ref = IPC_REAL(0.0);
     ctl->ddtheta_w_ref = IPC_REAL(0.0);
     ctl->have_next = 0;
-    ctl->status = bad ? WIP_ERR_ARGUMENT : WIP_OK;
+    ctl->limit_binding = limit_binding;
+    ctl->status = bad ? status_bad : WIP_OK;
     return ctl->status;
 }
 

@@ -19,6 +19,7 @@
 #include <stdint.h>
 
 #include "ipc_real.h"
+#include "wip_limits.h"   /* WIP_ERR_LIMIT, WIP_LIMIT_BIND_* */
 #include "wip_params.h"
 
 /**
@@ -95,6 +96,8 @@ typedef struct {
     int machine;             /**< 0: the paper's controller (reference held after t_f);
                                   1: the state machine SITTING -> STANDING_UP -> BALANCING, FAULT */
     ipc_real_t seat_time;    /**< machine = 1: time on the seat [s] in [WIP_PERIOD, 10] (gyro bias) */
+    int check_limits;        /**< 1: reject a request the robot's limits cannot fly (wip_controller_limits,
+                                  status WIP_ERR_LIMIT); 0: no check (the paper's controller) */
 } wip_controller_config_t;
 
 /** Controller state (read-only for the caller; diagnostics included). */
@@ -143,6 +146,7 @@ typedef struct {
     int64_t counts_ref;      /**< wheel_counts where the stand-up ended: the balancing position target */
     ipc_real_t phi_ref;      /**< reserved: offset of the target relative angle, rad (0) */
     ipc_real_t xhat[5];      /**< balancing estimate: psi, theta_w - target, psi', theta_w', gyro bias (SI) */
+    int limit_binding;       /**< WIP_LIMIT_BIND_* bits of the limit a rejected request exceeds (0 if none) */
 } wip_controller_t;
 
 /** Outputs of one step, with the signals a log wants. */
@@ -176,11 +180,32 @@ int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t
  * wip_controller_init(ctl, psi_seat, t_f, order) = { psi_seat, t_f, order }).
  * With WIP_TRAJECTORY_EXACT, the stop family's lambda is solved here by
  * Newton (wip_stop_solve, at most WIP_STOP_MAX_ITER residual evaluations).
+ * With check_limits = 1 the request is first checked against the robot's
+ * limits (wip_controller_limits); ctl->limit_binding names what binds.
  * @return WIP_OK; WIP_ERR_ARGUMENT (cfg NULL or a field out of its range, or
- *         no lambda found to WIP_STOP_TOLERANCE); on error the controller is
+ *         no lambda found to WIP_STOP_TOLERANCE); WIP_ERR_LIMIT (check_limits = 1
+ *         and the request exceeds a limit); on error the controller is
  *         latched with the motors off as for wip_controller_init.
  */
 int wip_controller_init_config(wip_controller_t *ctl, const wip_controller_config_t *cfg);
+
+/**
+ * Can the robot fly this stand-up within its limits (params/wip.toml [limits]:
+ * wheel torque, motor voltage, gyro rate, floor friction mu, floor distance)?
+ * Looks the seated angle up in the generated table of wip_limits.h: the
+ * feasible stand-up times [t_min, t_max] of each trajectory per |psi_0| node
+ * (computed at generation time on the nominal model, the node at or above
+ * |psi_seat| taken: conservative, and the table's own margin).
+ * @param psi_seat   seated angle [rad]; |psi_seat| <= WIP_LIMIT_PSI_MAX, else rejected
+ * @param t_f        stand-up time [s]
+ * @param trajectory 5, 6 or WIP_TRAJECTORY_EXACT
+ * @param binding    out (may be NULL): WIP_LIMIT_BIND_* bits of the limit that binds
+ *                   (t_f too short: what the faster stand-up exceeds; too long: usually
+ *                   the floor distance; WIP_LIMIT_BIND_RANGE: |psi_seat| beyond the table
+ *                   or not finite), 0 when feasible
+ * @return WIP_OK, WIP_ERR_LIMIT, or WIP_ERR_ARGUMENT (unknown trajectory, non-finite t_f)
+ */
+int wip_controller_limits(ipc_real_t psi_seat, ipc_real_t t_f, int trajectory, int *binding);
 
 /**
  * One control period: sensor processing, reference (22)/(27) and (19),

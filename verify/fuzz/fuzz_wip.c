@@ -394,6 +394,17 @@ void fz_wip_controller(fz_t *f, int steps)
     cfg.trajectory = fz_int(f, 0, 3) == 0 ? WIP_TRAJECTORY_EXACT : order;
     cfg.machine = (int)fz_int(f, 0, 1);
     cfg.seat_time = fz_real(f, WIP_PERIOD, IPC_REAL(0.05), NULL, 0);
+    cfg.check_limits = (int)fz_int(f, 0, 1);
+    {   /* the limits check (issue 10): a status of its documented three, bits only on WIP_ERR_LIMIT */
+        int bits = -1;
+        FZ_CALL(f, wip_controller_limits);
+        const int sl = wip_controller_limits(psi_seat, t_f, cfg.trajectory, &bits);
+        FZ_CHECK(f, sl == WIP_OK || sl == WIP_ERR_LIMIT || sl == WIP_ERR_ARGUMENT, "wip_controller_limits: documented status");
+        FZ_CHECK(f, (sl == WIP_ERR_LIMIT) == (bits != 0) && bits >= 0 && bits <= 63, "wip_controller_limits: bits iff WIP_ERR_LIMIT");
+        const int known = cfg.trajectory == 5 || cfg.trajectory == 6 || cfg.trajectory == WIP_TRAJECTORY_EXACT;
+        FZ_CHECK(f, (sl == WIP_ERR_ARGUMENT) == (!known || !isfinite(t_f)),
+                 "wip_controller_limits: WIP_ERR_ARGUMENT exactly for an unknown trajectory or a non-finite t_f");
+    }
     if (use_config) {
         FZ_CALL(f, wip_controller_init_config);
         st_a = wip_controller_init_config(&a, &cfg);
@@ -412,7 +423,8 @@ void fz_wip_controller(fz_t *f, int steps)
     }
     FZ_CHECK(f, (use_config ? wip_controller_init_config(c, &cfg) : wip_controller_init(c, psi_seat, t_f, order)) == st_b,
              "wip_controller_init: over unwritten memory the same");
-    FZ_CHECK(f, st_a == WIP_OK || st_a == WIP_ERR_ARGUMENT, "wip_controller_init: WIP_OK or WIP_ERR_ARGUMENT");
+    FZ_CHECK(f, st_a == WIP_OK || st_a == WIP_ERR_ARGUMENT || (use_config && cfg.check_limits && st_a == WIP_ERR_LIMIT),
+             "wip_controller_init: WIP_OK or WIP_ERR_ARGUMENT (or WIP_ERR_LIMIT when checking limits)");
     if (!use_config) {
         FZ_CHECK(f, (st_a == WIP_OK) == valid, "wip_controller_init: WIP_OK exactly for a valid seat, t_f, order");
     } else if (!isfinite(t_f) || !(t_f >= WIP_PERIOD) || !(t_f <= WIP_T_F_MAX) || !isfinite(psi_seat)) {

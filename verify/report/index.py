@@ -13,6 +13,7 @@ TITLES = {
     "biped_running_summary.md": "BIPED running at 6 and 9 km/h (Takenaka Sec. 5, Figs. 12-14): four motions on the full model",
     "firmware_summary.md": "Firmware: instruction counts and sizes (make bench)",
     "exact_stop.md": "WIP exact stand-up residuals and balancing (issue 10)",
+    "limits.md": "WIP limits: (22), (27), the exact stop and the CasADi/IPOPT optimal stand-ups (issue 10)",
     "montecarlo.md": "WIP Monte Carlo: the paper's controller vs ours on robots off by +-20 % (make montecarlo N=...)",
 }
 

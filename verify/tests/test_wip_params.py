@@ -29,6 +29,15 @@ BAD = {
                                     "mismatch[0].case", "not allowed"),
     "seated angle outside the domain": (lambda s: s.replace("psi_domain = 1.5", "psi_domain = 0.3"),
                                         "case[0].psi_0", "out of range"),
+    "limit beyond the hardware": (lambda s: s.replace("tau_w     = 3.0", "tau_w     = 5.0"), "limits.tau_w", "out of range"),
+    "friction not positive": (lambda s: s.replace("mu        = 0.6", "mu        = 0.0"), "limits.mu", "out of range"),
+    "missing realism key": (lambda s: s.replace("gyro_noise       = 0.005", ""), "realism.gyro_noise", "missing"),
+    # issue 10: a stand-up the robot cannot fly: the binding limit and by how much, in the one line
+    "stand-up beyond the friction limit": (
+        lambda s: s.replace("mu        = 0.6", "mu        = 0.3").replace("t_f   = 0.5 ", "t_f   = 0.2 "),
+        "case[0].t_f", "friction |F_t|/F_n limits.mu = 0.3 is exceeded: the exact stop needs 2.1"),
+    "stand-up beyond the floor": (lambda s: s.replace("floor     = 1.0", "floor     = 0.2"), "case[1].t_f",
+                                  "floor distance limits.floor = 0.2 m is exceeded"),
     "duplicate case name": (lambda s: s.replace('name  = "experiment"', 'name  = "simulation"'),
                             "case[1].name", "not allowed"),
 }
@@ -47,7 +56,7 @@ def test_good_file_generates(tmp_path):
                         "--out", str(tmp_path), "--module", "wip"], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     files = sorted(f.relative_to(tmp_path) for f in tmp_path.rglob("*") if f.is_file())
-    assert len(files) == 20      # 10 files per precision
+    assert len(files) == 22      # 11 files per precision
     for f in files:              # byte for byte what is committed
         assert (tmp_path / f).read_bytes() == (ROOT / "generated" / f).read_bytes(), f
 

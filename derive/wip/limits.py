@@ -110,7 +110,7 @@ def _shape(order: int):
 @dataclass(frozen=True)
 class Robot:
     """What a limits check needs of params/wip.toml."""
-    plant: tuple        # sorted items of [plant]
+    plant: tuple        # sorted items of WipParams.plant (Kimura Table 2)
     motor: tuple        # sorted items of [motor]
     limits: tuple       # sorted items of [limits]
 

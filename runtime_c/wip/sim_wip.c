@@ -143,7 +143,7 @@ int main(int argc, char **argv)
     }
     wip_model_t checked;
     if (wip_model_prepare(&truth, &checked) != WIP_OK) {   /* the plant model prepares it once, too */
-        return usage("--scale gives a robot outside the ranges of params/wip.toml [plant]");
+        return usage("--scale gives a robot outside the ranges of Kimura Table 2 (derive/wip/params.py PLANT)");
     }
     char tmp[4096];
     if (snprintf(tmp, sizeof tmp, "%s.tmp", out) >= (int)sizeof tmp) {

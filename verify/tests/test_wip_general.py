@@ -84,3 +84,21 @@ def test_independent_reference_of_the_wip_description():
         tau_w = rng.normal()
         u = -tau_w / p.gamma
         assert np.allclose(R.actuation([u], q), [tau_w, -tau_w], rtol=1e-15, atol=1e-15)
+
+
+def test_changed_description_changes_table2_on_both_roads(tmp_path):
+    """Edit the description (body mass, CoG height, wheel radius and axle height, gear): derive/
+    (kimura_robot) and the independent reference (table2) both read the new numbers."""
+    import tomllib
+    from verify.reference import wip as ref
+    text = WIP_TOML.read_text()
+    for a, b in (("mass    = 3.6 ", "mass    = 3.9 "), ("com     = [0.0, 0.12]", "com     = [0.0, 0.135]"),
+                 ("radius  = 0.05 ", "radius  = 0.06 "), ("origin  = [0.0, 0.05]", "origin  = [0.0, 0.06]"),
+                 ("gear_ratio    = 30.0", "gear_ratio    = 25.0")):
+        assert text.count(a) == 1, a
+        text = text.replace(a, b)
+    f = tmp_path / "wip.toml"
+    f.write_text(text)
+    p = wip_params.load(f)
+    assert (p.plant["M_g"], p.plant["l_g"], p.plant["r_w"], p.plant["gamma"]) == (3.9, 0.135, 0.06, 25.0)
+    assert ref.table2(tomllib.loads(text)) == p.plant

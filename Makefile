@@ -42,7 +42,7 @@ venv: $(VENV_STAMP)
 COMMON_GEN := $(foreach p,$(PRECISIONS),generated/$(p)/ipc_real.h)
 WIP_GEN := $(foreach p,$(PRECISIONS),$(addprefix generated/$(p)/wip/,\
              wip_params.h wip_dynamics.h wip_dynamics.c wip_dynamics_params.h wip_dynamics_params.c \
-             wip_trajectory.h wip_trajectory.c wip_exact.h wip_exact.c wip_balance.h wip_limits.h))
+             wip_trajectory.h wip_trajectory.c wip_exact.h wip_exact.c wip_balance.h wip_limits.h wip_tvlqr.h))
 
 $(COMMON_GEN) &: $(GEN_SHARED_SRC) | $(VENV_STAMP)
 	@$(PY) -m derive.generate --module common

@@ -19,7 +19,7 @@ import math
 
 import sympy as sp
 
-from . import balance, exact_stop, limits
+from . import balance, exact_stop, limits, tvlqr
 from . import trajectory as traj
 from . import kimura as m
 from ..codegen.structure import forward_derivatives, solve_linear
@@ -404,6 +404,12 @@ def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
                      "description": "The robot's limits (params/wip.toml [limits]), what stand-up times meet them "
                                     "per seated angle, and the plant's realism values [realism] (issue 10).",
                      "defines": limits.defines(params, precision)}),
+        EmittedFile(f"{d}/wip_tvlqr.h", "common/module.h.jinja",
+                    {**common, "source": "derive/wip/tvlqr.py", "guard": "WIP_TVLQR_H",
+                     "includes": ["wip_params.h"], "functions": [],
+                     "description": "theta_w feedback during the stand-up (issue 10): LQR gains of the computed-torque "
+                                    "plant scheduled on the reference psi; psi''* = psi''_d - K(psi_d) e.",
+                     "defines": tvlqr.defines(params, precision)}),
         EmittedFile(f"{d}/wip_exact.h", "common/module.h.jinja",
                     {**common, "source": "derive/wip/exact_stop.py", "guard": "WIP_EXACT_H",
                      "includes": ["wip_params.h"], "functions": stop,

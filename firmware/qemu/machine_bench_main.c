@@ -1,6 +1,7 @@
 /*
  * The whole state machine on the emulated MCU (issue 10): SITTING 0.5 s on
- * the seat, the exact stand-up (t_f = 0.5 s), BALANCING 5 s, on the nominal
+ * the seat, the exact stand-up (t_f = 0.5 s; limits checked at init, theta_w
+ * feedback during the stand-up: our controller complete), BALANCING 5 s, on the nominal
  * plant (held still while the robot sits).  Marker pairs (the counting
  * plugin, firmware/plugin/insn_count.c) bracket: FW_CAL_PAIRS empty pairs,
  * then wip_controller_init_config (the Newton solve of the exact stop), then
@@ -37,7 +38,7 @@ int main(void)
     fw_line_flush(&l);
     static wip_controller_t ctl;
     const wip_controller_config_t cfg = { .psi_seat = PSI_SEAT, .t_f = T_F, .trajectory = WIP_TRAJECTORY_EXACT,
-                                          .machine = 1, .seat_time = SEAT_TIME };
+                                          .machine = 1, .seat_time = SEAT_TIME, .check_limits = 1, .tvlqr = 1 };
     fw_marker_begin();
     const int init = wip_controller_init_config(&ctl, &cfg);
     fw_marker_end();

@@ -7,6 +7,7 @@
 #include "wip_balance.h"
 #include "wip_stop.h"
 #include "wip_trajectory.h"
+#include "wip_tvlqr.h"
 
 #define WIP_TWO_PI IPC_REAL(6.283185307179586)
 
@@ -105,6 +106,10 @@ int wip_controller_init_config(wip_controller_t *ctl, const wip_controller_confi
         bad = 1;
         status_bad = WIP_ERR_LIMIT;
     }
+    /* theta_w feedback tracks the theta_w reference: it must exist and stop (the exact trajectory). */
+    if (!bad && cfg->tvlqr && (order != WIP_TRAJECTORY_EXACT || !WIP_THETA_REFERENCE)) {
+        bad = 1;
+    }
     if (!bad && order == WIP_TRAJECTORY_EXACT) {
         bad = wip_stop_solve(psi_seat, t_f, &lambda, &residual) != WIP_OK;
     }
@@ -164,6 +169,7 @@ int wip_controller_init_config(wip_controller_t *ctl, const wip_controller_confi
     ctl->ddtheta_w_ref = IPC_REAL(0.0);
     ctl->have_next = 0;
     ctl->limit_binding = limit_binding;
+    ctl->tvlqr = (!bad && cfg->tvlqr) ? 1 : 0;
     ctl->status = bad ? status_bad : WIP_OK;
     return ctl->status;
 }
@@ -220,8 +226,30 @@ void wip_double_motor(ipc_real_t tau_w, ipc_real_t motor_speed, ipc_real_t volta
     voltage[3] = voltage[1];
 }
 
+/* theta_w feedback (issue 10, derive/wip/tvlqr.py): psi''* = psi''_d - K(psi_d) e, with the LQR
+ * gains of the computed-torque plant interpolated linearly at the reference psi_d (wip_tvlqr.h)
+ * and e the error of (psi, theta_w, psi', theta_w') against the reference (22)-(27), (19). */
+static ipc_real_t tvlqr_command(const wip_controller_t *ctl, const ipc_real_t psi_ref[3])
+{
+    static const ipc_real_t gains[WIP_TVLQR_NODES][5] = WIP_TVLQR_GAINS;   /* psi_s, then K */
+    ipc_real_t u = (psi_ref[0] + WIP_TVLQR_PSI_MAX) / WIP_TVLQR_STEP;
+    u = u < IPC_REAL(0.0) ? IPC_REAL(0.0) : (u > (ipc_real_t)(WIP_TVLQR_NODES - 1) ? (ipc_real_t)(WIP_TVLQR_NODES - 1) : u);
+    int i = (int)u;
+    if (i > WIP_TVLQR_NODES - 2) {
+        i = WIP_TVLQR_NODES - 2;
+    }
+    const ipc_real_t w = u - (ipc_real_t)i;
+    const ipc_real_t e[4] = { ctl->psi - psi_ref[0], ctl->theta_w - ctl->theta_w_ref, ctl->dpsi - psi_ref[1],
+                              ctl->dtheta_w - ctl->dtheta_w_ref };
+    ipc_real_t v = psi_ref[2];
+    for (int j = 0; j < 4; ++j) {
+        v -= ((IPC_REAL(1.0) - w) * gains[i][j + 1] + w * gains[i + 1][j + 1]) * e[j];
+    }
+    return v;
+}
+
 /* The paper's controller, one step: the stand-up of Kimura (17)-(18), (21),
- * also the STANDING_UP state of the state machine. */
+ * also the STANDING_UP state of the state machine (with tvlqr: psi''* from tvlqr_command). */
 static int computed_torque_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_output_t *out)
 {
     const ipc_real_t h = WIP_PERIOD;
@@ -250,7 +278,8 @@ static int computed_torque_step(wip_controller_t *ctl, const wip_sensors_t *in, 
     /* Computed torque (17)-(18): psi''* = psi''_d - K_v e' - K_p e, into (21). */
     ipc_real_t tau = IPC_REAL(0.0);
     if (st == WIP_OK) {
-        const ipc_real_t ddpsi_star = psi_ref[2] - WIP_K_V * (ctl->dpsi - psi_ref[1]) - WIP_K_P * (ctl->psi - psi_ref[0]);
+        const ipc_real_t ddpsi_star = ctl->tvlqr ? tvlqr_command(ctl, psi_ref)
+            : psi_ref[2] - WIP_K_V * (ctl->dpsi - psi_ref[1]) - WIP_K_P * (ctl->psi - psi_ref[0]);
         st = wip_inverse_dynamics(ctl->psi, ctl->dpsi, ctl->dtheta_w, ddpsi_star, &tau);
         if (st == WIP_OK && !isfinite(tau)) {
             st = WIP_ERR_NUMERIC;

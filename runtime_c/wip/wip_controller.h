@@ -98,6 +98,10 @@ typedef struct {
     ipc_real_t seat_time;    /**< machine = 1: time on the seat [s] in [WIP_PERIOD, 10] (gyro bias) */
     int check_limits;        /**< 1: reject a request the robot's limits cannot fly (wip_controller_limits,
                                   status WIP_ERR_LIMIT); 0: no check (the paper's controller) */
+    int tvlqr;               /**< 1: the stand-up also feeds back theta_w: LQR gains scheduled on the
+                                  reference psi (wip_tvlqr.h), psi''* = psi''_d - K(psi_d) e over the errors of
+                                  (psi, theta_w, psi', theta_w'); needs trajectory = WIP_TRAJECTORY_EXACT and
+                                  WIP_THETA_REFERENCE = 1, else WIP_ERR_ARGUMENT.  0: psi only, Kimura (18) */
 } wip_controller_config_t;
 
 /** Controller state (read-only for the caller; diagnostics included). */
@@ -147,6 +151,7 @@ typedef struct {
     ipc_real_t phi_ref;      /**< reserved: offset of the target relative angle, rad (0) */
     ipc_real_t xhat[5];      /**< balancing estimate: psi, theta_w - target, psi', theta_w', gyro bias (SI) */
     int limit_binding;       /**< WIP_LIMIT_BIND_* bits of the limit a rejected request exceeds (0 if none) */
+    int tvlqr;               /**< 1: theta_w feedback during the stand-up (cfg->tvlqr) */
 } wip_controller_t;
 
 /** Outputs of one step, with the signals a log wants. */

@@ -6,6 +6,14 @@
  * parameter identification error and the unmodelled motor time constant --
  * as causes of the poor theta_w tracking of Fig. 10; sim_wip --scale and
  * --motor-lag reproduce that.  Host simulation only.
+ *
+ * Realism of issue 10 (each off after init, see the setters): a seat, gyro
+ * bias and white noise, a push, the motors' voltage limit (back-EMF), and
+ * floor friction: the wheel slips when the floor's force |F_t| would exceed
+ * mu F_n (Coulomb, the same mu sliding); then the axle position
+ * x = r_w theta_w + slip is a third coordinate, with the generalized forces
+ * F on x and -r_w F on theta_w (virtual work of F at the contact point,
+ * whose velocity is x' - r_w theta_w').
  */
 #ifndef WIP_PLANT_MODEL_H
 #define WIP_PLANT_MODEL_H
@@ -30,6 +38,15 @@ typedef struct {
     ipc_real_t push_time;        /**< time of a push [s] (< 0: none) */
     ipc_real_t push_dpsi;        /**< the push: a step of psi' [rad/s] (an impulse on the body) */
     int pushed;                  /**< the push happened */
+    int voltage_limit;           /**< 1: the torque is what +-(V_supply - V_bias) can drive at this motor speed */
+    ipc_real_t mu;               /**< floor friction coefficient; 0: no slip model (rolls whatever the force) */
+    int slipping;                /**< the wheel slides on the floor now */
+    ipc_real_t slip;             /**< x - r_w theta_w: how far the wheel has slid [m] */
+    ipc_real_t dslip;            /**< its rate [m/s] */
+    ipc_real_t friction_dir;     /**< sliding: the sign of the friction force on the robot (+1 forward) */
+    ipc_real_t peak_slip;        /**< max |slip| since reset [m] */
+    ipc_real_t friction_ratio;   /**< |F_t| / F_n at the last step (F_n <= 0: a huge value) */
+    ipc_real_t peak_friction;    /**< its max since reset (with slip: at most mu) */
 } wip_plant_model_t;
 
 /** Set the true parameters and the lag (>= 0); the state is set by the stand-up loop.
@@ -44,6 +61,9 @@ void wip_plant_model_set_gyro(wip_plant_model_t *m, ipc_real_t bias, ipc_real_t 
 
 /** A push at time t [s]: psi' jumps by dpsi [rad/s] (an impulse on the body about the axle). */
 void wip_plant_model_set_push(wip_plant_model_t *m, ipc_real_t t, ipc_real_t dpsi);
+
+/** Floor friction mu (> 0: the wheel slips beyond mu F_n; 0: off) and the motors' voltage limit (0/1). */
+void wip_plant_model_set_floor(wip_plant_model_t *m, ipc_real_t mu, int voltage_limit);
 
 /** The plant interface of wip_standup_run_with() for this model. */
 wip_plant_ops_t wip_plant_model_ops(wip_plant_model_t *m);

@@ -56,8 +56,12 @@ int wip_standup_run_config(const wip_plant_ops_t *plant, const wip_controller_co
                            wip_standup_sink_t sink, void *user)
 {
     wip_standup_sample_t s = { 0 };
-    if (cfg == NULL || wip_controller_init_config(&s.ctl, cfg) != WIP_OK) {
+    if (cfg == NULL) {
         return WIP_ERR_ARGUMENT;
+    }
+    const int st = wip_controller_init_config(&s.ctl, cfg);
+    if (st != WIP_OK) {
+        return st;            /* WIP_ERR_ARGUMENT, or WIP_ERR_LIMIT */
     }
     return run(plant, &s, cfg->psi_seat, t_end, sink, user);
 }

@@ -44,7 +44,8 @@ typedef struct {
 int wip_standup_run(ipc_real_t psi_0, ipc_real_t t_f, int order, ipc_real_t t_end,
                     wip_standup_sink_t sink, void *user);
 
-/** The same loop with a controller configuration (wip_controller_init_config). */
+/** The same loop with a controller configuration (wip_controller_init_config; its status,
+ *  WIP_ERR_ARGUMENT or WIP_ERR_LIMIT, is returned when the init fails). */
 int wip_standup_run_config(const wip_plant_ops_t *plant, const wip_controller_config_t *cfg, ipc_real_t t_end,
                            wip_standup_sink_t sink, void *user);
 

@@ -395,6 +395,7 @@ void fz_wip_controller(fz_t *f, int steps)
     cfg.machine = (int)fz_int(f, 0, 1);
     cfg.seat_time = fz_real(f, WIP_PERIOD, IPC_REAL(0.05), NULL, 0);
     cfg.check_limits = (int)fz_int(f, 0, 1);
+    cfg.tvlqr = (int)fz_int(f, 0, 1);
     {   /* the limits check (issue 10): a status of its documented three, bits only on WIP_ERR_LIMIT */
         int bits = -1;
         FZ_CALL(f, wip_controller_limits);

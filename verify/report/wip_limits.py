@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +26,7 @@ from derive.wip import optimal as O
 from derive.wip import params as wp
 from verify.reference import wip as R
 from verify.reference import wip_limits as RL
-from verify.wip_runs import ROOT
+from verify.wip_runs import ROOT, read_run
 
 STOP_TOL = 1e-4       # rad/s, rad: the independent simulation's state at t_f (open loop, unstable plant)
 
@@ -62,6 +64,33 @@ def rows_for_case(robot, p, lim, psi_0: float, t_f: float) -> tuple[list, list[s
         opt[name] = {"t_f": res.t_f, "t": res.t.tolist(), "tau_w": res.x[:, 4].tolist(), "ipopt": res.status,
                      "iterations": res.iterations}
     return rows, problems, opt
+
+
+def tracking_table(params, p) -> tuple[list[str], list[str]]:
+    """theta_w error of the [[mismatch]] robots: the paper's psi-only feedback (order 6) against
+    the theta_w feedback of derive/wip/tvlqr.py (exact stop, cfg.tvlqr), compiled sim_wip."""
+    exe = ROOT / "build" / "double" / "sim_wip"
+    cases = {c["name"]: c for c in params.cases}
+    lines = ["| robot | case | max abs(theta_w - ref) r_w, psi-only (27) [mm] | with theta_w feedback [mm] | "
+             "theta_w' at the end, psi-only / feedback [rad/s] |", "| --- | --- | --- | --- | --- |"]
+    problems = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for mm in params.mismatch:
+            c = cases[mm["case"]]
+            base = ["--psi0", repr(c["psi_0"]), "--tf", repr(c["t_f"]), "--t-end", repr(c["t_end"]),
+                    *[a for k, v in mm["scale"].items() for a in ("--scale", f"{k}={v!r}")],
+                    "--motor-lag", repr(mm["motor_lag"])]
+            err, end = [], []
+            for extra in (["--order", "6"], ["--order", "exact", "--tvlqr", "1"]):
+                out = Path(tmp) / "run.csv"
+                subprocess.run([str(exe), *base, *extra, "--out", str(out)], check=True)
+                r = read_run(out)
+                err.append(1e3 * p.r_w * float(np.max(np.abs(r["theta_w"] - r["theta_w_ref"]))))
+                end.append(float(r["dtheta_w"][-1]))
+            if not err[1] < 30.0:
+                problems.append(f"theta_w feedback, {mm['label']}: {err[1]:.1f} mm (goal < 30 mm)")
+            lines.append(f"| {mm['label']} | {mm['case']} | {err[0]:.1f} | {err[1]:.2f} | {end[0]:.3f} / {end[1]:.4f} |")
+    return lines, problems
 
 
 def fmt(rows: list) -> list[str]:
@@ -109,6 +138,12 @@ def main(argv=None) -> int:
             cells.append("none" if lo > hi else f"{lo:.3f} .. {hi:.3f}")
         lines.append(f"| {-tabs[0][k][0]:.3f} | " + " | ".join(cells) + " |")
     lines.append("")
+    track, probs = tracking_table(params, p)
+    problems += probs
+    lines += ["## theta_w feedback during the stand-up (gain-scheduled LQR, wip_tvlqr.h)", "",
+              "The [[mismatch]] robots of params/wip.toml with the paper's psi-only feedback (order 6) and with "
+              "`tvlqr = 1` (exact stop; psi''* = psi''_d - K(psi_d) e, gains of derive/wip/tvlqr.py). Goal: "
+              "under 30 mm.", "", *track, ""]
     if problems:
         lines += ["## Problems", "", *[f"- {x}" for x in problems], ""]
     a.out.mkdir(parents=True, exist_ok=True)
@@ -118,6 +153,7 @@ def main(argv=None) -> int:
         tmp.replace(a.out / name)
     first = lines.index(next(x for x in lines if x.startswith("## Case")))
     print("\n".join(lines[first:first + 9]))
+    print("\n".join(track))
     for x in problems:
         print(f"FAIL: {x}", file=sys.stderr)
     return 1 if problems else 0

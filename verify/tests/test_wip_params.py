@@ -56,7 +56,7 @@ def test_good_file_generates(tmp_path):
                         "--out", str(tmp_path), "--module", "wip"], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     files = sorted(f.relative_to(tmp_path) for f in tmp_path.rglob("*") if f.is_file())
-    assert len(files) == 22      # 11 files per precision
+    assert len(files) == 24      # 12 files per precision
     for f in files:              # byte for byte what is committed
         assert (tmp_path / f).read_bytes() == (ROOT / "generated" / f).read_bytes(), f
 

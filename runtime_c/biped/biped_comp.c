@@ -34,6 +34,19 @@
  * evaluated with backward differences sees the perturbation one sample late
  * (Sec. 4.5), so F_full already holds F_pend of the previous cycle and
  * F_mdfd = F_full + F_pend - z^-1 F_pend.
+ *
+ * FB stage with cfg.fb_model = 1 (internal model; not in the paper, docs/biped_running.md): with a
+ * one-sample look-ahead of the gait the caller evaluates the full model at this cycle with central
+ * differences on the modified poses of cycles k-1, k and k+1, the last one predicted by
+ * biped_comp_pose_next with the previous cycle's moments held.  The stage's own perturbation models
+ * give their share of that reaction exactly (linear; M_pert, F_pert: the pendulum's m_pend h x'' -
+ * m_pend (g + z'') x and the flywheel's I_wheel theta'' on the same three samples), so M_full - M_pert
+ * is the reaction of the input gait plus the models' error, measured without the one-sample delay
+ * and without the bias of backward differences (which take the moment arms at k and the
+ * accelerations at k-1: about m g v dt at running speed v).  The integral becomes a first-order
+ * estimate of it, I += K_M dt (M_full - M_pert - I), M_pend = -I + M_pend_stab_ltd as in (16), the
+ * target low-pass takes this cycle's I, F_mdfd = F_full - F_pert + F_pend, and the limiter uses this
+ * cycle's non-feedthrough part F_full - F_pert + m_pend w2 x_pend - I/h (as F_bias_current = 1).
  */
 #include <math.h>
 
@@ -106,6 +119,10 @@ static void reset_state(biped_comp_t *st)
     st->integral = IPC_REAL(0.0);
     st->F_bias_prev = IPC_REAL(0.0);
     st->F_pend_prev = IPC_REAL(0.0);
+    st->x_pend_prev = IPC_REAL(0.0);
+    st->theta_wheel_prev = IPC_REAL(0.0);
+    st->M_pend_prev = IPC_REAL(0.0);
+    st->M_wheel_prev = IPC_REAL(0.0);
     st->x_pend_max = IPC_REAL(0.0);
     st->v_pend_max = IPC_REAL(0.0);
     st->theta_wheel_max = IPC_REAL(0.0);
@@ -132,6 +149,7 @@ void biped_comp_default_config(biped_comp_config_t *cfg)
     cfg->x_pend_max = BIPED_X_PEND_MAX;
     cfg->theta_wheel_max = BIPED_THETA_WHEEL_MAX;
     cfg->F_bias_current = 0;
+    cfg->fb_model = 0;
 }
 
 static int config_ok(int32_t mode, const biped_comp_config_t *cfg)
@@ -143,7 +161,7 @@ static int config_ok(int32_t mode, const biped_comp_config_t *cfg)
     const int32_t n_nonneg = (int32_t)(sizeof nonneg / sizeof nonneg[0]);
     if ((mode != BIPED_MODE_FF && mode != BIPED_MODE_FB) || !finite_all(pos, n_pos)
         || !finite_all(nonneg, n_nonneg) || !isfinite(cfg->C_wheel)
-        || (cfg->F_bias_current != 0 && cfg->F_bias_current != 1)) {
+        || (cfg->F_bias_current != 0 && cfg->F_bias_current != 1) || (cfg->fb_model != 0 && cfg->fb_model != 1)) {
         return 0;
     }
     for (int32_t i = 0; i < n_pos; ++i) {
@@ -283,6 +301,33 @@ void biped_comp_pose(const biped_comp_t *st, ipc_real_t x_body, ipc_real_t theta
     *theta_body_mdfd = theta_body + st->theta_wheel;
 }
 
+/* The pendulum position and flywheel angle at the next cycle if this cycle held the previous
+ * cycle's moments: (24) with A(k), B(k) of z_pend'' and (6). */
+static void held_next(const biped_comp_t *st, ipc_real_t ddz_pend, ipc_real_t *x_next, ipc_real_t *theta_next)
+{
+    ipc_real_t A[4], B[2], wheel[2], wheel_next[2];
+    biped_zoh((st->cfg.g + ddz_pend) / st->cfg.h, st->cfg.dt, st->inv_hm, A, B);
+    *x_next = A[0] * st->x_pend + A[1] * st->v_pend + B[0] * st->M_pend_prev;
+    wheel[0] = st->theta_wheel;
+    wheel[1] = st->omega_wheel;
+    biped_wheel_step(wheel, st->M_wheel_prev, st->cfg.I_wheel, st->cfg.dt, wheel_next);
+    *theta_next = wheel_next[0];
+}
+
+void biped_comp_pose_next(const biped_comp_t *st, ipc_real_t ddz_pend, ipc_real_t x_body_next,
+                          ipc_real_t theta_body_next, ipc_real_t *x_body_mdfd_next,
+                          ipc_real_t *theta_body_mdfd_next)
+{
+    ipc_real_t x_next, theta_next, x_wheel;
+    if (st == NULL || x_body_mdfd_next == NULL || theta_body_mdfd_next == NULL || !ddz_ok(&st->cfg, ddz_pend)) {
+        return;   /* also after a failed init: its zero configuration fails ddz_ok */
+    }
+    held_next(st, ddz_pend, &x_next, &theta_next);
+    biped_wheel_shift(theta_next, st->cfg.C_wheel, &x_wheel);   /* (7) */
+    *x_body_mdfd_next = x_body_next + x_next + x_wheel;          /* (9) with (7) */
+    *theta_body_mdfd_next = theta_body_next + theta_next;
+}
+
 /* x * 0: 0 (or -0) for a finite x, NaN for inf or NaN; a sum of these is 0
  * exactly when every term is finite.  Cheaper than isfinite() per value on a
  * small FPU (one multiply-add each); exact without -ffast-math, which this
@@ -332,8 +377,9 @@ static int32_t cycle(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_
     biped_comp_output_t *const o = out;
     ipc_real_t A[4], B[2], range[4], lim[4], wheel[2], wheel_next[2];
     ipc_real_t M_pend_stab, M_wheel_stab, M_pend_stab_ltd, M_wheel_stab_ltd, M_pend, F_pend, x_next, v_next;
-    ipc_real_t lpf_next, integral_next, F_bias_next;
+    ipc_real_t lpf_next, integral_next, F_bias_next, F_dist = IPC_REAL(0.0);
     int32_t k;
+    const int32_t internal = st->mode == BIPED_MODE_FB && st->cfg.fb_model == 1;
     c = &st->cfg;
     plan = st->active ? &st->cyc : &st->curr;
     k = st->k;
@@ -345,8 +391,27 @@ static int32_t cycle(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_
     biped_comp_pose(st, in->x_body, in->theta_body, &o->x_body_mdfd, &o->theta_body_mdfd);
     o->x_zmp = in->x_zmp;
 
+    /* 2b. FB with the internal model (cfg.fb_model = 1): the perturbation models' own reaction on the
+     * poses k-1, k, k+1 (held moments, biped_comp_pose_next), central differences, subtracted from the
+     * full model's; the integral follows what is left (the error of the input gait and of the models) */
+    integral_next = st->integral;
+    o->M_pert = IPC_REAL(0.0);
+    o->F_pert = IPC_REAL(0.0);
+    if (internal) {
+        ipc_real_t x_held, theta_held, ddx, ddth;
+        const ipc_real_t inv_dt2 = IPC_REAL(1.0) / (c->dt * c->dt);
+        held_next(st, in->ddz_pend, &x_held, &theta_held);
+        ddx = (x_held - IPC_REAL(2.0) * st->x_pend + st->x_pend_prev) * inv_dt2;
+        ddth = (theta_held - IPC_REAL(2.0) * st->theta_wheel + st->theta_wheel_prev) * inv_dt2;
+        o->F_pert = c->m_pend * ddx;
+        o->M_pert = c->m_pend * c->h * ddx - c->m_pend * (c->g + in->ddz_pend) * st->x_pend + c->I_wheel * ddth;
+        F_dist = in->F_full - o->F_pert;
+        integral_next = st->integral + c->K_M * c->dt * ((in->M_full - o->M_pert) - st->integral);
+    }
+
     /* 3. target position, Fig. 18 */
-    biped_target_lpf(st->lpf, st->mode == BIPED_MODE_FF ? in->M_full : st->integral, st->lpf_a, &lpf_next);
+    biped_target_lpf(st->lpf, st->mode == BIPED_MODE_FF ? in->M_full : (internal ? integral_next : st->integral),
+                     st->lpf_a, &lpf_next);
     o->x_target = lpf_next / (c->m_pend * c->g);
 
     /* 4. stabilization moments, App. B (43)-(44) and Sec. 4.3 */
@@ -368,7 +433,11 @@ static int32_t cycle(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_
     } else {
         range[0] = range[1] = range[2] = range[3] = IPC_REAL(0.0);
     }
-    if (c->F_bias_current && st->mode == BIPED_MODE_FF) {
+    if (internal) {
+        /* this cycle's non-feedthrough part: F_dist + F_pend with M_pend = -I */
+        biped_pend_force(st->x_pend, in->ddz_pend, -integral_next, c->m_pend, c->h, c->g, &F_pend);
+        o->F_bias_pred = F_dist + F_pend;
+    } else if (c->F_bias_current && st->mode == BIPED_MODE_FF) {
         /* this cycle's non-feedthrough part of (12): F_full + F_pend with M_pend = -M_full */
         biped_pend_force(st->x_pend, in->ddz_pend, -in->M_full, c->m_pend, c->h, c->g, &F_pend);
         o->F_bias_pred = in->F_full + F_pend;
@@ -386,21 +455,26 @@ static int32_t cycle(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_
     o->M_mdfd = lim[1];
 
     /* 6. moments on the models, (8)/(16) and (17); FB: (20) */
-    integral_next = st->integral;
     if (st->mode == BIPED_MODE_FF) {
         M_pend = -in->M_full + M_pend_stab_ltd;
         o->M_err = IPC_REAL(0.0);
     } else {
         o->M_err = in->M_full - o->M_mdfd;
-        integral_next += c->K_M * c->dt * o->M_err;
+        if (!internal) {
+            integral_next += c->K_M * c->dt * o->M_err;
+        }
         M_pend = -integral_next + M_pend_stab_ltd;
     }
 
     /* 7. forces, (5), (12)-(13) */
     biped_pend_force(st->x_pend, in->ddz_pend, M_pend, c->m_pend, c->h, c->g, &F_pend);
-    o->F_mdfd = in->F_full + F_pend;
-    if (st->mode == BIPED_MODE_FB) {
-        o->F_mdfd -= st->F_pend_prev;
+    if (internal) {
+        o->F_mdfd = F_dist + F_pend;
+    } else {
+        o->F_mdfd = in->F_full + F_pend;
+        if (st->mode == BIPED_MODE_FB) {
+            o->F_mdfd -= st->F_pend_prev;
+        }
     }
     F_bias_next = o->F_mdfd - M_pend_stab_ltd / c->h;
 
@@ -435,7 +509,8 @@ static int32_t cycle(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_
             + BIPED_NONFINITE(o->M_total_unltd) + BIPED_NONFINITE(o->F_total_ltd) + BIPED_NONFINITE(o->M_total_ltd)
             + BIPED_NONFINITE(o->F_bias_pred) + BIPED_NONFINITE(o->x_target) + BIPED_NONFINITE(o->q_E)
             + BIPED_NONFINITE(o->q_E_next) + BIPED_NONFINITE(o->M_err) + BIPED_NONFINITE(o->M_pend)
-            + BIPED_NONFINITE(o->M_wheel) + BIPED_NONFINITE(o->M_pend_stab_ltd) + BIPED_NONFINITE(o->M_wheel_stab_ltd);
+            + BIPED_NONFINITE(o->M_wheel) + BIPED_NONFINITE(o->M_pend_stab_ltd) + BIPED_NONFINITE(o->M_wheel_stab_ltd)
+            + BIPED_NONFINITE(o->M_pert) + BIPED_NONFINITE(o->F_pert);
         if (!(nf == IPC_REAL(0.0)) || !(IPC_FABS(x_next) <= st->x_pend_max) || !(IPC_FABS(v_next) <= st->v_pend_max)
             || !(IPC_FABS(wheel_next[0]) <= st->theta_wheel_max) || !(IPC_FABS(wheel_next[1]) <= st->omega_wheel_max)) {
             st->fault = BIPED_ERR_DIVERGED;
@@ -444,6 +519,10 @@ static int32_t cycle(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_
     }
 
     /* commit */
+    st->x_pend_prev = st->x_pend;
+    st->theta_wheel_prev = st->theta_wheel;
+    st->M_pend_prev = M_pend;
+    st->M_wheel_prev = M_wheel_stab_ltd;
     st->x_pend = x_next;
     st->v_pend = v_next;
     st->theta_wheel = wheel_next[0];

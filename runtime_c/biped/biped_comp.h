@@ -87,6 +87,16 @@ typedef struct {
                                  F_mdfd by last cycle's z^-1 F_bias; 1 (FF only, not in the paper):
                                  use this cycle's, F_full + m_pend w2 x_pend - M_full/h, which the FF
                                  stage knows exactly, so F_mdfd itself stays in [F_min, F_max] */
+    int32_t fb_model;      /**< FB only (ignored in FF): 0 (default, the paper's Sec. 4.5): the integral of
+                                K_M M_err (20), the full model taken as one sample late (backward differences);
+                                1 (not in the paper; needs a one-sample look-ahead of the gait): the internal-model
+                                FB stage of biped_comp_pose_next -- the caller evaluates its full model at this
+                                cycle with central differences on the poses of cycles k-1, k (biped_comp_pose) and
+                                k+1 (biped_comp_pose_next), the stage subtracts its own perturbation models'
+                                reaction on the same poses (out.M_pert, out.F_pert) and its integral follows the
+                                rest: I += K_M dt (M_full - M_pert - I), stable for 0 < K_M dt < 2 with an exact
+                                model (K_M dt = 1: I = M_full - M_pert); F_mdfd = F_full - F_pert + F_pend and the
+                                limiter uses this cycle's non-feedthrough part (as F_bias_current = 1) */
 } biped_comp_config_t;
 
 /** Gain tables of one gait, filled by biped_comp_plan (Appendix B). */
@@ -120,6 +130,8 @@ typedef struct {
     ipc_real_t integral;      /**< FB: integral of K_M M_err, N m (Sec. 4.5) */
     ipc_real_t F_bias_prev;   /**< z^-1 F_bias of (14), N */
     ipc_real_t F_pend_prev;   /**< FB: F_pend of the previous cycle, N */
+    ipc_real_t x_pend_prev, theta_wheel_prev; /**< x_pend, theta_wheel of the previous cycle (0 after init), m, rad */
+    ipc_real_t M_pend_prev, M_wheel_prev;     /**< M_pend, M_wheel held over the previous cycle (0 after init), N m */
     ipc_real_t x_pend_max, v_pend_max;           /**< state bounds from cfg (see BIPED_ERR_DIVERGED) */
     ipc_real_t theta_wheel_max, omega_wheel_max;
     uint32_t steps;           /**< cycles done (wraps after 2^32; nothing depends on it) */
@@ -171,6 +183,10 @@ typedef struct {
     ipc_real_t q_E;               /**< divergent-component prediction q_k^E (37) of this cycle's state */
     ipc_real_t q_E_next;          /**< q_{k+1}^E of the next state with the same gait's r(k+1) (38) */
     ipc_real_t M_err;             /**< FB: M_full - M_mdfd (20); FF: 0 */
+    ipc_real_t M_pert;            /**< FB with fb_model = 1: the perturbation models' moment on the poses of
+                                       cycles k-1, k, k+1 (central differences, the next pose of biped_comp_pose_next):
+                                       m_pend h x'' - m_pend (g + z_pend'') x_pend + I_wheel theta_wheel'', N m; else 0 */
+    ipc_real_t F_pert;            /**< the same for the horizontal force, m_pend x'', N; else 0 */
     int32_t limited;              /**< 1 if the limiter changed its input */
     int32_t status;               /**< BIPED_OK (every field finite), or an error code (every other field 0) */
 } biped_comp_output_t;
@@ -186,7 +202,7 @@ void biped_comp_default_config(biped_comp_config_t *cfg);
  * @param cfg model and gains; m_pend, h, g, I_wheel, dt, T_conv, T_target,
  *            x_pend_max, theta_wheel_max > 0, kp_wheel, kd_wheel, K_M >= 0,
  *            C_wheel any, all finite, with 1/(h m_pend), g/h, x_pend_max/dt,
- *            theta_wheel_max/dt finite; F_bias_current 0 or 1
+ *            theta_wheel_max/dt finite; F_bias_current 0 or 1; fb_model 0 or 1
  * @return BIPED_OK, or BIPED_ERR_ARGUMENT (bad mode, NULL cfg, a field outside
  *         its domain): then *st (st != NULL) is reset to a defined state (all
  *         fields 0) with st->fault = BIPED_ERR_ARGUMENT latched, so that
@@ -223,6 +239,25 @@ int biped_comp_plan(biped_comp_t *st, const ipc_real_t *ddz_curr, int32_t n_curr
  */
 void biped_comp_pose(const biped_comp_t *st, ipc_real_t x_body, ipc_real_t theta_body,
                      ipc_real_t *x_body_mdfd, ipc_real_t *theta_body_mdfd);
+
+/**
+ * This stage's modified body pose at the NEXT cycle if this cycle held the previous cycle's
+ * moments (M_pend, M_wheel of the last step; 0 after init): x_pend(k+1) = A(k) x(k) + B(k) M_pend(k-1)
+ * (24) with A(k), B(k) of this cycle's z_pend'', theta_wheel(k+1) by (6), then (9), (7) on the
+ * approximate gait's next pose (x_body_next, theta_body_next).  For the FB stage with
+ * cfg.fb_model = 1 (look-ahead): the caller evaluates its full model on the modified poses of the
+ * previous cycle, this cycle (biped_comp_pose) and this one, with central differences; the stage
+ * then removes exactly its own perturbation models' share of it (out.M_pert), so that what this
+ * cycle's moments change is not needed to evaluate it.  Call it before biped_comp_step of this cycle.
+ * @param ddz_pend this cycle's z_pend'' (the in.ddz_pend of the coming step), m/s^2, finite with
+ *                 |z| <= BIPED_COMP_Z_MAX
+ * @param x_body_next, theta_body_next the approximate (input) gait's body pose at the next cycle, m, rad
+ * Outputs finite for finite inputs.  NULL pointer, st not initialized (fault latched at init) or
+ * ddz_pend outside its domain: nothing written.  After BIPED_ERR_DIVERGED: the frozen state's.
+ */
+void biped_comp_pose_next(const biped_comp_t *st, ipc_real_t ddz_pend, ipc_real_t x_body_next,
+                          ipc_real_t theta_body_next, ipc_real_t *x_body_mdfd_next,
+                          ipc_real_t *theta_body_mdfd_next);
 
 /**
  * One cycle of the compensation (FF: Sec. 4.1-4.4, (8)-(19); FB: Sec. 4.5, (20)),

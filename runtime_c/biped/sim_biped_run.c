@@ -1,7 +1,11 @@
 /*
  * sim_biped_run: the BIPED running loop on the full model (Takenaka Fig. 1 (b), Sec. 4.5, 5).
  *
- *   sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M v] [--samples n]
+ *   sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M v] [--samples n] [--lookahead 0|1]
+ *
+ * --lookahead 1 (docs/biped_running.md): the gait's next sample is known, so the FF stage runs one
+ * cycle ahead on alpha_0's reaction by central differences and the FB stage uses its internal model
+ * (cfg.fb_model = 1, biped_comp_pose_next).  Default 0: the paper's loop below, as before.
  *
  * Reads the gait file derive/biped/gait.py wrote (format: docs/biped_running.md;
  * a malformed or truncated file stops with "error: FILE:LINE: what", exit 2),
@@ -256,15 +260,35 @@ static const double *gait_row(const gait_t *g, int k)
     return g->v + (size_t)k * GAIT_NCOL;
 }
 
+/* Sample k of the gait as a row; outside 0..n-1 the steady gait continued: the row two steps
+ * later (k < 0) or earlier (k >= n), its horizontal positions moved by two step lengths (the
+ * run starts and ends in the steady gait).  *back: what was subtracted from the x columns. */
+static const double *gait_sample(const gait_t *g, int k, double *back)
+{
+    const int N2 = 2 * g->n_step;
+    const double L2 = 2.0 * g->key[K_SPEED] * g->key[K_TSTEP];
+    int kk = k;
+    *back = 0.0;
+    while (kk < 0) {
+        kk += N2;
+        *back += L2;
+    }
+    while (kk >= g->n) {
+        kk -= N2;
+        *back -= L2;
+    }
+    return gait_row(g, kk);
+}
+
 /* Generalized coordinates q (issue 7's order: x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1,
  * knee_1, ankle_1) of sample k with the given body pose (NULL: alpha_0's) by the emitted leg IK.
- * k may be -2 or -1: the steady gait before the run, i.e. the samples two steps later moved
- * back by two step lengths.  Returns 0, or the IK status (the knee stretched or out of reach). */
+ * k outside 0..n-1: the steady gait continued (gait_sample).  Returns 0, or the IK status (the knee
+ * stretched or out of reach). */
 static int gait_pose(const gait_t *g, int k, const ipc_real_t body_in[3], ipc_real_t q[9])
 {
-    const int kk = k >= 0 ? k : k + 2 * g->n_step;
-    const double *r = gait_row(g, kk);
-    const ipc_real_t back = k >= 0 ? IPC_REAL(0.0) : (ipc_real_t)(2.0 * g->key[K_SPEED] * g->key[K_TSTEP]);
+    double back_d;
+    const double *r = gait_sample(g, k, &back_d);
+    const ipc_real_t back = (ipc_real_t)back_d;
     const ipc_real_t f0[3] = {(ipc_real_t)r[C_F0X] - back, (ipc_real_t)r[C_F0Z], (ipc_real_t)r[C_F0T]};
     const ipc_real_t f1[3] = {(ipc_real_t)r[C_F1X] - back, (ipc_real_t)r[C_F1Z], (ipc_real_t)r[C_F1T]};
     int32_t s0, s1;
@@ -300,7 +324,151 @@ static const char *const RUN_COLUMNS =
     "fb_x_pend[m],fb_v_pend[m/s],fb_theta_wheel[rad],fb_omega_wheel[rad/s],fb_x_target[m],fb_F_mdfd[N],"
     "fb_M_mdfd[N m],fb_M_err[N m],fb_limited[-]";
 
-static int run_gait(const char *gait_path, const char *path, double K_M, int n_samples)
+/* The full model's reaction at the middle one of three poses with central differences, about
+ * (x_P, 0): the emitted backward-difference function takes the moment arms at its last pose, so
+ * once forward and once backward gives the arms at k+1 and k-1, whose mean is the arm at k plus
+ * dt^2/2 times the acceleration; that shifts the moment by -dt^2/2 g F_x, added back here. */
+static void reaction_central(const ipc_real_t q_km1[9], const ipc_real_t q_k[9], const ipc_real_t q_kp1[9],
+                             ipc_real_t dt, ipc_real_t g, ipc_real_t x_P, ipc_real_t R[3])
+{
+    ipc_real_t R1[3], R2[3];
+    biped_full_ground_reaction_bd(q_km1, q_k, q_kp1, dt, x_P, IPC_REAL(0.0), R1);
+    biped_full_ground_reaction_bd(q_kp1, q_k, q_km1, dt, x_P, IPC_REAL(0.0), R2);
+    R[0] = R1[0];
+    R[1] = R1[1];
+    R[2] = IPC_REAL(0.5) * (R1[2] + R2[2]) + IPC_REAL(0.5) * dt * dt * g * R1[0];
+}
+
+/* One output row. */
+static void write_row(FILE *f, const double *r, const ipc_real_t rg[4], const biped_comp_output_t *o1,
+                      const biped_comp_output_t *o2, const ipc_real_t R0[3], const ipc_real_t R2[3])
+{
+    const double v[] = {
+        r[C_T], r[C_STEP], r[C_K], r[C_STANCE], r[C_XZMP], r[C_FZ], r[C_DDZ],
+        (double)rg[0], (double)rg[1], (double)rg[2], (double)rg[3],
+        r[C_F0X], r[C_F0Z], r[C_F0T], r[C_F1X], r[C_F1Z], r[C_F1T],
+        r[C_B0X], r[C_B0Z], r[C_B0T], r[C_A0X], r[C_A0Z], r[C_A0T],
+        (double)o1->x_body_mdfd, r[C_A0Z], (double)o1->theta_body_mdfd,
+        (double)o2->x_body_mdfd, r[C_A0Z], (double)o2->theta_body_mdfd,
+        (double)R0[0], (double)R0[2], (double)R2[0], (double)R2[2],
+        (double)o1->x_pend, (double)o1->v_pend, (double)o1->theta_wheel, (double)o1->omega_wheel,
+        (double)o1->x_target, (double)o1->F_mdfd, (double)o1->M_mdfd, (double)o1->limited,
+        (double)o2->x_pend, (double)o2->v_pend, (double)o2->theta_wheel, (double)o2->omega_wheel,
+        (double)o2->x_target, (double)o2->F_mdfd, (double)o2->M_mdfd, (double)o2->M_err, (double)o2->limited,
+    };
+    const size_t nv = sizeof v / sizeof v[0];
+    for (size_t c = 0; c < nv; ++c) {
+        fprintf(f, c + 1 < nv ? "%.17g," : "%.17g\n", v[c]);
+    }
+}
+
+/* The FF stage's cycle of sample j with the look-ahead (the gait's pose j+1 is known): alpha_0's
+ * reaction at j by central differences (poses j-1, j, j+1 in a0[0..2]), this cycle's non-feedthrough
+ * force (cfg.F_bias_current = 1).  Returns 0 or 1 (message printed). */
+static int ff_cycle_lookahead(const gait_t *g, const char *gait_path, biped_comp_t *ff, const ipc_real_t *ddz,
+                              ipc_real_t a0[3][9], int j, biped_comp_output_t *o1, ipc_real_t rg[4], ipc_real_t R0[3])
+{
+    double back;
+    const double *r = gait_sample(g, j, &back);
+    biped_comp_input_t in;
+    if ((int)r[C_K] == 0 && biped_comp_plan(ff, ddz, g->n_step, ddz, g->n_step) != BIPED_OK) {
+        fprintf(stderr, "sim_biped: %s: gait plan failed at sample %d\n", gait_path, j);
+        return 1;
+    }
+    memmove(a0[0], a0[1], 2 * sizeof a0[0]);
+    if (gait_pose(g, j + 1, NULL, a0[2]) != 0) {
+        fprintf(stderr, "sim_biped: %s: alpha_0 out of the legs' reach at sample %d\n", gait_path, j + 1);
+        return 1;
+    }
+    reaction_central(a0[0], a0[1], a0[2], ff->cfg.dt, (ipc_real_t)g->key[K_G], (ipc_real_t)(r[C_XZMP] - back), R0);
+    biped_allowed_ranges((ipc_real_t)r[C_FZ], (ipc_real_t)(r[C_XZMP] - back), (ipc_real_t)(r[C_SMIN] - back),
+                         (ipc_real_t)(r[C_SMAX] - back), (ipc_real_t)g->key[K_WMU], (ipc_real_t)g->key[K_MARGIN], rg);
+    in.x_zmp = (ipc_real_t)(r[C_XZMP] - back);
+    in.F_z = (ipc_real_t)r[C_FZ];
+    in.ddz_pend = (ipc_real_t)r[C_DDZ];
+    in.x_body = (ipc_real_t)(r[C_A0X] - back);
+    in.theta_body = (ipc_real_t)r[C_A0T];
+    in.M_full = R0[2];
+    in.F_full = R0[0];
+    in.F_min = rg[0];
+    in.F_max = rg[1];
+    in.M_min = rg[2];
+    in.M_max = rg[3];
+    if (biped_comp_step(ff, &in, o1) != BIPED_OK) {
+        fprintf(stderr, "sim_biped: %s: FF step failed at sample %d\n", gait_path, j);
+        return 1;
+    }
+    return 0;
+}
+
+/* The two stages with the one-sample look-ahead (docs/biped_running.md): the FF stage runs one
+ * cycle ahead of the FB stage (central differences on alpha_0, F_bias_current = 1), the FB stage's
+ * full model is evaluated with central differences on alpha_2's poses k-1, k and the predicted k+1
+ * (biped_comp_pose_next on the FF stage's next output), cfg.fb_model = 1. */
+static int run_lookahead(const gait_t *g, const char *gait_path, FILE *f, biped_comp_t *ff, biped_comp_t *fb,
+                         int n_samples)
+{
+    ipc_real_t a0[3][9], a2_prev[9], ddz[BIPED_MAX_STEPS];
+    biped_comp_output_t o1[2];
+    ipc_real_t rg[2][4], R0[2][3];
+    for (int i = 0; i < g->n_step; ++i) {
+        ddz[i] = (ipc_real_t)gait_row(g, i)[C_DDZ];
+    }
+    if (gait_pose(g, -1, NULL, a0[1]) != 0 || gait_pose(g, 0, NULL, a0[2]) != 0) {
+        fprintf(stderr, "sim_biped_run: %s: alpha_0 out of the legs' reach before the run\n", gait_path);
+        return 1;
+    }
+    memcpy(a2_prev, a0[1], sizeof a2_prev);   /* the steady gait before the run: no perturbation yet */
+    if (ff_cycle_lookahead(g, gait_path, ff, ddz, a0, 0, &o1[0], rg[0], R0[0]) != 0) {
+        return 1;
+    }
+    for (int k = 0; k < n_samples; ++k) {
+        const double *r = gait_row(g, k);
+        const int c = k % 2, nx = (k + 1) % 2;
+        biped_comp_input_t in;
+        biped_comp_output_t o2;
+        ipc_real_t body2[3], body2n[3], q2[9], q2n[9], R2[3];
+        double back;
+        const double *rn = gait_sample(g, k + 1, &back);
+        if (ff_cycle_lookahead(g, gait_path, ff, ddz, a0, k + 1, &o1[nx], rg[nx], R0[nx]) != 0) {
+            return 1;
+        }
+        if ((int)r[C_K] == 0 && biped_comp_plan(fb, ddz, g->n_step, ddz, g->n_step) != BIPED_OK) {
+            fprintf(stderr, "sim_biped: %s: gait plan failed at sample %d\n", gait_path, k);
+            return 1;
+        }
+        biped_comp_pose(fb, o1[c].x_body_mdfd, o1[c].theta_body_mdfd, &body2[0], &body2[2]);
+        body2[1] = (ipc_real_t)r[C_A0Z];
+        biped_comp_pose_next(fb, (ipc_real_t)r[C_DDZ], o1[nx].x_body_mdfd, o1[nx].theta_body_mdfd, &body2n[0],
+                             &body2n[2]);
+        body2n[1] = (ipc_real_t)rn[C_A0Z];
+        if (gait_pose(g, k, body2, q2) != 0 || gait_pose(g, k + 1, body2n, q2n) != 0) {
+            fprintf(stderr, "sim_biped: %s: alpha_2 out of the legs' reach at sample %d\n", gait_path, k);
+            return 1;
+        }
+        reaction_central(a2_prev, q2, q2n, fb->cfg.dt, (ipc_real_t)g->key[K_G], (ipc_real_t)r[C_XZMP], R2);
+        in.x_zmp = (ipc_real_t)r[C_XZMP];
+        in.F_z = (ipc_real_t)r[C_FZ];
+        in.ddz_pend = (ipc_real_t)r[C_DDZ];
+        in.x_body = o1[c].x_body_mdfd;
+        in.theta_body = o1[c].theta_body_mdfd;
+        in.M_full = R2[2];
+        in.F_full = R2[0];
+        in.F_min = rg[c][0];
+        in.F_max = rg[c][1];
+        in.M_min = rg[c][2];
+        in.M_max = rg[c][3];
+        if (biped_comp_step(fb, &in, &o2) != BIPED_OK) {
+            fprintf(stderr, "sim_biped: %s: FB step failed at sample %d\n", gait_path, k);
+            return 1;
+        }
+        memcpy(a2_prev, q2, sizeof a2_prev);
+        write_row(f, r, rg[c], &o1[c], &o2, R0[c], R2);
+    }
+    return 0;
+}
+
+static int run_gait(const char *gait_path, const char *path, double K_M, int n_samples, int lookahead)
 {
     gait_t g;
     biped_comp_config_t cfg;
@@ -333,7 +501,8 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
     cfg.kp_wheel = (ipc_real_t)(g.key[K_IWHEEL] * g.key[K_WOMEGA] * g.key[K_WOMEGA]);
     cfg.kd_wheel = (ipc_real_t)(2.0 * g.key[K_WZETA] * g.key[K_IWHEEL] * g.key[K_WOMEGA]);
     cfg.K_M = (ipc_real_t)(K_M >= 0.0 ? K_M : g.key[K_KM]);
-    cfg.F_bias_current = (int32_t)g.key[K_FBIAS];
+    cfg.F_bias_current = lookahead ? 1 : (int32_t)g.key[K_FBIAS];
+    cfg.fb_model = lookahead ? 1 : 0;
     if (biped_comp_init(&ff, BIPED_MODE_FF, &cfg) != BIPED_OK || biped_comp_init(&fb, BIPED_MODE_FB, &cfg) != BIPED_OK) {
         fprintf(stderr, "error: %s: the header's constants and gains are not a valid configuration\n", gait_path);
         free(g.v);
@@ -353,9 +522,13 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
     for (int i = 0; i < g.n_header; ++i) {
         fprintf(f, "%s\n", g.header[i]);
     }
-    fprintf(f, "# K_M_used = %.17g\n# samples = %d\n%s\n", (double)cfg.K_M, n_samples, RUN_COLUMNS);
+    fprintf(f, "# K_M_used = %.17g\n# lookahead = %d\n# samples = %d\n%s\n", (double)cfg.K_M, lookahead, n_samples,
+            RUN_COLUMNS);
     rc = 0;
-    if (gait_pose(&g, -2, NULL, a0[1]) != 0 || gait_pose(&g, -1, NULL, a0[0]) != 0) {
+    if (lookahead) {
+        rc = run_lookahead(&g, gait_path, f, &ff, &fb, n_samples);
+        n_samples = 0;   /* done */
+    } else if (gait_pose(&g, -2, NULL, a0[1]) != 0 || gait_pose(&g, -1, NULL, a0[0]) != 0) {
         fprintf(stderr, "sim_biped_run: %s: alpha_0 out of the legs' reach before the run\n", gait_path);
         rc = 1;
     }
@@ -416,25 +589,7 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
             rc = 1;
             break;
         }
-        {
-            const double v[] = {
-                r[C_T], r[C_STEP], r[C_K], r[C_STANCE], r[C_XZMP], r[C_FZ], r[C_DDZ],
-                (double)rg[0], (double)rg[1], (double)rg[2], (double)rg[3],
-                r[C_F0X], r[C_F0Z], r[C_F0T], r[C_F1X], r[C_F1Z], r[C_F1T],
-                r[C_B0X], r[C_B0Z], r[C_B0T], r[C_A0X], r[C_A0Z], r[C_A0T],
-                (double)o1.x_body_mdfd, r[C_A0Z], (double)o1.theta_body_mdfd,
-                (double)o2.x_body_mdfd, r[C_A0Z], (double)o2.theta_body_mdfd,
-                (double)R0[0], (double)R0[2], (double)R2[0], (double)R2[2],
-                (double)o1.x_pend, (double)o1.v_pend, (double)o1.theta_wheel, (double)o1.omega_wheel,
-                (double)o1.x_target, (double)o1.F_mdfd, (double)o1.M_mdfd, (double)o1.limited,
-                (double)o2.x_pend, (double)o2.v_pend, (double)o2.theta_wheel, (double)o2.omega_wheel,
-                (double)o2.x_target, (double)o2.F_mdfd, (double)o2.M_mdfd, (double)o2.M_err, (double)o2.limited,
-            };
-            const size_t nv = sizeof v / sizeof v[0];
-            for (size_t c = 0; c < nv; ++c) {
-                fprintf(f, c + 1 < nv ? "%.17g," : "%.17g\n", v[c]);
-            }
-        }
+        write_row(f, r, rg, &o1, &o2, R0, R2);
     }
     free(g.v);
     if (fclose(f) != 0 || (rc == 0 && rename(tmp, path) != 0)) {
@@ -451,7 +606,7 @@ int main(int argc, char **argv)
 {
     const char *path = NULL, *gait = NULL;
     double K_M = -1.0;
-    int n_samples = 0;
+    int n_samples = 0, lookahead = 0;
     for (int a = 1; a < argc; ++a) {
         if (strcmp(argv[a], "--out") == 0 && a + 1 < argc) {
             path = argv[++a];
@@ -464,6 +619,13 @@ int main(int argc, char **argv)
                 fprintf(stderr, "error: --K_M: value '%s' is not allowed; allowed: a finite number >= 0 [1/s]\n", argv[a]);
                 return 2;
             }
+        } else if (strcmp(argv[a], "--lookahead") == 0 && a + 1 < argc) {
+            const char *v = argv[++a];
+            if (strcmp(v, "0") != 0 && strcmp(v, "1") != 0) {
+                fprintf(stderr, "error: --lookahead: value '%s' is not allowed; allowed: 0 (the paper's loop) or 1\n", v);
+                return 2;
+            }
+            lookahead = v[0] == '1';
         } else if (strcmp(argv[a], "--samples") == 0 && a + 1 < argc) {
             char *end;
             long v = strtol(argv[++a], &end, 10);
@@ -478,8 +640,8 @@ int main(int argc, char **argv)
         }
     }
     if (gait == NULL || path == NULL) {
-        fprintf(stderr, "usage: sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M v] [--samples n]\n");
+        fprintf(stderr, "usage: sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M v] [--samples n] [--lookahead 0|1]\n");
         return 2;
     }
-    return run_gait(gait, path, K_M, n_samples);
+    return run_gait(gait, path, K_M, n_samples, lookahead);
 }

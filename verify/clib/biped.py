@@ -20,7 +20,7 @@ OUTPUT_REAL = ["x_body_mdfd", "theta_body_mdfd", "x_zmp", "F_mdfd", "M_mdfd", "M
                "M_pend_stab", "M_wheel_stab", "M_pend_stab_ltd", "M_wheel_stab_ltd",
                "F_total_unltd", "M_total_unltd", "F_total_ltd", "M_total_ltd", "F_bias_pred", "x_target",
                "x_pend", "v_pend", "theta_wheel", "omega_wheel", "K_x", "K_v", "alpha_still",
-               "q_E", "q_E_next", "M_err"]
+               "q_E", "q_E_next", "M_err", "M_pert", "F_pert"]
 
 CONFIG_FIELDS = ["m_pend", "h", "g", "I_wheel", "C_wheel", "dt", "T_conv", "T_target", "kp_wheel", "kd_wheel", "K_M",
                  "x_pend_max", "theta_wheel_max"]
@@ -30,6 +30,7 @@ typedef {ctype} ipc_real_t;
 typedef struct {{
     ipc_real_t {config};
     int32_t F_bias_current;
+    int32_t fb_model;
 }} biped_comp_config_t;
 typedef struct {{
     int32_t n;
@@ -48,6 +49,7 @@ typedef struct {{
     ipc_real_t lambda_p, lambda_q, gamma_p, gamma_q;
     ipc_real_t x_pend, v_pend, theta_wheel, omega_wheel;
     ipc_real_t lpf, integral, F_bias_prev, F_pend_prev;
+    ipc_real_t x_pend_prev, theta_wheel_prev, M_pend_prev, M_wheel_prev;
     ipc_real_t x_pend_max, v_pend_max, theta_wheel_max, omega_wheel_max;
     uint32_t steps;
 }} biped_comp_t;
@@ -65,6 +67,9 @@ int biped_comp_plan(biped_comp_t *st, const ipc_real_t *ddz_curr, int32_t n_curr
                     const ipc_real_t *ddz_cyc, int32_t n_cyc);
 void biped_comp_pose(const biped_comp_t *st, ipc_real_t x_body, ipc_real_t theta_body,
                      ipc_real_t *x_body_mdfd, ipc_real_t *theta_body_mdfd);
+void biped_comp_pose_next(const biped_comp_t *st, ipc_real_t ddz_pend, ipc_real_t x_body_next,
+                          ipc_real_t theta_body_next, ipc_real_t *x_body_mdfd_next,
+                          ipc_real_t *theta_body_mdfd_next);
 int biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_output_t *out);
 void biped_comp_sizes(size_t sizes[4]);
 void biped_zoh(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
@@ -144,6 +149,12 @@ class CStage:
         self.lib.biped_comp_pose(self.st, x_body, theta_body, x, th)
         return x[0], th[0]
 
+    def pose_next(self, ddz, x_body_next, theta_body_next):
+        x = self.ffi.new("ipc_real_t *")
+        th = self.ffi.new("ipc_real_t *")
+        self.lib.biped_comp_pose_next(self.st, ddz, x_body_next, theta_body_next, x, th)
+        return x[0], th[0]
+
     def step(self, x_zmp, F_z, ddz, x_body, theta_body, M_full, F_full, F_min, F_max, M_min, M_max) -> dict:
         for name, v in zip(INPUT_FIELDS, (x_zmp, F_z, ddz, x_body, theta_body, M_full, F_full,
                                           F_min, F_max, M_min, M_max)):
@@ -159,7 +170,7 @@ def default_config(precision: str = "double") -> dict:
     ffi, lib = load(precision)
     cfg = ffi.new("biped_comp_config_t *")
     lib.biped_comp_default_config(cfg)
-    return {name: getattr(cfg, name) for name in CONFIG_FIELDS + ["F_bias_current"]}
+    return {name: getattr(cfg, name) for name in CONFIG_FIELDS + ["F_bias_current", "fb_model"]}
 
 
 def zoh(precision: str, w2: float, dt: float, inv_hm: float | None = None):

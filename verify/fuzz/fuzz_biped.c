@@ -308,7 +308,8 @@ static int config_valid(int32_t mode, const biped_comp_config_t *c)
             return 0;
         }
     }
-    if (!isfinite(c->C_wheel) || (c->F_bias_current != 0 && c->F_bias_current != 1)) {
+    if (!isfinite(c->C_wheel) || (c->F_bias_current != 0 && c->F_bias_current != 1)
+        || (c->fb_model != 0 && c->fb_model != 1)) {
         return 0;
     }
     {
@@ -332,7 +333,7 @@ static int input_valid(const biped_comp_config_t *c, const biped_comp_input_t *i
 
 static const ipc_real_t *out_reals(const biped_comp_output_t *o, int *n)
 {
-    *n = (int)((offsetof(biped_comp_output_t, M_err) - offsetof(biped_comp_output_t, x_body_mdfd)) / sizeof(ipc_real_t)) + 1;
+    *n = (int)((offsetof(biped_comp_output_t, F_pert) - offsetof(biped_comp_output_t, x_body_mdfd)) / sizeof(ipc_real_t)) + 1;
     return &o->x_body_mdfd;
 }
 
@@ -372,6 +373,7 @@ static void random_config(fz_t *f, biped_comp_config_t *c, int32_t *mode)
     if (fz_int(f, 0, 7) == 0) {
         c->F_bias_current = (int32_t)fz_int(f, -1, 2);
     }
+    c->fb_model = fz_int(f, 0, 15) == 0 ? (int32_t)fz_int(f, -1, 2) : (int32_t)fz_int(f, 0, 1);
 }
 
 static void random_input(fz_t *f, biped_comp_input_t *in, ipc_real_t ddz, int hostile)
@@ -426,6 +428,7 @@ static int state_equal(const biped_comp_t *s, const biped_comp_t *t)
            && FZ_SAME(c->T_target, d->T_target) && FZ_SAME(c->kp_wheel, d->kp_wheel) && FZ_SAME(c->kd_wheel, d->kd_wheel)
            && FZ_SAME(c->K_M, d->K_M) && FZ_SAME(c->x_pend_max, d->x_pend_max)
            && FZ_SAME(c->theta_wheel_max, d->theta_wheel_max) && c->F_bias_current == d->F_bias_current
+           && c->fb_model == d->fb_model
            && FZ_SAME(s->inv_hm, t->inv_hm) && FZ_SAME(s->decay, t->decay) && FZ_SAME(s->lpf_a, t->lpf_a)
            && s->mode == t->mode && s->planned == t->planned && s->k == t->k && s->active == t->active
            && s->fault == t->fault && plan_equal(&s->curr, &t->curr) && plan_equal(&s->cyc, &t->cyc)
@@ -433,7 +436,9 @@ static int state_equal(const biped_comp_t *s, const biped_comp_t *t)
            && FZ_SAME(s->gamma_q, t->gamma_q) && FZ_SAME(s->x_pend, t->x_pend) && FZ_SAME(s->v_pend, t->v_pend)
            && FZ_SAME(s->theta_wheel, t->theta_wheel) && FZ_SAME(s->omega_wheel, t->omega_wheel)
            && FZ_SAME(s->lpf, t->lpf) && FZ_SAME(s->integral, t->integral) && FZ_SAME(s->F_bias_prev, t->F_bias_prev)
-           && FZ_SAME(s->F_pend_prev, t->F_pend_prev) && FZ_SAME(s->x_pend_max, t->x_pend_max)
+           && FZ_SAME(s->F_pend_prev, t->F_pend_prev) && FZ_SAME(s->x_pend_prev, t->x_pend_prev)
+           && FZ_SAME(s->theta_wheel_prev, t->theta_wheel_prev) && FZ_SAME(s->M_pend_prev, t->M_pend_prev)
+           && FZ_SAME(s->M_wheel_prev, t->M_wheel_prev) && FZ_SAME(s->x_pend_max, t->x_pend_max)
            && FZ_SAME(s->v_pend_max, t->v_pend_max) && FZ_SAME(s->theta_wheel_max, t->theta_wheel_max)
            && FZ_SAME(s->omega_wheel_max, t->omega_wheel_max) && s->steps == t->steps;
 }
@@ -575,6 +580,24 @@ void fz_biped_loop(fz_t *f, int steps)
                 if (isfinite(xb) && isfinite(tb) && IPC_FABS(xb) < IPC_REAL(1e30) && IPC_FABS(tb) < IPC_REAL(1e30)) {
                     FZ_CHECK(f, isfinite(xm) && isfinite(tm), "biped_comp_pose: finite for finite inputs");
                 }
+                {
+                    /* the next pose with held moments: finite for finite inputs in the domain, nothing
+                     * written outside it (bad z_pend'', a failed init) */
+                    const ipc_real_t sentinel = IPC_REAL(-12345.0);
+                    const ipc_real_t dz = fz_int(f, 0, 3) == 0 ? fz_real(f, IPC_REAL(-1e6), IPC_REAL(1e6), NULL, 0) : ddz;
+                    ipc_real_t xn = sentinel, tn = sentinel;
+                    FZ_CALL(f, biped_comp_pose_next);
+                    biped_comp_pose_next(&a, dz, xb, tb, &xn, &tn);
+                    biped_comp_pose_next(&a, dz, xb, tb, NULL, NULL);
+                    biped_comp_pose_next(NULL, dz, xb, tb, &xn, &xn);
+                    if (!init_ok || !ddz_valid(&cfg, dz)) {
+                        FZ_CHECK(f, xn == sentinel && tn == sentinel,
+                                 "biped_comp_pose_next: nothing written outside its domain or after a bad init");
+                    } else if (isfinite(xb) && isfinite(tb) && IPC_FABS(xb) < IPC_REAL(1e30)
+                               && IPC_FABS(tb) < IPC_REAL(1e30)) {
+                        FZ_CHECK(f, isfinite(xn) && isfinite(tn), "biped_comp_pose_next: finite for finite inputs");
+                    }
+                }
             }
             FZ_CALL(f, biped_comp_step);
             rc_a = biped_comp_step(&a, &in, &oa);
@@ -643,12 +666,13 @@ static void long_episode(fz_t *f, biped_comp_t *st, long cycles, int infeasible)
     const int32_t mode = (int32_t)fz_int(f, 0, 1);
     ipc_real_t cyc[BIPED_MAX_STEPS], curr[BIPED_MAX_STEPS];
     const int32_t n_cyc = scenario_gait(cyc);
-    double M_walk = 0.0, F_walk = 0.0, prev_M = 0.0, prev_F = 0.0;
+    double M_walk = 0.0, F_walk = 0.0, prev_M = 0.0, prev_F = 0.0, prev_x = 0.0, prev_th = 0.0;
     long k = 0;
     int latched = 0;
     double last_qE = 0.0;
     const ipc_real_t M_lo = (ipc_real_t)(20.0 + 60.0 * fz_unit(f));   /* infeasible: the range excludes 0 */
     biped_comp_default_config(&cfg);
+    cfg.fb_model = (int32_t)fz_int(f, 0, 1);   /* FB: the paper's integral or the internal model */
     FZ_CALL(f, biped_comp_init);
     FZ_CHECK(f, biped_comp_init(st, mode, &cfg) == BIPED_OK, "biped_comp_init: the default configuration");
     if (infeasible) {
@@ -697,7 +721,26 @@ static void long_episode(fz_t *f, biped_comp_t *st, long cycles, int infeasible)
             in.theta_body = (ipc_real_t)(0.05 * fz_normal(f));
             in.M_full = (ipc_real_t)M_walk;
             in.F_full = (ipc_real_t)F_walk;
-            if (mode == BIPED_MODE_FB) {   /* synthetic full model closed around the stage */
+            if (mode == BIPED_MODE_FB && cfg.fb_model == 1) {
+                /* synthetic full model of the look-ahead: central differences on the perturbation of the
+                 * poses k-1, k and the held k+1 (5 % off the stage's own models) + a nonlinear term */
+                ipc_real_t x_fin, th_fin, x_nx, th_nx;
+                const double dt2 = (double)BIPED_DT * (double)BIPED_DT;
+                double th, x, thn, xn;
+                biped_comp_pose(st, in.x_body, in.theta_body, &x_fin, &th_fin);
+                biped_comp_pose_next(st, in.ddz_pend, in.x_body, in.theta_body, &x_nx, &th_nx);
+                th = (double)th_fin - (double)in.theta_body;
+                x = (double)x_fin - (double)in.x_body - (double)BIPED_C_WHEEL * th;
+                thn = (double)th_nx - (double)in.theta_body;
+                xn = (double)x_nx - (double)in.x_body - (double)BIPED_C_WHEEL * thn;
+                in.M_full = (ipc_real_t)(M_walk + 1.05 * ((double)BIPED_M_PEND * (double)BIPED_H * (xn - 2.0 * x + prev_x) / dt2
+                                                          - (double)BIPED_M_PEND * ((double)BIPED_G + (double)in.ddz_pend) * x
+                                                          + (double)BIPED_I_WHEEL * (thn - 2.0 * th + prev_th) / dt2)
+                                         + 0.5 * (double)BIPED_M_PEND * (double)BIPED_G * x * x);
+                in.F_full = (ipc_real_t)(F_walk + 1.05 * (double)BIPED_M_PEND * (xn - 2.0 * x + prev_x) / dt2);
+                prev_x = x;
+                prev_th = th;
+            } else if (mode == BIPED_MODE_FB) {   /* synthetic full model closed around the stage */
                 ipc_real_t x_fin, th_fin;
                 biped_comp_pose(st, in.x_body, in.theta_body, &x_fin, &th_fin);
                 in.M_full = (ipc_real_t)(M_walk + prev_M + 0.5 * (double)BIPED_M_PEND * (double)BIPED_G

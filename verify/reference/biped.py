@@ -62,6 +62,7 @@ class Model:
     w_mu: float
     zmp_margin: float
     F_bias_current: int = 0     # 1: FF uses this cycle's non-feedthrough part instead of (14)
+    fb_model: int = 0           # 1: FB with the internal model (look-ahead; docs/biped_running.md)
 
     @staticmethod
     def from_params(p: dict | None = None) -> "Model":
@@ -245,6 +246,10 @@ class Stage:
     integral: float = 0.0
     F_bias_prev: float = 0.0
     F_pend_prev: float = 0.0
+    x_prev: float = 0.0         # x_pend, theta_wheel of the previous cycle
+    th_prev: float = 0.0
+    u_prev: float = 0.0         # M_pend, M_wheel held over the previous cycle
+    w_prev: float = 0.0
     plan_: Plan | None = None
     k: int = 0
     active: int = 0
@@ -258,6 +263,17 @@ class Stage:
         """(9) with (7): x_body + x_pend + C_wheel theta_wheel; theta_body + theta_wheel."""
         return x_body + self.x[0] + self.model.C_wheel * self.wheel[0], theta_body + self.wheel[0]
 
+    def _held_next(self, ddz: float):
+        """x_pend, theta_wheel one cycle on with last cycle's moments held: (24), (6)."""
+        A, B = pend_zoh(self.model, ddz)
+        Aw, Bw = _wheel_zoh(self.model)
+        return (A @ self.x + B * self.u_prev)[0], (Aw @ self.wheel + Bw * self.w_prev)[0]
+
+    def pose_next(self, ddz: float, x_body_next: float, theta_body_next: float):
+        """Next cycle's modified pose with the previous moments held ((24), (6), then (9), (7))."""
+        x_n, th_n = self._held_next(ddz)
+        return x_body_next + x_n + self.model.C_wheel * th_n, theta_body_next + th_n
+
     def step(self, x_zmp, F_z, ddz, x_body, theta_body, M_full, F_full, F_min, F_max, M_min, M_max) -> dict:
         m = self.model
         tab = self.plan_.cyc if self.active else self.plan_.curr
@@ -265,15 +281,28 @@ class Stage:
         A, B = pend_zoh(m, ddz)
         o = {}
         o["x_body_mdfd"], o["theta_body_mdfd"] = self.pose(x_body, theta_body)
+        internal = self.mode == FB and m.fb_model == 1
+        M_pert = F_pert = 0.0
+        if internal:
+            # the perturbation models' reaction on the samples k-1, k, k+1 (held), central differences:
+            # pendulum m h x'' - m (g + z'') x (3), flywheel I theta'' (6); its CoG shift (7) is none
+            x_n, th_n = self._held_next(ddz)
+            ddx = (x_n - 2.0 * self.x[0] + self.x_prev) / m.dt ** 2
+            ddth = (th_n - 2.0 * self.wheel[0] + self.th_prev) / m.dt ** 2
+            F_pert = m.m_pend * ddx
+            M_pert = m.m_pend * m.h * ddx - m.m_pend * (m.g + ddz) * self.x[0] + m.I_wheel * ddth
+            I_new = self.integral + m.K_M * m.dt * ((M_full - M_pert) - self.integral)
         a = m.lpf_a
-        u = M_full if self.mode == FF else self.integral
+        u = M_full if self.mode == FF else (I_new if internal else self.integral)
         self.lpf = a * self.lpf + (1.0 - a) * u                    # Fig. 18 low-pass
         x_t = self.lpf / (m.m_pend * m.g)
         Kx, Kv = tab.K_x[k], tab.K_v[k]
         M_ps = -Kx * (self.x[0] - x_t) - Kv * self.x[1]            # App. B PD with (44)
         M_ws = -m.kp_wheel * self.wheel[0] - m.kd_wheel * self.wheel[1]   # Sec. 4.3 PD
         rg = (F_min, F_max, M_min, M_max) if F_z > 0 else (0.0, 0.0, 0.0, 0.0)
-        if m.F_bias_current and self.mode == FF:                  # exact: F_full + F_pend(M_pend = -M_full)
+        if internal:                                               # exact: F_full - F_pert + F_pend(M_pend = -I)
+            F_bias = F_full - F_pert + m.m_pend * (m.g + ddz) / m.h * self.x[0] - I_new / m.h
+        elif m.F_bias_current and self.mode == FF:                # exact: F_full + F_pend(M_pend = -M_full)
             F_bias = F_full + m.m_pend * (m.g + ddz) / m.h * self.x[0] + (-M_full) / m.h
         else:
             F_bias = self.F_bias_prev                              # z^-1 F_bias of (14)
@@ -287,11 +316,13 @@ class Stage:
             M_err = 0.0
         else:
             M_err = M_full - M_mdfd                                # (20)
-            self.integral += m.K_M * m.dt * M_err
+            self.integral = I_new if internal else self.integral + m.K_M * m.dt * M_err
             M_pend = -self.integral + M_ps_l
         F_pend = m.m_pend * (m.g + ddz) / m.h * self.x[0] + M_pend / m.h   # (5)
         F_mdfd = F_full + F_pend                                   # (12)
-        if self.mode == FB:
+        if internal:
+            F_mdfd -= F_pert
+        elif self.mode == FB:
             F_mdfd -= self.F_pend_prev
         self.F_bias_prev = F_mdfd - M_ps_l / m.h                   # (13)
         self.F_pend_prev = F_pend
@@ -301,7 +332,9 @@ class Stage:
                  F_total_unltd=F_u, M_total_unltd=M_u, F_total_ltd=F_l, M_total_ltd=M_l,
                  F_bias_pred=F_bias, x_target=x_t, x_pend=self.x[0], v_pend=self.x[1],
                  theta_wheel=self.wheel[0], omega_wheel=self.wheel[1], K_x=Kx, K_v=Kv,
-                 alpha_still=tab.alpha_still[k], q_E=q_E, M_err=M_err, limited=int(dMp != 0.0 or dMw != 0.0))
+                 alpha_still=tab.alpha_still[k], q_E=q_E, M_err=M_err, M_pert=M_pert, F_pert=F_pert,
+                 limited=int(dMp != 0.0 or dMw != 0.0))
+        self.x_prev, self.th_prev, self.u_prev, self.w_prev = self.x[0], self.wheel[0], M_pend, M_ws_l
         self.x = A @ self.x + B * M_pend                           # (24)
         Aw, Bw = _wheel_zoh(m)                                     # (6), held moment
         self.wheel = Aw @ self.wheel + Bw * M_ws_l

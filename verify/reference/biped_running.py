@@ -178,7 +178,8 @@ def model_from_header(h: dict, K_M: float | None = None, **over) -> core.Model:
     v.update(over)
     return core.Model(float(h["m_pend"]), float(h["h"]), I, float(h["C_wheel"]), float(h["g"]), float(h["dt"]),
                       v["T_conv"], v["T_target"], I * v["wheel_omega"] ** 2, 2.0 * v["wheel_zeta"] * I * v["wheel_omega"],
-                      v["K_M"] if K_M is None else float(K_M), v["w_mu"], v["zmp_margin"], int(v["F_bias_current"]))
+                      v["K_M"] if K_M is None else float(K_M), v["w_mu"], v["zmp_margin"], int(v["F_bias_current"]),
+                      int(v.get("fb_model", 0)))
 
 
 def ranges(model: core.Model, F_z, x_zmp, s_lo, s_hi):
@@ -238,6 +239,102 @@ def run_loop(header: dict, cols: dict, n: int | None = None, K_M: float | None =
             out[key][k] = v
         if len(hist) > 3:
             hist.pop(0)
+    return out
+
+
+def central_reaction(rb: Robot, X, Z, T, dt: float, g: float, P):
+    """F_x, F_z, M about (P, 0) at the middle samples of link trajectories (7, n + 2) by central
+    differences: positions and accelerations of the same sample (n results)."""
+    def acc(a):
+        return (a[:, 2:] - 2 * a[:, 1:-1] + a[:, :-2]) / dt ** 2
+    m, I = rb.masses[:, None], rb.inertias[:, None]
+    ax, az, at = acc(X), acc(Z), acc(T)
+    Xm, Zm = X[:, 1:-1], Z[:, 1:-1]
+    return (m * ax).sum(0), (m * (az + g)).sum(0), (m * (Zm * ax - (Xm - P) * (az + g)) + I * at).sum(0)
+
+
+def continued(header: dict, cols: dict, j: int) -> dict:
+    """Sample j of the gait, also outside 0..n-1: the steady gait continued (two steps on or back,
+    horizontal positions moved by two step lengths), as sim_biped_run does."""
+    n, N2 = len(cols["t"]), 2 * int(header["n_step"])
+    L2 = 2.0 * float(header["speed"]) * float(header["T_step"])
+    jj, back = j, 0.0
+    while jj < 0:
+        jj, back = jj + N2, back + L2
+    while jj >= n:
+        jj, back = jj - N2, back - L2
+    out = {k: cols[k][jj] for k in cols}
+    for k in ("x_zmp", "x_sup_min", "x_sup_max", "a0_x_body", "foot0_x", "foot1_x"):
+        out[k] = cols[k][jj] - back
+    return out
+
+
+def run_loop_lookahead(header: dict, cols: dict, n: int | None = None, K_M: float | None = None, make_stage=None,
+                       **over):
+    """The loop of sim_biped_run --lookahead 1 (docs/biped_running.md) over the first n samples.
+
+    The gait generator knows the next sample: the FF stage runs one cycle ahead on alpha_0's reaction
+    by central differences (positions and accelerations of the same sample) with this cycle's
+    non-feedthrough force (F_bias_current = 1); the FB stage (fb_model = 1) gets the reaction of
+    alpha_2 by central differences on its poses k-1, k and k+1, the last one predicted with the
+    previous cycle's moments held (Stage.pose_next on the FF stage's output of k+1).
+    """
+    over = dict(over, F_bias_current=1, fb_model=1)
+    rb = Robot.from_header(header)
+    model = model_from_header(header, K_M, **over)
+    make_stage = make_stage or (lambda mode: core.Stage(model, mode))
+    dt, g = float(header["dt"]), float(header["g"])
+    n = len(cols["t"]) if n is None else n
+    N = int(header["n_step"])
+    ddz = cols["ddz_pend"][:N]
+    rows = [continued(header, cols, j) for j in range(-1, n + 2)]          # samples -1 .. n + 1
+
+    def link_of(r, body):
+        X, Z, T = links(rb, tuple(np.array([v]) for v in body), (np.array([r["foot0_x"]]), np.array([r["foot0_z"]]),
+                        np.array([r["foot0_theta"]])), (np.array([r["foot1_x"]]), np.array([r["foot1_z"]]),
+                                                         np.array([r["foot1_theta"]])))
+        return np.concatenate([X, Z, T], axis=1)                          # (7, 3): x, z, theta
+
+    a0 = np.stack([link_of(r, (r["a0_x_body"], r["a0_z_body"], r["a0_theta_body"])) for r in rows], axis=2)
+    F0, _, M0 = central_reaction(rb, a0[:, 0], a0[:, 1], a0[:, 2], dt, g,
+                                 np.array([r["x_zmp"] for r in rows[1:-1]]))   # samples 0 .. n
+    ff, fb = make_stage(core.FF), make_stage(core.FB)
+    o1s, rgs = [], []
+    for j in range(n + 1):                                                  # FF one cycle ahead
+        r = rows[j + 1]
+        if r["k"] == 0:
+            ff.plan(ddz, ddz)
+        rg = ranges(model, r["F_z"], r["x_zmp"], r["x_sup_min"], r["x_sup_max"])
+        o1s.append(ff.step(r["x_zmp"], r["F_z"], r["ddz_pend"], r["a0_x_body"], r["a0_theta_body"], M0[j], F0[j], *rg))
+        rgs.append(rg)
+    prev = a0[:, :, 0]                                                      # alpha_2 = alpha_0 before the run
+    out = {k: np.zeros(n) for k in ("a1_x_body", "a1_theta_body", "a2_x_body", "a2_theta_body",
+                                    "ff_F_mdfd", "ff_M_mdfd", "fb_F_mdfd", "fb_M_mdfd", "fb_M_full",
+                                    "fb_F_full", "F_min", "F_max", "M_min", "M_max", "ff_x_pend",
+                                    "ff_theta_wheel", "fb_x_pend", "fb_theta_wheel", "fb_M_err")}
+    for k in range(n):
+        r, rn, o1, o1n = rows[k + 1], rows[k + 2], o1s[k], o1s[k + 1]
+        if r["k"] == 0:
+            fb.plan(ddz, ddz)
+        x2, t2 = fb.pose(o1["x_body_mdfd"], o1["theta_body_mdfd"])
+        x2n, t2n = fb.pose_next(r["ddz_pend"], o1n["x_body_mdfd"], o1n["theta_body_mdfd"])
+        cur = link_of(r, (x2, r["a0_z_body"], t2))
+        nxt = link_of(rn, (x2n, rn["a0_z_body"], t2n))
+        L3 = np.stack([prev, cur, nxt], axis=2)
+        Fx, _, Mf = central_reaction(rb, L3[:, 0], L3[:, 1], L3[:, 2], dt, g, r["x_zmp"])
+        o2 = fb.step(r["x_zmp"], r["F_z"], r["ddz_pend"], o1["x_body_mdfd"], o1["theta_body_mdfd"], Mf[0], Fx[0],
+                     *rgs[k])
+        prev = cur
+        rg = rgs[k]
+        for key, v in (("a1_x_body", o1["x_body_mdfd"]), ("a1_theta_body", o1["theta_body_mdfd"]),
+                       ("a2_x_body", o2["x_body_mdfd"]), ("a2_theta_body", o2["theta_body_mdfd"]),
+                       ("ff_F_mdfd", o1["F_mdfd"]), ("ff_M_mdfd", o1["M_mdfd"]), ("fb_F_mdfd", o2["F_mdfd"]),
+                       ("fb_M_mdfd", o2["M_mdfd"]), ("fb_M_full", Mf[0]), ("fb_F_full", Fx[0]),
+                       ("F_min", rg[0]), ("F_max", rg[1]), ("M_min", rg[2]), ("M_max", rg[3]),
+                       ("ff_x_pend", o1["x_pend"]), ("ff_theta_wheel", o1["theta_wheel"]),
+                       ("fb_x_pend", o2["x_pend"]), ("fb_theta_wheel", o2["theta_wheel"]),
+                       ("fb_M_err", o2["M_err"])):
+            out[key][k] = v
     return out
 
 

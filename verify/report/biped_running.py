@@ -3,7 +3,8 @@
     python -m verify.report.biped_running --gait build/gait --runs build/runs --out build/report [--km "100 50"]
 
 For each run (build/gait/<run>.csv, the loop output build/runs/<p>/<run>_loop.csv
-of sim_biped_run): the compiled loop is checked against the reference loop
+of sim_biped_run): both compiled loops (look-ahead: <run>_loop.csv, the paper's:
+<run>_loop_paper.csv) are checked against the reference loops
 (verify/reference/biped_running.py, numpy, no derive/), then every motion's
 ground reaction is recomputed from its poses alone with the reference full
 model, and the paper's statements are measured: the moment about the target
@@ -61,7 +62,7 @@ def flight_phases(F_z) -> list[tuple[int, int]]:
     return out
 
 
-def metrics(h, gait, run, m, central=False):
+def metrics(h, gait, run, m, central=True):
     x, z, th = motion_pose(gait, run, m)
     F, Fz, M = RR.motion_reaction(h, gait, x, z, th, central=central)
     st = steady(h)
@@ -139,7 +140,8 @@ def _shade(ax, gait, sl):
             ax.axvspan(t[i], t[min(j, len(t) - 1)], color="0.92", lw=0)
 
 
-def fig12_13(name, h, gait, run, mets, out: Path, what: str):
+def fig12_13(name, h, gait, run, mets, out: Path, what: str, paper=None):
+    """The four motions (central differences); `paper`: the paper's loop's metrics, drawn thin for alpha_1, alpha_2."""
     sl = _window(h)
     t = gait["t"][sl]
     fig, axs = plt.subplots(4, 1, figsize=(8, 8), sharex=True)
@@ -147,13 +149,16 @@ def fig12_13(name, h, gait, run, mets, out: Path, what: str):
     for ax, m in zip(axs, MOTIONS):
         _shade(ax, gait, sl)
         ax.fill_between(t, lo[sl], hi[sl], color="tab:green", alpha=0.15, lw=0, label="allowed range")
+        if paper is not None and m in ("a1", "a2"):
+            ax.plot(t, paper[m][what][sl], color="tab:red", lw=0.7, alpha=0.7, label=f"{LABEL[m]}, paper's loop")
         ax.plot(t, mets[m][what][sl], color=STYLE[m][0], ls=STYLE[m][1], lw=1.2, label=LABEL[m])
         ax.axhline(0.0, color="0.6", lw=0.5)
         ax.set_ylabel("N m" if what == "M" else "N")
         ax.legend(loc="upper right", fontsize=8)
     axs[-1].set_xlabel("t [s] (grey: flight)")
     title = "Ground reaction moment about the target ZMP" if what == "M" else "Horizontal ground reaction force"
-    axs[0].set_title(f"{title}, {h['speed'] * 3.6:.0f} km/h (full model, from the poses)")
+    axs[0].set_title(f"{title}, {h['speed'] * 3.6:.0f} km/h (full model, from the poses, central differences)",
+                     fontsize=9)
     fig.tight_layout()
     fig.savefig(out, dpi=100)
     plt.close(fig)
@@ -234,14 +239,35 @@ def strip(name, h, gait, run, out: Path):
 
 
 # --- the report ---------------------------------------------------------------------------------
+LOOPS = (("", "look-ahead loop"), ("_paper", "paper's loop"))
+
+
+def _loop_check(name, h, gait, run, paper: bool, checks: list):
+    ref = RR.run_loop(h, gait) if paper else RR.run_loop_lookahead(h, gait)
+    diff = max(float(np.max(np.abs(ref[k] - run[k]))) for k in
+               ("a1_x_body", "a1_theta_body", "a2_x_body", "a2_theta_body", "ff_M_mdfd", "fb_M_mdfd", "fb_F_mdfd"))
+    what = "paper's loop" if paper else "look-ahead loop"
+    checks.append((f"{name}: C {what} (double) = reference, max |diff| of poses and F/M_mdfd", diff, 1e-7))
+
+
+def _motion_rows(lines, mets, back, which):
+    for m in which:
+        key, lab = (m, LABEL[m]) if isinstance(m, str) else m
+        e, b = mets[key], back[key]
+        lines.append(f"| {lab} | {e['rms']:.2f} | {e['peak']:.1f} | {e['exc']:.1f} | {100 * e['frac']:.1f} % | "
+                     f"{e['flight_F']:.1f} | {e['flight_M']:.1f} | {b['rms']:.2f}, {b['exc']:.1f}, {b['flight_F']:.1f}, "
+                     f"{b['flight_M']:.1f} |")
+
+
 def report_run(name: str, gait_dir: Path, runs: Path, out: Path, kms: list[float], lines: list, checks: list):
     h, gait = RR.read_gait(gait_dir / f"{name}.csv")
     hr, run = RR.read_gait(runs / "double" / f"{name}_loop.csv")
+    pp = runs / "double" / f"{name}_loop_paper.csv"
+    paper = RR.read_gait(pp)[1] if pp.exists() else None
     rb = RR.Robot.from_header(h)
-    ref = RR.run_loop(h, gait)
-    diff = max(float(np.max(np.abs(ref[k] - run[k]))) for k in
-               ("a1_x_body", "a1_theta_body", "a2_x_body", "a2_theta_body", "ff_M_mdfd", "fb_M_mdfd", "fb_F_mdfd"))
-    checks.append((f"{name}: C loop (double) = reference loop, max |diff| of poses and F/M_mdfd", diff, 1e-7))
+    _loop_check(name, h, gait, run, False, checks)
+    if paper is not None:
+        _loop_check(name, h, gait, paper, True, checks)
     fl_path = runs / "float" / f"{name}_loop.csv"
     fdiff = None
     if fl_path.exists():
@@ -254,15 +280,19 @@ def report_run(name: str, gait_dir: Path, runs: Path, out: Path, kms: list[float
     xc, zc = RR.cog(rb, X, Z)
     c12 = max(float(np.max(np.abs(zc - gait["z_cog"]))), float(np.max(np.abs(xc - gait["x_cog"]))))
     checks.append((f"{name}: alpha_0 whole-body CoG = simple model's (constraints 1, 2), max |diff| [m]", c12, 1e-9))
-    mets = {m: metrics(h, gait, run, m) for m in MOTIONS}
-    mets["p0"] = metrics(h, gait, run, "p0")
-    cen = {m: metrics(h, gait, run, m, central=True) for m in MOTIONS}
+    mets = {m: metrics(h, gait, run, m) for m in MOTIONS + ("p0",)}
+    back = {m: metrics(h, gait, run, m, central=False) for m in MOTIONS + ("p0",)}
+    if paper is not None:
+        for m in ("a1", "a2"):
+            mets[f"P{m}"] = metrics(h, gait, paper, m)
+            back[f"P{m}"] = metrics(h, gait, paper, m, central=False)
     mg = float(h["m_total"]) * float(h["g"])
     phys = flight_physics(h, gait, run, "a2")
     phys0 = flight_physics(h, gait, run, "a0")
     out.mkdir(parents=True, exist_ok=True)
-    fig12_13(name, h, gait, run, mets, out / f"biped_running_{name}_fig12.png", "M")
-    fig12_13(name, h, gait, run, mets, out / f"biped_running_{name}_fig13.png", "F")
+    pm = {m: mets[f"P{m}"] for m in ("a1", "a2")} if paper is not None else None
+    fig12_13(name, h, gait, run, mets, out / f"biped_running_{name}_fig12.png", "M", pm)
+    fig12_13(name, h, gait, run, mets, out / f"biped_running_{name}_fig13.png", "F", pm)
     fig14(name, h, gait, run, out / f"biped_running_{name}_fig14.png")
     strip(name, h, gait, run, out / f"biped_running_{name}_strip.png")
     v = float(h["speed"]) * 3.6
@@ -274,18 +304,22 @@ def report_run(name: str, gait_dir: Path, runs: Path, out: Path, kms: list[float
               f"C_wheel = {h['C_wheel']:.4f} m/rad; mapping: Newton iterations <= "
               f"{int(np.max(gait['newton_iterations']))} (mean {np.mean(gait['newton_iterations']):.2f}), "
               f"residual <= {np.max(gait['newton_residual']):.1e}.", "",
+              "Central differences (the reaction at the sample itself, as the gait defines F_z and the ranges); "
+              "last column: backward differences (the paper's real-time full model: accelerations of the sample "
+              "before, moment arms of this one).", "",
               "| motion | M rms [N m] | M peak [N m] | F excess max [N] | samples outside > 1 % m g | "
-              "flight max abs F [N] | flight max abs M [N m] | central: M rms, F excess, flight F, M |",
+              "flight max abs F [N] | flight max abs M [N m] | backward: M rms, F excess, flight F, M |",
               "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    cen["p0"] = metrics(h, gait, run, "p0", central=True)
-    for m in ("b0", "p0", "a0", "a1", "a2"):
-        e, c = mets[m], cen[m]
-        lines.append(f"| {LABEL[m]} | {e['rms']:.2f} | {e['peak']:.1f} | {e['exc']:.1f} | "
-                     f"{100 * e['frac']:.1f} % | {e['flight_F']:.1f} | {e['flight_M']:.1f} | "
-                     f"{c['rms']:.2f}, {c['exc']:.1f}, {c['flight_F']:.1f}, {c['flight_M']:.1f} |")
+    which = ["b0", "p0", "a0", "a1", "a2"]
+    if paper is not None:
+        which += [("Pa1", "alpha_1, paper's loop"), ("Pa2", "alpha_2, paper's loop")]
+    _motion_rows(lines, mets, back, which)
     holds = [order[i] > order[i + 1] for i in range(3)]
-    lines += ["", f"Ordering beta_0 > alpha_0 > alpha_1 > alpha_2 (M rms): "
-              f"{' , '.join(('holds' if ok else 'FAILS') + ' for ' + LABEL[MOTIONS[i]] + ' > ' + LABEL[MOTIONS[i + 1]] for i, ok in enumerate(holds))}; "
+    border = [back[m]["rms"] for m in MOTIONS]
+    bholds = [border[i] > border[i + 1] for i in range(3)]
+    lines += ["", f"Ordering beta_0 > alpha_0 > alpha_1 > alpha_2 (M rms, central): "
+              f"{' , '.join(('holds' if ok else 'FAILS') + ' for ' + LABEL[MOTIONS[i]] + ' > ' + LABEL[MOTIONS[i + 1]] for i, ok in enumerate(holds))}"
+              f" (backward: {''.join('y' if x else 'n' for x in bholds)}); "
               f"alpha_2 / beta_0 = {100 * order[3] / order[0]:.1f} % (goal < 5 %), alpha_2 / alpha_1 = "
               f"{order[3] / order[2]:.2f}; alpha_2 force excess {mets['a2']['exc']:.1f} N = "
               f"{100 * mets['a2']['exc'] / mg:.1f} % of m g (goal <= 1 %).", "",
@@ -293,26 +327,42 @@ def report_run(name: str, gait_dir: Path, runs: Path, out: Path, kms: list[float
               f"{1000 * phys['res_x']:.2f} mm (horizontal, linear fit); angular momentum about the CoG spreads "
               f"by <= {phys['dL']:.3f} kg m^2/s in a flight (|L| up to {phys['L_scale']:.2f}); alpha_0: "
               f"{1000 * phys0['res_z']:.2f} mm, {1000 * phys0['res_x']:.2f} mm, {phys0['dL']:.3f} kg m^2/s.", ""]
-    # ripple and K_M
-    f_r, a_r, hf = ripple(h, mets["a2"]["M"])
-    km_rows = [("%g" % float(hr.get("K_M_used", h["K_M"])), mets["a2"], run)]
-    for km in kms:
-        p = runs / "double" / f"{name}_loop_KM{km:g}.csv"
-        if p.exists():
-            _, rk = RR.read_gait(p)
-            km_rows.append((f"{km:g}", metrics(h, gait, rk, "a2"), rk))
-    lines += [f"Ripple of alpha_2's moment (K_M = 1/dt): strongest component above 20 Hz at {f_r:.1f} Hz, "
-              f"amplitude {a_r:.2f} N m; all of M above 20 Hz: {hf:.2f} N m rms.", "",
-              "| K_M [1/s] | alpha_2 M rms | ripple (> 20 Hz) rms | low-frequency (< 10 Hz) M_err rms | "
-              "alpha_2 F excess max |", "| --- | --- | --- | --- | --- |"]
-    for km, e, rk in km_rows:
-        _, _, hf_k = ripple(h, e["M"])
-        lines.append(f"| {km} | {e['rms']:.2f} | {hf_k:.2f} | {lowpass_rms(h, rk['fb_M_err']):.2f} | {e['exc']:.1f} |")
+    # ripple and K_M, both loops
+    rip = {}
+    for suffix, lab in LOOPS:
+        base = run if suffix == "" else paper
+        if base is None:
+            continue
+        e0 = mets["a2"] if suffix == "" else mets["Pa2"]
+        hb = hr if suffix == "" else RR.read_gait(pp)[0]
+        f_r, a_r, hf = ripple(h, e0["M"])
+        rip[suffix] = (f_r, a_r)
+        km_rows = [("%g" % float(hb.get("K_M_used", h["K_M"])), e0, base)]
+        for km in kms:
+            p = runs / "double" / f"{name}_loop{suffix}_KM{km:g}.csv"
+            if p.exists():
+                _, rk = RR.read_gait(p)
+                km_rows.append((f"{km:g}", metrics(h, gait, rk, "a2"), rk))
+        lines += [f"Ripple of alpha_2's moment, {lab} (K_M = 1/dt): strongest component above 20 Hz at {f_r:.1f} Hz, "
+                  f"amplitude {a_r:.2f} N m; all of M above 20 Hz: {hf:.2f} N m rms.", "",
+                  "| K_M [1/s] | alpha_2 M rms | ripple (> 20 Hz) rms | strongest (> 20 Hz) | "
+                  "low-frequency (< 10 Hz) M_err rms | alpha_2 F excess max |", "| --- | --- | --- | --- | --- | --- |"]
+        for km, e, rk in km_rows:
+            fk, ak, hf_k = ripple(h, e["M"])
+            lines.append(f"| {km} | {e['rms']:.2f} | {hf_k:.2f} | {fk:.0f} Hz, {ak:.2f} N m | "
+                         f"{lowpass_rms(h, rk['fb_M_err']):.2f} | {e['exc']:.1f} |")
+        lines.append("")
     if fdiff is not None:
-        lines += ["", f"Float build vs double: max |diff| alpha_2 x_body {fdiff[0]:.1e} m, FB M_mdfd {fdiff[1]:.2e} N m."]
-    lines.append("")
-    return dict(name=name, v=v, rms=order, exc=mets["a2"]["exc"] / mg, flight=(mets["a2"]["flight_F"], mets["a2"]["flight_M"]),
-                ripple=(f_r, a_r), holds=holds)
+        lines += [f"Float build vs double (look-ahead loop): max |diff| alpha_2 x_body {fdiff[0]:.1e} m, "
+                  f"FB M_mdfd {fdiff[1]:.2e} N m.", ""]
+    res = dict(name=name, v=v, rms=order, brms=border, exc=mets["a2"]["exc"] / mg, bexc=back["a2"]["exc"] / mg,
+               flight=(mets["a2"]["flight_F"], mets["a2"]["flight_M"]), ripple=rip.get(""), holds=holds)
+    if paper is not None:
+        res["paper"] = dict(rms=[mets[m]["rms"] for m in ("a0",)] + [mets["Pa1"]["rms"], mets["Pa2"]["rms"]],
+                            exc=mets["Pa2"]["exc"] / mg, flight=(mets["Pa2"]["flight_F"], mets["Pa2"]["flight_M"]),
+                            ripple=rip.get("_paper"), brms=[back["Pa1"]["rms"], back["Pa2"]["rms"]],
+                            bexc=back["Pa2"]["exc"] / mg)
+    return res
 
 
 def main(argv=None) -> int:
@@ -331,19 +381,37 @@ def main(argv=None) -> int:
     head = ["# BIPED running (Takenaka Sec. 5, Figs. 12-14)", "",
             "Approximate gait from the simple model (derive/biped/gait.py), corrected by the FF and then the FB "
             "stage on the seven-link full model (sim_biped_run); every number below is recomputed from the "
-            "motions' poses by the reference full model (backward differences, as the loop sees it, unless "
-            "marked central: the acceleration at the sample itself, without the half-sample lag). Steady steps: "
+            "motions' poses by the reference full model with central differences (positions and accelerations "
+            "of the same sample, the stencil the gait generator defines F_z and the ranges with), and with backward "
+            "differences where marked (the paper's real-time full model: the accelerations of the sample before "
+            "with the moment arms of this one, lagging by one sample and biased by about m g v dt). Steady steps: "
             "3 to the last but one. Flight: the samples with F_z = 0 (lift-off, flight, touch-down).", "",
             "## Checks", ""]
     head += [f"- {'ok' if v <= tol else 'FAIL'}: {what}: {v:.2e} (tolerance {tol:.0e})" for what, v, tol in checks]
-    head += ["", "## Summary", "", "| speed | M rms beta_0 / alpha_0 / alpha_1 / alpha_2 [N m] | ordering | "
+    head += ["", "## Summary", "",
+             "Central differences (backward in brackets). Look-ahead loop: the FF stage on alpha_0's reaction at the "
+             "sample (its next pose is known), the FB stage with its internal model (docs/biped_running.md); "
+             "paper's loop: Sec. 4.5 as printed (backward differences, integral of M_err).", "",
+             "| speed, loop | M rms beta_0 / alpha_0 / alpha_1 / alpha_2 [N m] | ordering | "
              "alpha_2/beta_0 | alpha_2 F excess / m g | alpha_2 flight max abs F, M | ripple |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
     for s in summ:
-        head.append(f"| {s['v']:.0f} km/h | {' / '.join(f'{r:.1f}' for r in s['rms'])} | "
+        rp = s["ripple"] or (0.0, 0.0)
+        head.append(f"| {s['v']:.0f} km/h, look-ahead | {' / '.join(f'{r:.1f}' for r in s['rms'])} "
+                    f"({' / '.join(f'{r:.1f}' for r in s['brms'])}) | "
                     f"{'holds' if all(s['holds']) else 'partly: ' + ''.join('y' if x else 'n' for x in s['holds'])} | "
-                    f"{100 * s['rms'][3] / s['rms'][0]:.1f} % | {100 * s['exc']:.1f} % | "
-                    f"{s['flight'][0]:.1f} N, {s['flight'][1]:.1f} N m | {s['ripple'][0]:.0f} Hz, {s['ripple'][1]:.2f} N m |")
+                    f"{100 * s['rms'][3] / s['rms'][0]:.1f} % | {100 * s['exc']:.1f} % ({100 * s['bexc']:.1f} %) | "
+                    f"{s['flight'][0]:.1f} N, {s['flight'][1]:.1f} N m | {rp[0]:.0f} Hz, {rp[1]:.2f} N m |")
+        if "paper" in s:
+            q = s["paper"]
+            r4 = [s["rms"][0], s["rms"][1], q["rms"][1], q["rms"][2]]
+            hq = [r4[i] > r4[i + 1] for i in range(3)]
+            rq = q["ripple"] or (0.0, 0.0)
+            head.append(f"| {s['v']:.0f} km/h, paper's | {' / '.join(f'{r:.1f}' for r in r4)} "
+                        f"({s['brms'][0]:.1f} / {s['brms'][1]:.1f} / {q['brms'][0]:.1f} / {q['brms'][1]:.1f}) | "
+                        f"{'holds' if all(hq) else 'partly: ' + ''.join('y' if x else 'n' for x in hq)} | "
+                        f"{100 * r4[3] / r4[0]:.1f} % | {100 * q['exc']:.1f} % ({100 * q['bexc']:.1f} %) | "
+                        f"{q['flight'][0]:.1f} N, {q['flight'][1]:.1f} N m | {rq[0]:.0f} Hz, {rq[1]:.2f} N m |")
     head += ["", "ordering: y/n for beta_0 > alpha_0, alpha_0 > alpha_1, alpha_1 > alpha_2.", "", "## Per run", ""]
     args.out.mkdir(parents=True, exist_ok=True)
     tmp = args.out / ".biped_running_summary.md.tmp"

@@ -23,16 +23,27 @@ def gaits():
     return {r: RR.read_gait(build_target(f"build/gait/{r}.csv")) for r in RUNS}
 
 
-@pytest.fixture(scope="module")
-def loops(tmp_path_factory, gaits):
-    """Full runs of the compiled loop (double), K_M of the gait."""
+def _full_runs(tmp_path_factory, lookahead):
     exe = build_target("build/double/sim_biped_run")
     out = {}
     for r in RUNS:
         p = tmp_path_factory.mktemp(r) / "loop.csv"
-        subprocess.run([str(exe), "--gait", str(ROOT / f"build/gait/{r}.csv"), "--out", str(p)], check=True)
+        subprocess.run([str(exe), "--gait", str(ROOT / f"build/gait/{r}.csv"), "--out", str(p), "--lookahead",
+                        str(lookahead)], check=True)
         out[r] = RR.read_gait(p)[1]
     return out
+
+
+@pytest.fixture(scope="module")
+def loops(tmp_path_factory, gaits):
+    """Full runs of the compiled loop with the one-sample look-ahead (double), K_M of the gait."""
+    return _full_runs(tmp_path_factory, 1)
+
+
+@pytest.fixture(scope="module")
+def paper_loops(tmp_path_factory, gaits):
+    """Full runs of the paper's loop (Sec. 4.5 as printed, backward differences)."""
+    return _full_runs(tmp_path_factory, 0)
 
 
 # --- the simple model and the mapping ------------------------------------------------------------
@@ -108,17 +119,20 @@ def test_gait_reaches_and_knee_stays_bent(gaits):
 
 
 # --- the compiled loop -------------------------------------------------------------------------------
+@pytest.mark.parametrize("lookahead", [0, 1])
 @pytest.mark.parametrize("precision", ["double", "float"])
-def test_c_loop_equals_reference_loop(tmp_path, gaits, precision):
-    """sim_biped_run == the reference implementation of the same loop, first 3 steps of each run."""
+def test_c_loop_equals_reference_loop(tmp_path, gaits, precision, lookahead):
+    """sim_biped_run == the reference implementation of the same loop, first 3 steps of each run, for the
+    paper's loop and the look-ahead loop (reference: its own central differences of the link positions, the
+    C loop: the emitted backward-difference reaction run forward and backward)."""
     exe = build_target(f"build/{precision}/sim_biped_run")
     for r, (h, g) in gaits.items():
         n = 3 * int(h["n_step"])
         out = tmp_path / f"{r}.csv"
         subprocess.run([str(exe), "--gait", str(ROOT / f"build/gait/{r}.csv"), "--out", str(out),
-                        "--samples", str(n)], check=True)
+                        "--samples", str(n), "--lookahead", str(lookahead)], check=True)
         _, c = RR.read_gait(out)
-        ref = RR.run_loop(h, g, n=n)
+        ref = (RR.run_loop_lookahead if lookahead else RR.run_loop)(h, g, n=n)
         assert len(c["t"]) == n
         # float: positions up to ~2.5 m carry 1.5e-7 m of rounding, which backward differences divide
         # by dt^2 = 2.5e-5 s^2: ~6e-3 m/s^2 on each link, about 1 N m / 1 N on the reaction
@@ -131,12 +145,58 @@ def test_c_loop_equals_reference_loop(tmp_path, gaits, precision):
 
 
 def test_corrections_order_and_ranges(gaits, loops):
-    """What holds of Sec. 5 on our runs: at 6 km/h the paper's ordering beta_0 > alpha_0 > alpha_1 >
-    alpha_2 in moment RMS; at both speeds beta_0 > alpha_0 and alpha_2 below 10 % of beta_0 (at 9 km/h
-    the FF and FB stages do not reduce alpha_0's moment further: the report measures it); the stages'
-    own F_mdfd, M_mdfd stay in their ranges and M_mdfd is exactly 0 in flight."""
+    """The look-ahead loop, central differences (the reaction at the sample): beta_0 > alpha_0, alpha_1 >
+    alpha_2 "a fraction" (below 0.8 alpha_1) and alpha_2 < alpha_0, alpha_2 below 5 % of beta_0 (the
+    issue's goal); alpha_2 within its force range up to 1.5 % of m g, its flight force as well and its flight
+    moment below alpha_0's (the FF stage alone still adds its stabilization moment to alpha_0's: alpha_1 > alpha_0, the
+    report measures it); the stages' M_mdfd stay in their ranges, exactly 0 in flight."""
     for r, (h, g) in gaits.items():
         c = loops[r]
+        st = REP.steady(h)
+        mg = float(h["m_total"]) * float(h["g"])
+        e = {m: REP.metrics(h, g, c, m) for m in ("b0", "a0", "a1", "a2")}
+        rms = {m: v["rms"] for m, v in e.items()}
+        assert rms["b0"] > rms["a0"] > rms["a2"] and rms["a2"] < 0.8 * rms["a1"], (r, rms)
+        assert rms["a2"] < 0.05 * rms["b0"], (r, rms)
+        assert e["a2"]["exc"] < 0.015 * mg and e["a2"]["flight_F"] < 0.015 * mg, (r, e["a2"]["exc"])
+        assert e["a2"]["flight_M"] < 0.8 * e["a0"]["flight_M"], (r, e["a2"]["flight_M"], e["a0"]["flight_M"])
+        air = g["F_z"] <= 0
+        for s in ("ff", "fb"):
+            assert np.all(c[f"{s}_M_mdfd"] <= c["M_max"] + 1e-9) and np.all(c[f"{s}_M_mdfd"] >= c["M_min"] - 1e-9)
+            assert np.all(c[f"{s}_M_mdfd"][air] == 0.0)
+        assert len(c["t"]) == len(g["t"]) and st.stop <= len(g["t"])
+
+
+def test_look_ahead_beats_the_papers_loop(gaits, loops, paper_loops):
+    """The look-ahead loop's alpha_2 against the paper's (central differences): smaller moment, force excess,
+    flight force and ripple at both speeds."""
+    for r, (h, g) in gaits.items():
+        new, old = REP.metrics(h, g, loops[r], "a2"), REP.metrics(h, g, paper_loops[r], "a2")
+        assert new["rms"] < 0.7 * old["rms"] and new["exc"] < 0.3 * old["exc"], (r, new["rms"], old["rms"])
+        assert new["flight_F"] < 0.3 * old["flight_F"] and new["flight_M"] < 0.6 * old["flight_M"], r
+        assert REP.ripple(h, new["M"])[2] < REP.ripple(h, old["M"])[2], r
+
+
+def test_backward_differences_are_biased_by_the_running_speed(gaits):
+    """Backward differences take the moment arms of sample k with the accelerations of k-1: in stance the
+    moment about the target ZMP comes out about m g v dt below the consistent one of sample k-1 (alpha_0)."""
+    for r, (h, g) in gaits.items():
+        st = REP.steady(h)
+        args = (g["a0_x_body"], g["a0_z_body"], g["a0_theta_body"])
+        Mb = RR.motion_reaction(h, g, *args)[2]
+        Mc = RR.motion_reaction(h, g, *args, central=True)[2]
+        stance = (g["F_z"] > 0) & (np.roll(g["F_z"], 1) > 0)
+        d = (Mb - np.roll(Mc, 1))[st][stance[st]]
+        mgvdt = float(h["m_total"]) * float(h["g"]) * float(h["speed"]) * float(h["dt"])
+        assert -1.3 * mgvdt < np.mean(d) < -0.7 * mgvdt, (r, np.mean(d), mgvdt)
+
+
+def test_papers_loop_as_before(gaits, paper_loops):
+    """The paper's loop, measured as it sees itself (backward differences): at 6 km/h the ordering beta_0 >
+    alpha_0 > alpha_1 > alpha_2 in moment RMS; at both speeds beta_0 > alpha_0 and alpha_2 below 10 % of
+    beta_0; the stages' M_mdfd stay in their ranges, exactly 0 in flight."""
+    for r, (h, g) in gaits.items():
+        c = paper_loops[r]
         st = REP.steady(h)
         rms = {}
         for m in ("b0", "a0", "a1", "a2"):

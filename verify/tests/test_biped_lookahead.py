@@ -1,0 +1,176 @@
+"""The compensation core's look-ahead API (issue 8, docs/biped_running.md): biped_comp_pose_next and the
+FB stage's internal model (cfg.fb_model = 1), on synthetic inputs.
+
+The synthetic full model is what the look-ahead loop gives the FB stage: the reaction by central
+differences on the modified poses k-1, k and k+1 (the last one from biped_comp_pose_next), i.e. a
+dynamics error D plus the perturbation models' own reaction on those poses (here 5 % off, plus a
+nonlinear term, so that the stage has a model error to live with)."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from verify.clib.biped import CStage
+from verify.reference import biped as R
+from verify.tests.conftest import build_target
+from verify.tests.test_biped_loop import compare, random_run
+
+INF = float("inf")
+# The internal model's reaction divides second differences of positions by dt^2 = 2.5e-5 s^2: the
+# rounding of a position (double 1e-17 m, float 2e-9 m on |x_pend| ~ 0.03 m) becomes 1e-11 N m / 4e-3 N
+# (measured 5.7e-12 / 2.6e-3 of the signals' largest values).
+REL_DOUBLE, REL_FLOAT = 1e-10, 1e-2
+
+
+@pytest.fixture(scope="module", autouse=True)
+def libs():
+    for p in ("double", "float"):
+        build_target(f"build/{p}/libbiped.so")
+
+
+def split(model, pose, x_body, th_body):
+    """x_pend, theta_wheel of a modified pose (inverse of (9), (7))."""
+    th = pose[1] - th_body
+    return pose[0] - x_body - model.C_wheel * th, th
+
+
+def drive_internal(stages, model, rng, gaits, cyc, gain=1.05, nonlinear=0.5, inf_ranges=False):
+    """Both stages (FB, fb_model = 1) on the same random inputs, each closed around its own synthetic
+    central-difference full model."""
+    M_walk = F_walk = 0.0
+    prev = [(0.0, 0.0) for _ in stages]
+    outs = tuple([] for _ in stages)
+    walks = []
+    dt2 = model.dt ** 2
+    for ddz in gaits:
+        for s in stages:
+            rc = s.plan(ddz, cyc)
+            assert not isinstance(rc, int) or rc == 0
+        for dz in ddz:
+            M_walk = 0.98 * M_walk + rng.normal(0, 1.0) + (10.0 if rng.random() < 0.01 else 0.0)
+            F_walk = 0.95 * F_walk + rng.normal(0, 2.0)
+            F_z = 54.0 * (model.g + dz)
+            xz = rng.uniform(-0.05, 0.1)
+            rg = (-INF, INF, -INF, INF) if inf_ranges or rng.random() < 0.05 else \
+                R.allowed_ranges(model, F_z, xz, -0.08, 0.14)
+            x_body, th_body = rng.normal(0, 0.1), rng.normal(0, 0.05)
+            walks.append(M_walk)
+            for j, s in enumerate(stages):
+                x, th = split(model, s.pose(x_body, th_body), x_body, th_body)
+                xn, thn = split(model, s.pose_next(dz, x_body, th_body), x_body, th_body)
+                ddx = (xn - 2 * x + prev[j][0]) / dt2
+                ddth = (thn - 2 * th + prev[j][1]) / dt2
+                M = M_walk + gain * (model.m_pend * model.h * ddx - model.m_pend * (model.g + dz) * x
+                                     + model.I_wheel * ddth) + nonlinear * model.m_pend * model.g * x * x
+                F = F_walk + gain * model.m_pend * ddx
+                outs[j].append(s.step(xz, F_z, dz, x_body, th_body, M, F, *rg))
+                prev[j] = (x, th)
+    return outs, np.array(walks)
+
+
+def setup(fb_model=1, **over):
+    model = dataclasses.replace(R.Model.from_params(), fb_model=fb_model, **over)
+    cyc = [x[1] for x in R.step_profile(R.load_params())]
+    return model, cyc
+
+
+@pytest.mark.parametrize("precision,tol", [("double", REL_DOUBLE), ("float", REL_FLOAT)])
+def test_internal_model_c_equals_reference(precision, tol):
+    """C stage = reference stage with fb_model = 1 over ~4000 random cycles (gaits with flight, random
+    ranges), closed around the synthetic look-ahead full model; pose_next included (it builds the input)."""
+    model, cyc = setup()
+    rng, gaits = random_run(11, n_gaits=80)
+    (oc, orf), _ = drive_internal((CStage(precision, R.FB, fb_model=1), R.Stage(model, R.FB)), model, rng, gaits, cyc)
+    assert len(oc) > 2000 and all(o["status"] == 0 for o in oc)
+    assert all(abs(o["x_pend"]) < 0.5 for o in orf)
+    worst, key = compare(oc, orf)
+    print(f"C ({precision}) vs reference, fb_model = 1: max rel diff {worst:.3g} ({key}) over {len(oc)} cycles")
+    assert worst <= tol, (key, worst)
+
+
+def test_internal_model_removes_exactly_its_own_share():
+    """With the stage's own models exact (gain 1, no nonlinear term) the full model minus M_pert is the
+    dynamics error every cycle, and with K_M = 1/dt the stage feeds exactly -D + M_pend_stab^ltd to its
+    pendulum (16): nothing of its own motion is fed back a cycle late."""
+    model, cyc = setup()
+    assert model.K_M * model.dt == pytest.approx(1.0)
+    rng, gaits = random_run(5, n_gaits=20)
+    (oc,), D = drive_internal((CStage("double", R.FB, fb_model=1),), model, rng, gaits, cyc, gain=1.0, nonlinear=0.0)
+    M_full = np.array([o["M_err"] + o["M_mdfd"] for o in oc])
+    M_pert = np.array([o["M_pert"] for o in oc])
+    assert np.max(np.abs(M_full - M_pert - D)) < 1e-9 * max(1.0, np.max(np.abs(D)))
+    fed = np.array([o["M_pend"] - o["M_pend_stab_ltd"] for o in oc])
+    assert np.max(np.abs(fed + D)) < 1e-9 * max(1.0, np.max(np.abs(D)))
+    assert np.max(np.abs(M_pert)) > 1.0                          # the stage's own share is not negligible
+
+
+def test_pose_next_is_the_next_pose_with_the_moments_held():
+    """biped_comp_pose_next = the pose the next cycle has if this cycle's moments equal the last ones: the
+    actual next pose differs by exactly B (M_pend - M_pend_prev) (24) and dt^2/(2 I) (M_wheel - M_wheel_prev) (6)."""
+    model, cyc = setup()
+    s = CStage("double", R.FB, fb_model=1)
+    rng, gaits = random_run(3, n_gaits=6)
+    last = (0.0, 0.0)
+    n = 0
+    for ddz in gaits:
+        s.plan(ddz, cyc)
+        for dz in ddz:
+            xb, tb = rng.normal(0, 0.1), rng.normal(0, 0.05)
+            pn = s.pose_next(dz, xb, tb)
+            F_z = 54.0 * (model.g + dz)
+            o = s.step(0.02, F_z, dz, xb, tb, rng.normal(0, 5.0), rng.normal(0, 5.0),
+                       *R.allowed_ranges(model, F_z, 0.02, -0.08, 0.14))
+            assert o["status"] == 0
+            p1 = s.pose(xb, tb)
+            _, B = R.pend_zoh(model, dz)
+            dth = model.dt ** 2 / (2 * model.I_wheel) * (o["M_wheel"] - last[1])
+            dx = B[0] * (o["M_pend"] - last[0]) + model.C_wheel * dth
+            assert p1[0] - pn[0] == pytest.approx(dx, abs=1e-12) and p1[1] - pn[1] == pytest.approx(dth, abs=1e-13)
+            last = (o["M_pend"], o["M_wheel"])
+            n += 1
+    assert n > 100
+
+
+def test_pose_next_domain_and_ff_ignores_fb_model():
+    """pose_next writes nothing for a z_pend'' outside the domain or after a failed init; fb_model outside
+    {0, 1} is rejected; the FF stage and the paper's FB stage (fb_model = 0) report M_pert = F_pert = 0 and
+    FF with fb_model = 1 is bit for bit FF with 0."""
+    s = CStage("double", R.FB, fb_model=1)
+    s.plan([0.0] * 10, [0.0] * 10)
+    x = s.ffi.new("double *", -7.0)
+    t = s.ffi.new("double *", -7.0)
+    s.lib.biped_comp_pose_next(s.st, float("nan"), 0.0, 0.0, x, t)
+    s.lib.biped_comp_pose_next(s.st, 1e12, 0.0, 0.0, x, t)
+    assert x[0] == -7.0 and t[0] == -7.0
+    s.lib.biped_comp_pose_next(s.st, 0.0, 0.1, 0.2, x, t)
+    assert (x[0], t[0]) == (0.1, 0.2)                         # at rest: the input pose
+    for bad in (2, -1):
+        with pytest.raises(ValueError):
+            CStage("double", R.FB, fb_model=bad)
+    cfg = s.ffi.new("biped_comp_config_t *")                  # a failed init: nothing written
+    s.lib.biped_comp_default_config(cfg)
+    cfg.fb_model = 3
+    assert s.lib.biped_comp_init(s.st, R.FB, cfg) != 0
+    s.lib.biped_comp_pose_next(s.st, 0.0, 0.1, 0.2, x, t)
+    assert (x[0], t[0]) == (0.1, 0.2) and x[0] == 0.1          # unchanged from before
+    x[0] = -7.0
+    s.lib.biped_comp_pose_next(s.st, 0.0, 0.1, 0.2, x, t)
+    assert x[0] == -7.0
+    rng, gaits = random_run(2, n_gaits=5)
+    model, cyc = setup(fb_model=0)
+    outs = []
+    for fbm in (0, 1):
+        st = CStage("double", R.FF, fb_model=fbm)
+        o = []
+        r = np.random.default_rng(4)
+        for ddz in gaits:
+            st.plan(ddz, cyc)
+            for dz in ddz:
+                F_z = 54.0 * (model.g + dz)
+                o.append(st.step(0.02, F_z, dz, r.normal(0, 0.1), 0.0, r.normal(0, 5), r.normal(0, 5),
+                                 *R.allowed_ranges(model, F_z, 0.02, -0.08, 0.14)))
+        outs.append(o)
+    assert outs[0] == outs[1]
+    assert all(o["M_pert"] == 0.0 and o["F_pert"] == 0.0 for o in outs[0])

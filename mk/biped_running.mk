@@ -9,7 +9,7 @@ BIPED_RUN_SRC := runtime_c/biped/biped_comp.c runtime_c/biped/sim_biped_run.c
 biped_run_gen = generated/$(1)/biped/biped_kernels.c generated/$(1)/biped_full/biped_full.c generated/$(1)/biped_full/biped_full_model.c
 BIPED_KM_SWEEP := 100 50
 
-$(GAIT_FILES) &: params/biped_gait.toml params/biped.toml params/biped_full.toml $(wildcard derive/biped/gait*.py) derive/params.py derive/mechanics/description.py | $(VENV_STAMP)
+$(GAIT_FILES) &: params/biped_gait.toml params/biped.toml params/biped_full.toml $(wildcard derive/biped/gait*.py) derive/biped/full_model.py derive/params.py derive/mechanics/description.py derive/mechanics/planar.py | $(VENV_STAMP)
 	@$(PY) -m derive.biped.gait --out $(BUILD)/gait
 
 define BIPED_RUN_BUILD

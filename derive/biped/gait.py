@@ -45,12 +45,7 @@ import numpy as np
 from scipy.optimize import lsq_linear
 
 from ..params import Key, ParamError, check_table, nonnegative, positive, read_toml
-from .gait_robot import (Robot, Unreachable, cog, links, pseudo_angular_momentum, robot_from_description,
-                         simple_model_constants, stand)
-
-ROBOT_KEYS = ("m_body", "I_body", "cx_body", "c_body", "m_thigh", "I_thigh", "l_thigh", "c_thigh", "m_shank",
-              "I_shank", "l_shank", "c_shank", "m_foot", "I_foot", "cx_foot", "cz_foot", "sole", "heel", "toe",
-              "z_stand")
+from .gait_kinematics import ROBOT_KEYS, GaitModel, gait_model, robot_constants
 GAIT_SCHEMA = {
     "z_hip_mean": positive("m", "mean hip height target (sets the mean whole-CoG height)"),
     "swing_height": nonnegative("m", "swing ankle lift at mid-swing"),
@@ -87,7 +82,8 @@ class Run:
 @dataclass(frozen=True)
 class GaitParams:
     path: Path
-    robot: Robot
+    full: Path          # the full-model description (issue 7)
+    robot: dict         # its numbers the gait header carries (gait_kinematics.robot_constants)
     gait: dict
     runs: tuple[Run, ...]
     dt: float
@@ -106,15 +102,16 @@ def load(path: str | Path = "params/biped_gait.toml", biped: str | Path = "param
     for sec in ("gait", "run"):
         if sec not in data:
             raise ParamError(f"{path}: key '{sec}': missing section")
-    robot = robot_from_description(full)
+    from ..mechanics.description import load as load_description
+    desc = load_description(full, check_regular=False)
+    robot = robot_constants(desc)
     gait = check_table(path, "gait", data["gait"], GAIT_SCHEMA)
     bp = read_toml(biped)
     try:
         dt = float(bp["control"]["dt"])
     except (KeyError, TypeError, ValueError):
         raise ParamError(f"{biped}: key 'control.dt': missing; needed by the gait") from None
-    from ..mechanics.description import load as load_description
-    g = float(load_description(full, check_regular=False).gravity)
+    g = float(desc.gravity)
     if not isinstance(data["run"], list) or not data["run"]:
         raise ParamError(f"{path}: key 'run': value {data['run']!r} has the wrong type; allowed: [[run]] tables")
     runs, names = [], set()
@@ -133,10 +130,15 @@ def load(path: str | Path = "params/biped_gait.toml", biped: str | Path = "param
                              "allowed: a unique identifier")
         names.add(c["name"])
         runs.append(Run(**c))
-    if not gait["zmp_start"] < gait["zmp_end"] or gait["zmp_start"] < robot.heel or gait["zmp_end"] > robot.toe:
+    if not gait["zmp_start"] < gait["zmp_end"] or gait["zmp_start"] < robot["heel"] or gait["zmp_end"] > robot["toe"]:
         raise ParamError(f"{path}: key 'gait.zmp_end': value {gait['zmp_end']!r} is out of range; "
                          f"allowed: zmp_start < zmp_end, both within [robot.heel, robot.toe] [m]")
-    return GaitParams(path, robot, gait, tuple(runs), dt, g)
+    return GaitParams(path, Path(full), robot, gait, tuple(runs), dt, g)
+
+
+def model(p: GaitParams) -> GaitModel:
+    """The full model of the gait's robot, vectorized (derive/biped/gait_kinematics.py)."""
+    return gait_model(str(p.full))
 
 
 # --- foot and CoG trajectories -------------------------------------------------------------------
@@ -176,7 +178,7 @@ def foot(p: GaitParams, tm: Timing, leg: int, t):
     x_land = leg * tm.L + 2.0 * tm.L * n
     air = tau > tm.T_s
     s = np.clip((tau - tm.T_s) / (2.0 * tm.T - tm.T_s), 0.0, 1.0)
-    sole = p.robot.sole
+    sole = p.robot["sole"]
     # time warp s + a s (1 - s): the foot leaves faster than it lands (the trailing leg must not
     # stay behind the hip after lift-off); zero velocity and acceleration at both ends are kept
     a = p.gait["swing_warp"]
@@ -220,7 +222,7 @@ def simple_step(p: GaitParams, run: Run, consts: dict) -> dict:
     t_ext = k_ext * dt
     fa = foot(p, tm, 0, t_ext)              # support foot of this step (leg 0 in step 0)
     fb = foot(p, tm, 1, t_ext)              # the other foot (lands at T at x = L)
-    z_mean = consts["z_cog_stand"] - (p.robot.z_stand - p.gait["z_hip_mean"])
+    z_mean = consts["z_cog_stand"] - (p.robot["z_stand"] - p.gait["z_hip_mean"])
     z_cog_ext, ddz_cog_ext = cog_height(p, tm, z_mean, t_ext)
     sl = slice(1, N + 1)
 
@@ -316,28 +318,40 @@ def _pam_simple(consts, x_p, x_f0, x_f1, x_cog, th_w):
 
 
 def constants(p: GaitParams) -> dict:
-    """Simple-model constants from the full model (Sec. 2.1, 3.2) plus what (23) needs."""
-    rb = p.robot
-    c = simple_model_constants(rb)
-    z_pend_st = rb.z_stand - c["z_offset"]
-    c["C_pend"] = z_pend_st - c["z_cog_stand"]
-    c["C_foot"] = rb.sole - c["z_cog_stand"]
-    body, f0, f1 = stand(rb)
-    x, z, th, _ = links(rb, body, f0, f1)
-    xc, _ = cog(rb, x, z)
-    lhs = pseudo_angular_momentum(rb, x, th, xc, c["C_full"])
-    rhs = _pam_simple(c, body[0] - c["x_offset"], f0[0], f1[0], xc, 0.0)
+    """Simple-model constants (Takenaka Sec. 2.1, 3.2) -- full_model.simple_constants, the numbers of the
+    generated biped_full_constants.h -- plus what (23) needs: the upright posture's C_pend, C_foot
+    (z_i - z_cog of the pendulum and foot masses) and C_st (both sides of (23) agree upright)."""
+    M = model(p)
+    fc = M.constants
+    q = M.q_ref
+    m_t, m_p = fc["m_total"], fc["m_pend"]
+    m_f = fc["m_sup"]
+    sole = p.robot["sole"]
+    body, fr = (q[0], q[1], q[2]), (q[0], sole, 0.0)
+    ln = M.links(body, fr, fr)
+    if np.max(np.abs(ln.q - q)) > 1e-12:
+        raise AssertionError("the IK does not reproduce the full model's reference posture")
+    xc, zc = float(ln.xc), float(ln.zc)
+    x_pend = (m_t * xc - 2.0 * m_f * fr[0]) / m_p
+    z_pend = (m_t * zc - 2.0 * m_f * fr[1]) / m_p
+    c = dict(m_total=m_t, m_pend=float(m_p), m_foot=float(m_f), I_wheel=float(fc["I_wheel"]),
+             C_wheel=float(fc["C_wheel"]), Z_wheel=float(fc["Z_wheel"]), h_upright=float(fc["h"]),
+             x_offset=float(q[0] - x_pend),
+             z_offset=float(q[1] - z_pend), x_cog_stand=xc, z_cog_stand=zc, C_full=M.C_full)
+    c["C_pend"] = z_pend - zc
+    c["C_foot"] = sole - zc
+    lhs = float(M.pseudo_angular_momentum(ln.q))
+    rhs = _pam_simple(c, x_pend, fr[0], fr[0], xc, 0.0)
     c["C_st"] = float(lhs - rhs)                        # (23): both sides agree at the upright posture
     return c
 
 
 def residuals(p: GaitParams, consts: dict, body, f0, f1, z_cog, x_cog, pam_target):
-    """Constraints 1, 2, 3 (Takenaka Sec. 2.1, App. A (23)) of one sample: full minus simple."""
-    rb = p.robot
-    x, z, th, knees = links(rb, body, f0, f1)
-    xc, zc = cog(rb, x, z)
-    pam = pseudo_angular_momentum(rb, x, th, xc, consts["C_full"])
-    return np.array([zc - z_cog, xc - x_cog, pam - pam_target]), knees
+    """Constraints 1, 2, 3 (Takenaka Sec. 2.1, App. A (23)) of one sample: full minus simple; and the knees."""
+    M = model(p)
+    ln = M.links(body, f0, f1)
+    pam = M.pseudo_angular_momentum(ln.q)
+    return np.array([ln.zc - z_cog, ln.xc - x_cog, pam - pam_target]), ln
 
 
 def build_run(p: GaitParams, run: Run, consts: dict | None = None) -> dict:
@@ -379,14 +393,17 @@ def build_run(p: GaitParams, run: Run, consts: dict | None = None) -> dict:
         correction = correction + am_correction(p, consts, tm, a0, feet, x_p, z_p, th_w, x_cog, z_cog)
         a0, iters, resid, knee_min = map_alpha0(p, consts, run, a0, feet, z_cog, x_cog, pam_target - correction)
     # knee check of beta_0 too (both motions must be reachable with a bent knee)
-    _, _, _, kb = links(p.robot, tuple(b0), tuple(feet[0]), tuple(feet[1]))
-    knee_min_b0 = float(min(np.min(kb[0]), np.min(kb[1])))
+    lb = model(p).links(tuple(b0), tuple(feet[0]), tuple(feet[1]))
+    if not lb.reachable:
+        raise ParamError(f"{p.path}: run '{run.name}': beta_0 leaves the legs' reach; allowed: a gait the legs "
+                         "reach (gait.z_hip_mean lower, or a shorter stance)")
+    knee_min_b0 = float(np.min(lb.knees))
     if min(knee_min, knee_min_b0) < p.gait["knee_min"]:
         raise ParamError(f"{p.path}: run '{run.name}': the knee stretches to {min(knee_min, knee_min_b0):.3f} rad; "
                          f"allowed: >= gait.knee_min = {p.gait['knee_min']:g} (shorter stance or lower hip)")
     return dict(run=run, timing=tm, consts=consts, one=one, t=t, step=step, k=k_all % N, support=support,
                 stance=stance.astype(int), x_zmp=x_zmp, F_z=F_z, ddz_pend=rep(one["ddz_pend"]),
-                x_sup_min=x_ank + p.robot.heel, x_sup_max=x_ank + p.robot.toe, x_cog=x_cog, z_cog=z_cog,
+                x_sup_min=x_ank + p.robot["heel"], x_sup_max=x_ank + p.robot["toe"], x_cog=x_cog, z_cog=z_cog,
                 x_pend=x_p, z_pend=z_p, theta_wheel=th_w, beta0=b0, alpha0=a0, feet=feet,
                 newton_iterations=iters, newton_residual=resid, knee_min=float(knee_min),
                 knee_min_beta0=knee_min_b0, pam_target=pam_target - correction, am_correction=correction,
@@ -394,9 +411,10 @@ def build_run(p: GaitParams, run: Run, consts: dict | None = None) -> dict:
 
 
 def map_alpha0(p: GaitParams, consts: dict, run: Run, start, feet, z_cog, x_cog, pam_target):
-    """Constraints 1-3 per sample by Newton's method (central-difference Jacobian), warm-started from
-    the previous sample's solution (the first from start[:, 0]); returns (alpha_0 (3, n), iterations,
-    max |residual|, least knee angle)."""
+    """Constraints 1-3 per sample by Newton's method (central-difference Jacobian, the six displaced
+    poses evaluated in one vectorized call), warm-started from the previous sample's solution (the first
+    from start[:, 0]); returns (alpha_0 (3, n), iterations, max |residual|, least knee angle)."""
+    M = model(p)
     n = len(z_cog)
     a0 = np.empty((3, n))
     iters = np.zeros(n, int)
@@ -404,30 +422,31 @@ def map_alpha0(p: GaitParams, consts: dict, run: Run, start, feet, z_cog, x_cog,
     knee_min = np.inf
     guess = np.array(start[:, 0], float)
     eps = 1e-7
+    steps = np.hstack([np.zeros((3, 1)), eps * np.eye(3), -eps * np.eye(3)])          # (3, 7)
     for k in range(n):
         f0 = tuple(f[k] for f in feet[0])
         f1 = tuple(f[k] for f in feet[1])
         q = guess.copy()
         for it in range(1, 21):
-            r, knees = residuals(p, consts, tuple(q), f0, f1, z_cog[k], x_cog[k], pam_target[k])
+            b = q[:, None] + steps
+            ln = M.links(tuple(b), f0, f1)
+            R = np.array([ln.zc - z_cog[k], ln.xc - x_cog[k], M.pseudo_angular_momentum(ln.q) - pam_target[k]])
+            r = R[:, 0]
             if np.max(np.abs(r)) < 1e-11:
                 break
-            J = np.empty((3, 3))
-            for j in range(3):
-                dq = np.zeros(3)
-                dq[j] = eps
-                rp, _ = residuals(p, consts, tuple(q + dq), f0, f1, z_cog[k], x_cog[k], pam_target[k])
-                rm, _ = residuals(p, consts, tuple(q - dq), f0, f1, z_cog[k], x_cog[k], pam_target[k])
-                J[:, j] = (rp - rm) / (2 * eps)
+            J = (R[:, 1:4] - R[:, 4:7]) / (2 * eps)
             q = q - np.linalg.solve(J, r)
         else:
             raise RuntimeError(f"run '{run.name}': the mapping did not converge at sample {k} (|r| = "
                                f"{np.max(np.abs(r)):.3g})")
+        if not np.all(np.abs(ln.cos_knee[:, 0]) <= 1.0):
+            raise ParamError(f"{p.path}: run '{run.name}': alpha_0 leaves the legs' reach at sample {k}; "
+                             "allowed: a gait the legs reach (gait.z_hip_mean lower, or a shorter stance)")
         a0[:, k] = q
         iters[k] = it - 1
         resid[k] = float(np.max(np.abs(r)))
         guess = q
-        knee_min = min(knee_min, *knees)
+        knee_min = min(knee_min, float(np.min(ln.knees[:, 0])))
     return a0, iters, resid, float(knee_min)
 
 
@@ -441,21 +460,21 @@ def am_correction(p: GaitParams, consts: dict, tm: Timing, a0, feet, x_p, z_p, t
     """D(t) with D'' = R_full - R_smpl, periodic over two steps, zero mean; R = (angular-momentum rate
     about the CoG) - (pseudo angular momentum (23))'' of each model (central differences on the
     steady steps 2 and 3, then repeated)."""
-    rb, dt, N2 = p.robot, tm.dt, 2 * tm.N
+    M, dt, N2 = model(p), tm.dt, 2 * tm.N
     seg = slice(2 * tm.N - 1, 4 * tm.N + 1)             # two steady steps and one sample either side
-    x, z, th, _ = links(rb, tuple(a[seg] for a in a0), tuple(f[seg] for f in feet[0]), tuple(f[seg] for f in feet[1]))
-    xc, zc = cog(rb, x, z)
+    ln = M.links(tuple(a[seg] for a in a0), tuple(f[seg] for f in feet[0]), tuple(f[seg] for f in feet[1]))
+    x, z, th, xc, zc = ln.x, ln.z, ln.th, ln.xc, ln.zc
 
     def d1(a):
         return (a[..., 2:] - a[..., :-2]) / (2 * dt)
 
     def d2(a):
         return (a[..., 2:] - 2 * a[..., 1:-1] + a[..., :-2]) / dt ** 2
-    m, I = rb.masses[:, None], rb.inertias[:, None]
+    m, I = M.masses[:, None], M.inertias[:, None]
     mid = (slice(None), slice(1, -1))
     rate_full = (m * ((z[mid] - zc[1:-1]) * (d2(x) - d2(xc)) - (x[mid] - xc[1:-1]) * (d2(z) - d2(zc)))
                  + I * d2(th)).sum(0)
-    pam_full = pseudo_angular_momentum(rb, x, th, xc, consts["C_full"])
+    pam_full = M.pseudo_angular_momentum(ln.q)
     R_full = rate_full - d2(pam_full)
     # simple model: pendulum and the two foot point masses, flywheel
     xs = np.stack([x_p[seg], feet[0][0][seg], feet[1][0][seg]])
@@ -491,6 +510,9 @@ GAIN_KEYS = [("T_conv", "control"), ("T_target", "control"), ("wheel_omega", "co
 HEADER_KEYS = ["dt", "g", "speed", "T_step", "T_flight", "n_step", "steps", "m_total", "m_pend", "h",
                "I_wheel", "C_wheel", *[k for k, _ in GAIN_KEYS], "F_bias_current",
                *[f"robot.{k}" for k in ROBOT_KEYS]]
+# Further header keys, not read by sim_biped_run (it ignores keys it does not know): Z_wheel (the z_b
+# part of the CoG-keeping body tilt of I_wheel, C_wheel), h_upright (the full model's h).
+EXTRA_KEYS = ["Z_wheel", "h_upright"]
 FORMAT = "invpend-codegen biped gait v1"
 
 
@@ -507,8 +529,9 @@ def header_values(p: GaitParams, g: dict, gains: dict) -> dict:
     tm, c, run = g["timing"], g["consts"], g["run"]
     vals = dict(dt=tm.dt, g=p.g, speed=run.speed_kmh / 3.6, T_step=tm.T, T_flight=tm.T_f, n_step=tm.N,
                 steps=run.steps, m_total=c["m_total"], m_pend=c["m_pend"], h=float(np.mean(g["one"]["z_pend"])),
-                I_wheel=c["I_wheel"], C_wheel=c["C_wheel"], F_bias_current=0.0, **gains)
-    vals.update({f"robot.{k}": getattr(p.robot, k) for k in ROBOT_KEYS})
+                I_wheel=c["I_wheel"], C_wheel=c["C_wheel"], F_bias_current=0.0, Z_wheel=c["Z_wheel"],
+                h_upright=c["h_upright"], **gains)
+    vals.update({f"robot.{k}": p.robot[k] for k in ROBOT_KEYS})
     return vals
 
 
@@ -521,7 +544,7 @@ def write_gait(path: Path, p: GaitParams, g: dict, gains: dict) -> None:
     """The gait file: '# key = value' header lines, one 'name[unit]' column line, one row per sample."""
     vals = header_values(p, g, gains)
     lines = [f"# {FORMAT}", f"# run = {g['run'].name}"]
-    lines += [f"# {k} = {float(vals[k])!r}" for k in HEADER_KEYS]
+    lines += [f"# {k} = {float(vals[k])!r}" for k in HEADER_KEYS + EXTRA_KEYS]
     lines.append(",".join(f"{n}[{u}]" for n, u in COLUMNS))
     for row in gait_rows(g):
         lines.append(",".join(repr(float(v)) for v in row))
@@ -543,15 +566,7 @@ def main(argv=None) -> int:
         p = load(args.params, args.biped, args.full)
         gains = gains_of(args.biped)
         consts = constants(p)
-        built = []
-        for run in p.runs:
-            if args.run and run.name not in args.run:
-                continue
-            try:
-                built.append(build_run(p, run, consts))
-            except Unreachable as e:
-                raise ParamError(f"{p.path}: run '{run.name}': {e}; allowed: a gait the legs reach "
-                                 "(gait.z_hip_mean lower, or a shorter stance)") from None
+        built = [build_run(p, run, consts) for run in p.runs if not args.run or run.name in args.run]
         for g in built:                     # all runs built before any file is written
             run = g["run"]
             write_gait(args.out / f"{run.name}.csv", p, g, gains)

@@ -322,7 +322,7 @@ def test_gait_of_another_robot_is_refused(tmp_path):
 
 @pytest.mark.parametrize("precision", ["double", "float"])
 def test_sim_biped_run_under_sanitizers(tmp_path, precision):
-    """ASan + UBSan build of the running loop: clean, and bit-identical to the plain build (2 steps)."""
+    """ASan + UBSan build of the running loop (both loops): clean, and bit-identical to the plain build (2 steps)."""
     g = ROOT / "generated" / precision
     srcs = [g / "biped/biped_kernels.c", g / "biped_full/biped_full.c", g / "biped_full/biped_full_model.c",
             ROOT / "runtime_c/biped/biped_comp.c", ROOT / "runtime_c/biped/sim_biped_run.c"]
@@ -332,14 +332,15 @@ def test_sim_biped_run_under_sanitizers(tmp_path, precision):
                     f"-I{ROOT / 'runtime_c/biped'}", *map(str, srcs), "-lm", "-o", str(exe)], check=True)
     plain = build_target(f"build/{precision}/sim_biped_run")
     gait = ROOT / "build/gait/run9.csv"
-    outs = []
-    for e in (exe, plain):
-        o = tmp_path / f"{e.name}.csv"
-        r = subprocess.run([str(e), "--gait", str(gait), "--out", str(o), "--samples", "120"], capture_output=True,
-                           text=True)
-        assert r.returncode == 0 and r.stderr == "", r.stderr
-        outs.append(o.read_text())
-    assert outs[0] == outs[1]
+    for la in ("0", "1"):
+        outs = []
+        for e in (exe, plain):
+            o = tmp_path / f"{e.name}_{la}.csv"
+            r = subprocess.run([str(e), "--gait", str(gait), "--out", str(o), "--samples", "120", "--lookahead", la],
+                               capture_output=True, text=True)
+            assert r.returncode == 0 and r.stderr == "", r.stderr
+            outs.append(o.read_text())
+        assert outs[0] == outs[1], la
 
 
 def test_lower_K_M_trades_ripple_for_low_frequency_error(tmp_path, gaits):
@@ -358,3 +359,14 @@ def test_lower_K_M_trades_ripple_for_low_frequency_error(tmp_path, gaits):
         rip.append(REP.ripple(h, RR.motion_reaction(h, g, x, z, th)[2]))
     assert low[0] < low[1] < low[2], low
     assert 15.0 <= rip[0][0] <= 50.0, rip
+
+
+def test_bad_lookahead_argument_is_rejected(tmp_path):
+    """--lookahead takes 0 or 1: anything else is one error line naming the option and the value, exit 2."""
+    exe = build_target("build/double/sim_biped_run")
+    out = tmp_path / "o.csv"
+    r = subprocess.run([str(exe), "--gait", str(ROOT / "build/gait/run6.csv"), "--out", str(out), "--lookahead", "2"],
+                       capture_output=True, text=True)
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1 and "--lookahead" in err[0] and "'2'" in err[0], r.stderr
+    assert not out.exists()

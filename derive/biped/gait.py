@@ -29,9 +29,19 @@ What a run is (Takenaka Sec. 2.1, Fig. 1 (a)):
   cyclic boundary condition of ref. [6], not the App. B gains, here).
 * mapping (Fig. 1 (a2)): beta_0 by (2) (theta_body = theta_wheel, x_body =
   x_pend + x_offset, z_body = z_pend + z_offset); alpha_0 by constraints 1
-  (whole-CoG height), 2 (whole-CoG horizontal) and 3 (pseudo angular momentum,
-  Appendix A (23)) solved for (x_body, z_body, theta_body) by Newton's method
-  (finite-difference Jacobian) warm-started from the previous sample.
+  (whole-CoG height), 2 (whole-CoG horizontal) and 3 solved for (x_body,
+  z_body, theta_body) by Newton's method (finite-difference Jacobian)
+  warm-started from the previous sample.  Constraint 3 is either the paper's
+  pseudo angular momentum, Appendix A (23) (map_alpha0; always computed, the
+  gait file's p0_* motion), or ours (map_alpha0_am, gait.constraint3 =
+  "angular_momentum"): the full model's discrete angular momentum about its
+  CoG equals the simple model's plus a constant, periodic over the step, (23)
+  on average -- then alpha_0's full-model reaction by central differences is
+  the simple model's (docs/biped_gait.md).
+
+The robot is issue 7's full model (derive/biped/gait_kinematics.py evaluates
+derive/biped/full_model.py's expressions on arrays); the simple-model constants
+are full_model.simple_constants.
 """
 from __future__ import annotations
 
@@ -45,7 +55,7 @@ import numpy as np
 from scipy.optimize import lsq_linear
 
 from ..params import Key, ParamError, check_table, nonnegative, positive, read_toml
-from .gait_kinematics import ROBOT_KEYS, GaitModel, gait_model, robot_constants
+from .gait_kinematics import ROBOT_KEYS, GaitModel, gait_model, point_mass_am, robot_constants
 GAIT_SCHEMA = {
     "z_hip_mean": positive("m", "mean hip height target (sets the mean whole-CoG height)"),
     "swing_height": nonnegative("m", "swing ankle lift at mid-swing"),
@@ -58,9 +68,11 @@ GAIT_SCHEMA = {
     "wheel_weight": nonnegative("rad^-2", "weight of theta_wheel^2"),
     "wheel_smooth": nonnegative("-", "weight of the flywheel's second difference"),
     "knee_min": nonnegative("rad", "least knee bend allowed"),
-    "am_iterations": Key("-", "passes of the periodic angular-momentum correction of constraint 3 (0: (23) only)",
-                         kind="int", minimum=0, maximum=10),
+    "constraint3": Key("", "constraint 3 of the mapping: 'angular_momentum' (ours: the full model's angular "
+                       "momentum about the CoG = the simple model's), 'approximate' ((23) + one periodic "
+                       "angular-momentum correction) or 'pseudo' (Takenaka (23))", kind="str"),
 }
+CONSTRAINT3 = ("angular_momentum", "approximate", "pseudo")
 RUN_SCHEMA = {
     "name": Key("", "run name (file name)", kind="str"),
     "speed_kmh": positive("km/h", "running speed", maximum=40.0),
@@ -77,6 +89,7 @@ class Run:
     T_step: float
     T_flight: float
     steps: int
+    constraint3: str = ""       # this run's constraint 3 ("": gait.constraint3)
 
 
 @dataclass(frozen=True)
@@ -106,6 +119,9 @@ def load(path: str | Path = "params/biped_gait.toml", biped: str | Path = "param
     desc = load_description(full, check_regular=False)
     robot = robot_constants(desc)
     gait = check_table(path, "gait", data["gait"], GAIT_SCHEMA)
+    if gait["constraint3"] not in CONSTRAINT3:
+        raise ParamError(f"{path}: key 'gait.constraint3': value {gait['constraint3']!r} is not allowed; "
+                         f"allowed: {', '.join(map(repr, CONSTRAINT3))}")
     bp = read_toml(biped)
     try:
         dt = float(bp["control"]["dt"])
@@ -116,6 +132,11 @@ def load(path: str | Path = "params/biped_gait.toml", biped: str | Path = "param
         raise ParamError(f"{path}: key 'run': value {data['run']!r} has the wrong type; allowed: [[run]] tables")
     runs, names = [], set()
     for i, r in enumerate(data["run"]):
+        r = dict(r) if isinstance(r, dict) else r
+        c3 = r.pop("constraint3", "") if isinstance(r, dict) else ""
+        if c3 != "" and c3 not in CONSTRAINT3:
+            raise ParamError(f"{path}: key 'run[{i}].constraint3': value {c3!r} is not allowed; "
+                             f"allowed: {', '.join(map(repr, CONSTRAINT3))} (optional; default gait.constraint3)")
         c = check_table(path, f"run[{i}]", r, RUN_SCHEMA)
         for key in ("T_step", "T_flight"):
             ratio = c[key] / dt
@@ -129,7 +150,7 @@ def load(path: str | Path = "params/biped_gait.toml", biped: str | Path = "param
             raise ParamError(f"{path}: key 'run[{i}].name': value {c['name']!r} is not allowed; "
                              "allowed: a unique identifier")
         names.add(c["name"])
-        runs.append(Run(**c))
+        runs.append(Run(**c, constraint3=c3))
     if not gait["zmp_start"] < gait["zmp_end"] or gait["zmp_start"] < robot["heel"] or gait["zmp_end"] > robot["toe"]:
         raise ParamError(f"{path}: key 'gait.zmp_end': value {gait['zmp_end']!r} is out of range; "
                          f"allowed: zmp_start < zmp_end, both within [robot.heel, robot.toe] [m]")
@@ -233,7 +254,13 @@ def simple_step(p: GaitParams, run: Run, consts: dict) -> dict:
     z_f = np.stack([fa[1], fb[1]])
     z_p_ext = (m_t * z_cog_ext - m_f * z_f.sum(axis=0)) / m_p           # vertical model (1), positions
     ddz_f = np.stack([d2(z_f[0]), d2(z_f[1])])
-    ddz_cog = ddz_cog_ext[sl]
+    # z_cog'' by the second difference of the sampled z_cog (as the full model's reaction is computed from
+    # poses), exactly -g in flight (there z_cog is a parabola): at touch-down and lift-off the jump of the
+    # stance profile's third derivative makes the difference exceed the analytic -g by dt A w / 6
+    # (F_z about 15 N instead of 0 at 9 km/h)
+    tau = t_ext[sl]
+    flight = (tau > tm.T_s + 1e-9 * dt) & (tau < tm.T - 1e-9 * dt)   # the three samples on the parabola
+    ddz_cog = np.where(flight, -g, d2(z_cog_ext))
     ddz_p = (m_t * ddz_cog - m_f * ddz_f.sum(axis=0)) / m_p               # (1)
     F_z = m_t * (g + ddz_cog)
     F_z = np.where(F_z > 1e-9 * m_t * g, F_z, 0.0)
@@ -355,8 +382,12 @@ def residuals(p: GaitParams, consts: dict, body, f0, f1, z_cog, x_cog, pam_targe
 
 
 def build_run(p: GaitParams, run: Run, consts: dict | None = None) -> dict:
-    """The whole run: simple model repeated `steps` times, mapped to beta_0 and alpha_0."""
+    """The whole run: the steady step of the simple model repeated `steps` times, mapped to beta_0 (2)
+    and alpha_0 (constraints 1-3).  The mapping is solved on one step (samples 0..N) and repeated: the
+    simple model's step is periodic, and so is the mapping's solution (constraint 3 of ours by its
+    periodic boundary condition, the others sample by sample)."""
     consts = consts or constants(p)
+    M = model(p)
     one = simple_step(p, run, consts)
     tm = one["timing"]
     N, S = tm.N, run.steps
@@ -381,23 +412,61 @@ def build_run(p: GaitParams, run: Run, consts: dict | None = None) -> dict:
     x_ank = np.where(stance | (np.mod(t, tm.T) <= tm.T_s), x_sup, x_next)
     b0 = np.stack([x_p + consts["x_offset"], z_p + consts["z_offset"], th_w])        # (2)
     pam_target = _pam_simple(consts, x_p, feet[0][0], feet[1][0], x_cog, th_w) + consts["C_st"]
-    a0, iters, resid, knee_min = map_alpha0(p, consts, run, b0, feet, z_cog, x_cog, pam_target)
-    a0_plain = a0.copy()
-    correction = np.zeros(len(t))
-    for _ in range(p.gait["am_iterations"]):
-        # App. A, last paragraph: constraint 3 may be replaced by an approximate relation for the
-        # main full-model terms.  Our variant: (23) plus D(t), the periodic double integral of the
-        # angular-momentum rate that (23) leaves out (the full model's on the last alpha_0 minus
-        # the simple model's), so the full model's angular momentum about its CoG follows the
-        # simple model's; periodic (the steady gait), so nothing diverges.
-        correction = correction + am_correction(p, consts, tm, a0, feet, x_p, z_p, th_w, x_cog, z_cog)
-        a0, iters, resid, knee_min = map_alpha0(p, consts, run, a0, feet, z_cog, x_cog, pam_target - correction)
-    # knee check of beta_0 too (both motions must be reachable with a bent knee)
-    lb = model(p).links(tuple(b0), tuple(feet[0]), tuple(feet[1]))
-    if not lb.reachable:
-        raise ParamError(f"{p.path}: run '{run.name}': beta_0 leaves the legs' reach; allowed: a gait the legs "
-                         "reach (gait.z_hip_mean lower, or a shorter stance)")
-    knee_min_b0 = float(np.min(lb.knees))
+
+    # one step and the first sample of the next one (samples 0..N)
+    t1 = np.arange(N + 1) * tm.dt
+    feet1 = [foot(p, tm, leg, t1) for leg in (0, 1)]
+    x_cog1 = np.append(one["x_cog"], one["x_cog"][0] + tm.L)
+    z_cog1 = np.append(one["z_cog"], one["z_cog"][0])
+    pam1 = np.append(pam_target[:N], pam_target[0] + 0.0)
+    try:
+        # alpha_0 with constraint 3 = (23): the paper's mapping, kept as p0_* in the gait file
+        plain, it_p, res_p, _ = map_alpha0(p, consts, run, b0[:, :1], feet1, z_cog1, x_cog1, pam1)
+        info = dict(newton_iterations_plain=int(it_p.max()), newton_residual_plain=float(res_p.max()))
+        mode = run.constraint3 or p.gait["constraint3"]
+        if mode == "pseudo":
+            a1, iters, resid = plain, it_p, res_p
+        elif mode == "approximate":
+            # (23) plus D(t), the periodic double integral of the angular-momentum rate about the CoG that
+            # (23) leaves out (the full model's on the (23) alpha_0 minus the simple model's), one pass:
+            # an approximate relation in the sense of App. A's last paragraph (issue 8's first mapping)
+            tiled = np.tile(plain[:, :N], S)
+            tiled[0] += shift
+            D = am_correction(p, consts, tm, tiled, feet, x_p, z_p, th_w, x_cog, z_cog)
+            if np.max(np.abs(D[N:2 * N] - D[:N])) > 1e-9 * max(1.0, np.max(np.abs(D))):
+                raise MappingError("the angular-momentum correction is not periodic over one step")
+            a1, iters, resid, _ = map_alpha0(p, consts, run, plain[:, :1], feet1, z_cog1, x_cog1,
+                                             pam1 - np.append(D[:N], D[0]))
+            info.update(approximate=True)
+        else:
+            x_pend1 = np.append(one["x_pend"], one["x_pend"][0] + tm.L)
+            z_pend1 = np.append(one["z_pend"], one["z_pend"][0])
+            th_w1 = np.append(one["theta_wheel"], one["theta_wheel"][0])
+            a1, iters, resid, am = map_alpha0_am(p, consts, run, plain, feet1, z_cog1, x_cog1, x_pend1, z_pend1,
+                                                 th_w1, pam1)
+            info.update(am)
+    except MappingError as e:
+        raise ParamError(f"{p.path}: run '{run.name}': {e}; allowed: a gait the legs reach (gait.z_hip_mean "
+                         "lower, or a shorter stance)") from None
+    a0 = np.tile(a1[:, :N], S)
+    a0[0] += shift
+    a0_plain = np.tile(plain[:, :N], S)
+    a0_plain[0] += shift
+    iters, resid = rep(iters[:N]), rep(resid[:N])
+
+    # beta_0 and both alpha_0 must be reachable with a bent knee
+    knee_min = np.inf
+    for name, mo in (("beta_0", b0), ("alpha_0", a0), ("alpha_0 by (23)", a0_plain)):
+        ln = M.links(tuple(mo), tuple(feet[0]), tuple(feet[1]))
+        if not ln.reachable:
+            raise ParamError(f"{p.path}: run '{run.name}': {name} leaves the legs' reach; allowed: a gait the legs "
+                             "reach (gait.z_hip_mean lower, or a shorter stance)")
+        if name == "beta_0":
+            knee_min_b0 = float(np.min(ln.knees))
+        else:
+            knee_min = min(knee_min, float(np.min(ln.knees)))
+        if name == "alpha_0":
+            pam_a0 = M.pseudo_angular_momentum(ln.q)
     if min(knee_min, knee_min_b0) < p.gait["knee_min"]:
         raise ParamError(f"{p.path}: run '{run.name}': the knee stretches to {min(knee_min, knee_min_b0):.3f} rad; "
                          f"allowed: >= gait.knee_min = {p.gait['knee_min']:g} (shorter stance or lower hip)")
@@ -406,14 +475,37 @@ def build_run(p: GaitParams, run: Run, consts: dict | None = None) -> dict:
                 x_sup_min=x_ank + p.robot["heel"], x_sup_max=x_ank + p.robot["toe"], x_cog=x_cog, z_cog=z_cog,
                 x_pend=x_p, z_pend=z_p, theta_wheel=th_w, beta0=b0, alpha0=a0, feet=feet,
                 newton_iterations=iters, newton_residual=resid, knee_min=float(knee_min),
-                knee_min_beta0=knee_min_b0, pam_target=pam_target - correction, am_correction=correction,
-                alpha0_plain=a0_plain)
+                knee_min_beta0=knee_min_b0, pam_target=pam_target, am_correction=pam_a0 - pam_target,
+                alpha0_plain=a0_plain, mapping=info)
+
+
+_EPS = 1e-7
+_STEPS = np.hstack([np.zeros((3, 1)), _EPS * np.eye(3), -_EPS * np.eye(3)])          # (3, 7)
+
+
+def _newton(res, guess, tol, what, k):
+    """Newton's method on the three constraints of one sample; res(b) -> (R (3, 7), links) at the pose
+    b[:, 0] and its six central-difference displacements (one vectorized evaluation).  Returns
+    (pose, iterations, residual (3,), links)."""
+    q = np.array(guess, float)
+    for it in range(0, 21):
+        R, ln = res(tuple(q[:, None] + _STEPS))
+        r = R[:, 0]
+        if np.all(np.abs(r) < tol):
+            return q, it, r, ln
+        J = (R[:, 1:4] - R[:, 4:7]) / (2 * _EPS)
+        q = q - np.linalg.solve(J, r)
+    raise MappingError(f"{what} did not converge at sample {k} (|r| = {np.max(np.abs(r)):.3g})")
+
+
+class MappingError(ValueError):
+    """The mapping has no solution the legs reach (reported as a ParamError naming the run)."""
 
 
 def map_alpha0(p: GaitParams, consts: dict, run: Run, start, feet, z_cog, x_cog, pam_target):
-    """Constraints 1-3 per sample by Newton's method (central-difference Jacobian, the six displaced
-    poses evaluated in one vectorized call), warm-started from the previous sample's solution (the first
-    from start[:, 0]); returns (alpha_0 (3, n), iterations, max |residual|, least knee angle)."""
+    """Constraints 1-3 with constraint 3 = Takenaka (23), per sample by Newton's method (central-difference
+    Jacobian), warm-started from the previous sample's solution (the first from start[:, 0]); returns
+    (alpha_0 (3, n), iterations, max |residual|, least knee angle)."""
     M = model(p)
     n = len(z_cog)
     a0 = np.empty((3, n))
@@ -421,33 +513,98 @@ def map_alpha0(p: GaitParams, consts: dict, run: Run, start, feet, z_cog, x_cog,
     resid = np.zeros(n)
     knee_min = np.inf
     guess = np.array(start[:, 0], float)
-    eps = 1e-7
-    steps = np.hstack([np.zeros((3, 1)), eps * np.eye(3), -eps * np.eye(3)])          # (3, 7)
     for k in range(n):
         f0 = tuple(f[k] for f in feet[0])
         f1 = tuple(f[k] for f in feet[1])
-        q = guess.copy()
-        for it in range(1, 21):
-            b = q[:, None] + steps
-            ln = M.links(tuple(b), f0, f1)
-            R = np.array([ln.zc - z_cog[k], ln.xc - x_cog[k], M.pseudo_angular_momentum(ln.q) - pam_target[k]])
-            r = R[:, 0]
-            if np.max(np.abs(r)) < 1e-11:
-                break
-            J = (R[:, 1:4] - R[:, 4:7]) / (2 * eps)
-            q = q - np.linalg.solve(J, r)
-        else:
-            raise RuntimeError(f"run '{run.name}': the mapping did not converge at sample {k} (|r| = "
-                               f"{np.max(np.abs(r)):.3g})")
+
+        def res(b, k=k, f0=f0, f1=f1):
+            ln = M.links(b, f0, f1)
+            return np.array([ln.zc - z_cog[k], ln.xc - x_cog[k], M.pseudo_angular_momentum(ln.q) - pam_target[k]]), ln
+        q, it, r, ln = _newton(res, guess, (1e-11, 1e-11, 1e-11), "the mapping (23)", k)
         if not np.all(np.abs(ln.cos_knee[:, 0]) <= 1.0):
-            raise ParamError(f"{p.path}: run '{run.name}': alpha_0 leaves the legs' reach at sample {k}; "
-                             "allowed: a gait the legs reach (gait.z_hip_mean lower, or a shorter stance)")
+            raise MappingError(f"alpha_0 by (23) leaves the legs' reach at sample {k}")
         a0[:, k] = q
-        iters[k] = it - 1
+        iters[k] = it
         resid[k] = float(np.max(np.abs(r)))
         guess = q
         knee_min = min(knee_min, float(np.min(ln.knees[:, 0])))
     return a0, iters, resid, float(knee_min)
+
+
+def simple_am(consts: dict, x_pend, z_pend, feet, x_cog, z_cog, theta_wheel, dt: float):
+    """The simple model's (Fig. 2) discrete angular momentum about its CoG between consecutive samples
+    (n - 1,): pendulum mass, the two foot masses at the ankles, flywheel (gait_kinematics.point_mass_am)."""
+    xs = np.stack([x_pend, feet[0][0], feet[1][0]])
+    zs = np.stack([z_pend, feet[0][1], feet[1][1]])
+    ms = [consts["m_pend"], consts["m_foot"], consts["m_foot"]]
+    return point_mass_am(ms, xs[:, :-1], zs[:, :-1], xs[:, 1:], zs[:, 1:], x_cog[:-1], z_cog[:-1], x_cog[1:],
+                         z_cog[1:], consts["I_wheel"], theta_wheel[:-1], theta_wheel[1:], dt)
+
+
+def map_alpha0_am(p: GaitParams, consts: dict, run: Run, start, feet, z_cog, x_cog, x_pend, z_pend, theta_wheel,
+                  pam_target):
+    """alpha_0 by constraints 1, 2 and constraint 3 of ours, on one steady step (samples 0..N; N is the first
+    of the next step):
+
+    constraint 3 (ours): H_full(k - 1/2) = H_smpl(k - 1/2) + c, the full model's discrete angular momentum
+    about its CoG (gait_kinematics.GaitModel.centroidal_am) equals the simple model's (simple_am) up to a
+    constant c.  With constraints 1 and 2 (the same CoG) the full model's ground-reaction moment by central
+    differences then equals the simple model's about every floor point, sample by sample: what Appendix A
+    wants of (23) (the full model's angular momentum about the CoG that of the simple model), without its
+    approximation.  It fixes theta_b's rate, so theta_b(0) and c are free: periodicity fixes one,
+    theta_b(N) = theta_b(0), and (23) on average the other: the mean over the step of (23)'s residual is 0
+    (the paper's relation sets the level, ours the motion).
+
+    Per sample: Newton's method on the three constraints given the previous sample, warm-started from it;
+    around it: Newton's method on (theta_b(0), c) with a finite-difference Jacobian (shooting), started
+    from the (23) solution ``start`` (3, N + 1).  Returns (alpha_0 (3, N + 1), iterations, max |residual|
+    of constraints 1, 2 [m], info: shooting iterations and residuals, c, max constraint-3 residual)."""
+    M = model(p)
+    dt = p.dt
+    n = len(z_cog)
+    H_s = simple_am(consts, x_pend, z_pend, feet, x_cog, z_cog, theta_wheel, dt)
+    tol = (1e-11, 1e-11, 1e-10)            # m, m, kg m^2/s
+
+    def sweep(theta0, c):
+        b = np.empty((3, n))
+        iters = np.zeros(n, int)
+        rc = np.zeros(n)
+        ra = 0.0
+        guess = np.array(start[:, 0], float)
+        prev = None
+        for k in range(n):
+            f0 = tuple(f[k] for f in feet[0])
+            f1 = tuple(f[k] for f in feet[1])
+
+            def res(bb, k=k, f0=f0, f1=f1, prev=prev):
+                ln = M.links(bb, f0, f1)
+                r3 = bb[2] - theta0 if prev is None else M.centroidal_am(prev, ln, dt) - H_s[k - 1] - c
+                return np.array([ln.zc - z_cog[k], ln.xc - x_cog[k], r3]), ln
+            q, it, r, ln = _newton(res, guess, tol, "the mapping (angular momentum)", k)
+            if not np.all(np.abs(ln.cos_knee[:, 0]) <= 1.0):
+                raise MappingError(f"alpha_0 leaves the legs' reach at sample {k}")
+            b[:, k], iters[k], rc[k] = q, it, max(abs(r[0]), abs(r[1]))
+            if prev is not None:
+                ra = max(ra, abs(r[2]))
+            prev = M.links(tuple(q[:, None]), tuple(np.atleast_1d(v) for v in f0), tuple(np.atleast_1d(v) for v in f1))
+            guess = q
+        ln = M.links(tuple(b[:, :-1]), tuple(f[:-1] for f in feet[0]), tuple(f[:-1] for f in feet[1]))
+        e = np.array([b[2, -1] - b[2, 0], np.mean(M.pseudo_angular_momentum(ln.q) - pam_target[:-1])])
+        return e, b, iters, rc, ra
+    v = np.array([start[2, 0], 0.0])
+    h = 1e-6
+    for outer in range(12):
+        e, b, iters, rc, ra = sweep(*v)
+        if np.all(np.abs(e) < 1e-10):
+            break
+        J = np.column_stack([(sweep(*(v + h * d))[0] - e) / h for d in np.eye(2)])
+        v = v - np.linalg.solve(J, e)
+    else:
+        raise MappingError(f"the periodic mapping (angular momentum) did not converge "
+                           f"(theta_b(N) - theta_b(0) = {e[0]:.3g} rad, mean (23) residual {e[1]:.3g})")
+    info = dict(shooting_iterations=outer, periodic_residual=float(abs(e[0])), pam_mean_residual=float(abs(e[1])),
+                am_offset=float(v[1]), newton_residual_am=float(ra))
+    return b, iters, rc, info
 
 
 def _cyclic_d2(n: int, dt: float) -> np.ndarray:
@@ -457,16 +614,14 @@ def _cyclic_d2(n: int, dt: float) -> np.ndarray:
 
 
 def am_correction(p: GaitParams, consts: dict, tm: Timing, a0, feet, x_p, z_p, th_w, x_cog, z_cog):
-    """D(t) with D'' = R_full - R_smpl, periodic over two steps, zero mean; R = (angular-momentum rate
-    about the CoG) - (pseudo angular momentum (23))'' of each model (central differences on the
-    steady steps 2 and 3, then repeated)."""
+    """Constraint 3 "approximate" (ours, issue 8's first mapping): the target of (23) less D(t), D'' = R_full -
+    R_smpl, periodic over two steps, zero mean; R = (angular-momentum rate about the CoG) - (pseudo angular
+    momentum (23))'' of each model, the full model's on alpha_0 ``a0`` (central differences on the steady
+    steps 2 and 3, then repeated over the run)."""
     M, dt, N2 = model(p), tm.dt, 2 * tm.N
     seg = slice(2 * tm.N - 1, 4 * tm.N + 1)             # two steady steps and one sample either side
     ln = M.links(tuple(a[seg] for a in a0), tuple(f[seg] for f in feet[0]), tuple(f[seg] for f in feet[1]))
     x, z, th, xc, zc = ln.x, ln.z, ln.th, ln.xc, ln.zc
-
-    def d1(a):
-        return (a[..., 2:] - a[..., :-2]) / (2 * dt)
 
     def d2(a):
         return (a[..., 2:] - 2 * a[..., 1:-1] + a[..., :-2]) / dt ** 2
@@ -513,6 +668,14 @@ HEADER_KEYS = ["dt", "g", "speed", "T_step", "T_flight", "n_step", "steps", "m_t
 # Further header keys, not read by sim_biped_run (it ignores keys it does not know): Z_wheel (the z_b
 # part of the CoG-keeping body tilt of I_wheel, C_wheel), h_upright (the full model's h).
 EXTRA_KEYS = ["Z_wheel", "h_upright"]
+# and the mapping's figures: constraint3_am (1: angular momentum, ours), constraint3_approx (1: (23) + the
+# periodic correction; both 0: (23)), Newton's iterations and
+# residuals per sample (max over the run; constraints 1, 2 in m, 3 in kg m^2/s), the shooting's
+# iterations and residuals (theta_b(N) - theta_b(0) [rad], mean (23) residual [kg m^2]), c = am_offset
+# [kg m^2/s], and Newton's iterations and residual of the (23) mapping (p0_*)
+MAPPING_KEYS = ["constraint3_am", "constraint3_approx", "newton_iterations_max", "newton_residual_cog_max", "newton_residual_am_max",
+                "shooting_iterations", "periodic_residual", "pam_mean_residual", "am_offset",
+                "newton_iterations_plain_max", "newton_residual_plain_max"]
 FORMAT = "invpend-codegen biped gait v1"
 
 
@@ -531,6 +694,15 @@ def header_values(p: GaitParams, g: dict, gains: dict) -> dict:
                 steps=run.steps, m_total=c["m_total"], m_pend=c["m_pend"], h=float(np.mean(g["one"]["z_pend"])),
                 I_wheel=c["I_wheel"], C_wheel=c["C_wheel"], F_bias_current=0.0, Z_wheel=c["Z_wheel"],
                 h_upright=c["h_upright"], **gains)
+    mp = g["mapping"]
+    vals.update(constraint3_am=float("am_offset" in mp), constraint3_approx=float("approximate" in mp),
+                newton_iterations_max=int(g["newton_iterations"].max()),
+                newton_residual_cog_max=float(g["newton_residual"].max()),
+                newton_residual_am_max=mp.get("newton_residual_am", 0.0),
+                shooting_iterations=mp.get("shooting_iterations", 0), periodic_residual=mp.get("periodic_residual", 0.0),
+                pam_mean_residual=mp.get("pam_mean_residual", 0.0), am_offset=mp.get("am_offset", 0.0),
+                newton_iterations_plain_max=mp["newton_iterations_plain"],
+                newton_residual_plain_max=mp["newton_residual_plain"])
     vals.update({f"robot.{k}": p.robot[k] for k in ROBOT_KEYS})
     return vals
 
@@ -544,7 +716,7 @@ def write_gait(path: Path, p: GaitParams, g: dict, gains: dict) -> None:
     """The gait file: '# key = value' header lines, one 'name[unit]' column line, one row per sample."""
     vals = header_values(p, g, gains)
     lines = [f"# {FORMAT}", f"# run = {g['run'].name}"]
-    lines += [f"# {k} = {float(vals[k])!r}" for k in HEADER_KEYS + EXTRA_KEYS]
+    lines += [f"# {k} = {float(vals[k])!r}" for k in HEADER_KEYS + EXTRA_KEYS + MAPPING_KEYS]
     lines.append(",".join(f"{n}[{u}]" for n, u in COLUMNS))
     for row in gait_rows(g):
         lines.append(",".join(repr(float(v)) for v in row))
@@ -572,7 +744,10 @@ def main(argv=None) -> int:
             write_gait(args.out / f"{run.name}.csv", p, g, gains)
             print(f"gait {run.name}: {run.speed_kmh:g} km/h, {g['timing'].N} samples/step x {run.steps}, "
                   f"L = {g['timing'].L:.3f} m, knee >= {min(g['knee_min'], g['knee_min_beta0']):.3f} rad, "
-                  f"Newton <= {g['newton_iterations'].max()} it, |r| <= {g['newton_residual'].max():.1e}")
+                  f"Newton <= {g['newton_iterations'].max()} it, |r| <= {g['newton_residual'].max():.1e} m"
+                  + (f", {g['mapping']['newton_residual_am']:.1e} kg m^2/s; shooting "
+                     f"{g['mapping']['shooting_iterations']} it, c = {g['mapping']['am_offset']:.4f} kg m^2/s"
+                     if "am_offset" in g["mapping"] else ""))
     except (ParamError, KeyError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -87,3 +87,93 @@ def test_gait_kinematics_is_the_full_model():
         assert np.allclose(np.stack([ln.x[:, k], ln.z[:, k]], 1), F.link_coms(q), atol=1e-13)
         assert np.allclose(ln.th[:, k], F.link_pitch(q), atol=1e-13)
         assert pam[k] == pytest.approx(F.pseudo_angular_momentum(q), abs=1e-13)
+
+
+def _centroidal_am(rb, X, Z, T, dt):
+    """Discrete angular momentum about the CoG between consecutive samples (written here from the
+    definition: sum m (rz_k rx_k+1 - rx_k rz_k+1) / dt + I (th_k+1 - th_k) / dt)."""
+    m = np.asarray(rb.masses, float)[:, None] if X.ndim == 2 else np.asarray(rb.masses, float)
+    xc, zc = (m * X).sum(0) / m.sum(), (m * Z).sum(0) / m.sum()
+    rx, rz = X - xc, Z - zc
+    I = np.asarray(rb.inertias, float)[:, None]
+    return ((m * (rz[:, :-1] * rx[:, 1:] - rx[:, :-1] * rz[:, 1:])).sum(0) + (I * (T[:, 1:] - T[:, :-1])).sum(0)) / dt
+
+
+def test_mapping_constraint3_angular_momentum_every_sample(gaits):
+    """Constraint 3 (ours, derive/biped/gait.py map_alpha0_am): alpha_0's discrete angular momentum about its
+    CoG is the simple model's plus one constant, between every two samples of the run (across the steps);
+    recomputed from the file's poses by the reference kinematics, the simple model from its own columns
+    (pendulum, foot masses at the ankles, flywheel)."""
+    for r, (h, g) in gaits.items():
+        assert h["constraint3_am"] == 1.0, r
+        rb = RR.Robot.from_header(h)
+        f0, f1 = RR.feet(g)
+        dt = h["dt"]
+        X, Z, T = RR.links(rb, (g["a0_x_body"], g["a0_z_body"], g["a0_theta_body"]), f0, f1)
+        H_full = _centroidal_am(rb, X, Z, T, dt)
+        m_f = 0.5 * (h["m_total"] - h["m_pend"])
+        Xs = np.stack([g["x_pend_smpl"], f0[0], f1[0]])
+        Zs = np.stack([g["z_pend_smpl"], f0[1], f1[1]])
+        ms = np.array([h["m_pend"], m_f, m_f])
+        xc, zc = (ms[:, None] * Xs).sum(0) / h["m_total"], (ms[:, None] * Zs).sum(0) / h["m_total"]
+        assert np.max(np.abs(xc - g["x_cog"])) < 1e-12 and np.max(np.abs(zc - g["z_cog"])) < 1e-12, r
+        rx, rz = Xs - xc, Zs - zc
+        H_s = ((ms[:, None] * (rz[:, :-1] * rx[:, 1:] - rx[:, :-1] * rz[:, 1:])).sum(0)
+               + h["I_wheel"] * np.diff(g["theta_wheel_smpl"])) / dt
+        d = H_full - H_s
+        assert np.max(np.abs(d - h["am_offset"])) < 1e-8, (r, np.max(np.abs(d - h["am_offset"])))
+        assert np.max(np.abs(H_full)) > 1.0, r                  # a real angular momentum, not a trivial 0
+        # the per-sample Newton and the shooting: converged, few iterations
+        assert h["newton_iterations_max"] <= 6 and h["newton_residual_am_max"] < 1e-9, r
+        assert h["shooting_iterations"] <= 6 and h["periodic_residual"] < 1e-9, r
+        # the level: (23) holds on average over each step (am_correction = (23) full side - its target)
+        N = int(h["n_step"])
+        assert np.max(np.abs(g["am_correction"].reshape(-1, N).mean(1))) < 1e-9, r
+        assert np.max(np.abs(g["am_correction"])) > 1e-3, r      # but not sample by sample: ours is not (23)
+
+
+def test_alpha0_reaction_is_the_simple_models_by_central_differences(gaits):
+    """With constraints 1-3 (ours) the full model's ground reaction of alpha_0 (central second differences of
+    its poses, reference kinematics) is the simple model's: F_z = the gait's F_z, F_x within +-w mu F_z, the
+    moment about the target ZMP 0, in stance and in flight (F = M = 0)."""
+    for r, (h, g) in gaits.items():
+        F_x, F_z, M = RR.motion_reaction(h, g, g["a0_x_body"], g["a0_z_body"], g["a0_theta_body"], central=True)
+        n = len(g["t"]) - 1                                   # the last sample is a backward difference
+        mg = h["m_total"] * h["g"]
+        assert np.max(np.abs(F_z[:n] - g["F_z"][:n])) < 1e-6 * mg, r
+        assert np.max(np.abs(M[:n])) < 1e-6 * mg, (r, np.max(np.abs(M[:n])))
+        assert np.all(np.abs(F_x[:n]) <= h["w_mu"] * g["F_z"][:n] + 1e-6 * mg), r
+        air = g["F_z"][:n] <= 0
+        assert air.sum() >= (round(h["T_flight"] / h["dt"]) - 1) * (h["steps"] - 1), r
+        assert np.max(np.abs(F_x[:n][air])) < 1e-6 * mg and np.max(np.abs(F_z[:n][air])) < 1e-6 * mg, r
+        # the paper's (23) alone leaves a moment of tens of N m (what ours removes)
+        _, _, Mp = RR.motion_reaction(h, g, g["p0_x_body"], g["p0_z_body"], g["p0_theta_body"], central=True)
+        assert RR.rms(Mp[:n]) > 10.0, r
+
+
+def test_bad_constraint3_is_rejected(tmp_path):
+    """gait.constraint3 names one of the two mappings; anything else: exit 2, one line naming file and key."""
+    import subprocess
+    import sys
+    text = (ROOT / "params/biped_gait.toml").read_text()
+    old = 'constraint3 = "angular_momentum"'
+    assert old in text
+    p = tmp_path / "g.toml"
+    p.write_text(text.replace(old, 'constraint3 = "exact"', 1))
+    r = subprocess.run([sys.executable, "-m", "derive.biped.gait", "--params", str(p), "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True, cwd=ROOT)
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1 and str(p) in err[0] and "gait.constraint3" in err[0], r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_approximate_mapping_runs_leave_the_stages_work():
+    """run*_approx: the same gaits with constraint 3 = (23) + one periodic correction: alpha_0's moment (central
+    differences) lies between ours (0) and (23)'s alone, a few N m rms: the input for the stages' figures."""
+    for r in ("run6_approx", "run9_approx"):
+        h, g = RR.read_gait(build_target(f"build/gait/{r}.csv"))
+        assert h["constraint3_approx"] == 1.0 and h["constraint3_am"] == 0.0, r
+        n = len(g["t"]) - 1
+        m = {k: RR.rms(RR.motion_reaction(h, g, g[f"{k}_x_body"], g[f"{k}_z_body"], g[f"{k}_theta_body"],
+                                          central=True)[2][:n]) for k in ("a0", "p0")}
+        assert 1.0 < m["a0"] < 10.0 and m["p0"] > 3.0 * m["a0"], (r, m)

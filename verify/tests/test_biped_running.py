@@ -15,7 +15,16 @@ from verify.reference import biped_running as RR
 from verify.report import biped_running as REP
 from verify.tests.conftest import ROOT, build_target
 
-RUNS = ("run6", "run9")
+# run6, run9: the gaits of the exact mapping (constraint 3 = angular momentum, docs/biped_gait.md): alpha_0's
+# reaction is already the simple model's, the stages have nothing to remove; run*_approx: the same gaits with
+# the approximate mapping ((23) + one correction), the input on which the stages show their work.
+EXACT_RUNS = ("run6", "run9")
+STAGE_RUNS = ("run6_approx", "run9_approx")
+RUNS = EXACT_RUNS + STAGE_RUNS
+
+
+def _stage(d):
+    return {r: d[r] for r in STAGE_RUNS}
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +69,8 @@ def test_simple_model_steady_step_is_balanced_and_periodic():
         assert np.max(np.abs(one["M"])) < 1e-6 * mg
         assert np.all(np.abs(one["F_x"]) <= p.gait["w_mu"] * one["F_z"] + 1e-6 * mg)
         air = one["F_z"] <= 0
-        assert air.sum() >= round(tm.T_f / tm.dt) and np.max(np.abs(one["F_x"][air])) < 1e-6 * mg
+        # flight: the samples whose second difference of z_cog spans the parabola only
+        assert air.sum() >= round(tm.T_f / tm.dt) - 1 and np.max(np.abs(one["F_x"][air])) < 1e-6 * mg
         assert np.allclose(one["ddz_cog"][air], -p.g, atol=1e-12)
         assert np.sum(one["F_z"]) * tm.dt == pytest.approx(mg * tm.T, rel=2e-3)
         # (1): m_total z_cog'' = m_pend z_pend'' + feet, with the feet's differences
@@ -68,8 +78,9 @@ def test_simple_model_steady_step_is_balanced_and_periodic():
 
 
 def test_mapping_constraints_hold_every_sample(gaits):
-    """Constraints 1, 2 (whole-body CoG) recomputed by the reference's own kinematics, constraint 3
-    ((23) with the periodic correction) by the generator's residuals; Newton converged everywhere."""
+    """Constraints 1, 2 (whole-body CoG) recomputed by the reference's own kinematics; the paper's mapping
+    (constraint 3 = (23), the p0_* motion) by the generator's residuals; Newton converged everywhere.
+    Constraint 3 of ours (angular momentum): verify/tests/test_biped_gait.py."""
     from derive.biped import gait as G
     p = G.load(ROOT / "params/biped_gait.toml", ROOT / "params/biped.toml", ROOT / "params/biped_full.toml")
     c = G.constants(p)
@@ -85,7 +96,7 @@ def test_mapping_constraints_hold_every_sample(gaits):
         full = G.build_run(p, run, c) if r == "run6" else None
         if full is not None:
             for k in range(0, len(g["t"]), 37):
-                res, _ = G.residuals(p, c, tuple(full["alpha0"][:, k]), tuple(f[k] for f in full["feet"][0]),
+                res, _ = G.residuals(p, c, tuple(full["alpha0_plain"][:, k]), tuple(f[k] for f in full["feet"][0]),
                                      tuple(f[k] for f in full["feet"][1]), full["z_cog"][k], full["x_cog"][k],
                                      full["pam_target"][k])
                 assert np.max(np.abs(res)) < 1e-10
@@ -126,7 +137,7 @@ def test_c_loop_equals_reference_loop(tmp_path, gaits, precision, lookahead):
     paper's loop and the look-ahead loop (reference: its own central differences of the link positions, the
     C loop: the emitted backward-difference reaction run forward and backward)."""
     exe = build_target(f"build/{precision}/sim_biped_run")
-    for r, (h, g) in gaits.items():
+    for r, (h, g) in _stage(gaits).items():
         n = 3 * int(h["n_step"])
         out = tmp_path / f"{r}.csv"
         subprocess.run([str(exe), "--gait", str(ROOT / f"build/gait/{r}.csv"), "--out", str(out),
@@ -149,8 +160,9 @@ def test_corrections_order_and_ranges(gaits, loops):
     alpha_2 "a fraction" (below 0.8 alpha_1) and alpha_2 < alpha_0, alpha_2 below 5 % of beta_0 (the
     issue's goal); alpha_2 within its force range up to 1.5 % of m g, its flight force as well and its flight
     moment below alpha_0's (the FF stage alone still adds its stabilization moment to alpha_0's: alpha_1 > alpha_0, the
-    report measures it); the stages' M_mdfd stay in their ranges, exactly 0 in flight."""
-    for r, (h, g) in gaits.items():
+    report measures it); the stages' M_mdfd stay in their ranges, exactly 0 in flight.  On the approximate
+    mapping's gaits (the stages at work)."""
+    for r, (h, g) in _stage(gaits).items():
         c = loops[r]
         st = REP.steady(h)
         mg = float(h["m_total"]) * float(h["g"])
@@ -167,10 +179,28 @@ def test_corrections_order_and_ranges(gaits, loops):
         assert len(c["t"]) == len(g["t"]) and st.stop <= len(g["t"])
 
 
+def test_stages_keep_the_exact_alpha0(gaits, loops, paper_loops):
+    """The exact mapping's gaits: alpha_0's reaction (central differences) is the simple model's, so the
+    look-ahead stages leave it as it is: alpha_0, alpha_1, alpha_2 all below 0.05 N m rms, in their force
+    ranges and 0 in flight, while beta_0 has ~100 N m; the ordering holds with equality.  The paper's loop,
+    which sees alpha_0 through backward differences (biased by m g v dt), moves it away (measured in the
+    report), but keeps alpha_2 below 10 % of beta_0."""
+    for r in EXACT_RUNS:
+        h, g = gaits[r]
+        mg = float(h["m_total"]) * float(h["g"])
+        e = {m: REP.metrics(h, g, loops[r], m) for m in ("b0", "a0", "a1", "a2")}
+        assert e["b0"]["rms"] > 50.0, r
+        for m in ("a0", "a1", "a2"):
+            assert e[m]["rms"] < 0.05 and e[m]["exc"] < 1e-4 * mg, (r, m, e[m]["rms"], e[m]["exc"])
+            assert e[m]["flight_F"] < 1e-4 * mg and e[m]["flight_M"] < 0.05, (r, m)
+        p = REP.metrics(h, g, paper_loops[r], "a2")
+        assert p["rms"] < 0.10 * e["b0"]["rms"], (r, p["rms"])
+
+
 def test_look_ahead_beats_the_papers_loop(gaits, loops, paper_loops):
     """The look-ahead loop's alpha_2 against the paper's (central differences): smaller moment, force excess,
-    flight force and ripple at both speeds."""
-    for r, (h, g) in gaits.items():
+    flight force and ripple at both speeds (the approximate mapping's gaits)."""
+    for r, (h, g) in _stage(gaits).items():
         new, old = REP.metrics(h, g, loops[r], "a2"), REP.metrics(h, g, paper_loops[r], "a2")
         assert new["rms"] < 0.7 * old["rms"] and new["exc"] < 0.3 * old["exc"], (r, new["rms"], old["rms"])
         assert new["flight_F"] < 0.3 * old["flight_F"] and new["flight_M"] < 0.6 * old["flight_M"], r
@@ -194,8 +224,8 @@ def test_backward_differences_are_biased_by_the_running_speed(gaits):
 def test_papers_loop_as_before(gaits, paper_loops):
     """The paper's loop, measured as it sees itself (backward differences): at 6 km/h the ordering beta_0 >
     alpha_0 > alpha_1 > alpha_2 in moment RMS; at both speeds beta_0 > alpha_0 and alpha_2 below 10 % of
-    beta_0; the stages' M_mdfd stay in their ranges, exactly 0 in flight."""
-    for r, (h, g) in gaits.items():
+    beta_0; the stages' M_mdfd stay in their ranges, exactly 0 in flight (the approximate mapping's gaits)."""
+    for r, (h, g) in _stage(gaits).items():
         c = paper_loops[r]
         st = REP.steady(h)
         rms = {}
@@ -203,7 +233,7 @@ def test_papers_loop_as_before(gaits, paper_loops):
             x, z, th = REP.motion_pose(g, c, m)
             rms[m] = RR.rms(RR.motion_reaction(h, g, x, z, th)[2][st])
         assert rms["b0"] > rms["a0"], (r, rms)
-        if r == "run6":
+        if r.startswith("run6"):
             assert rms["a0"] > rms["a1"] > rms["a2"], (r, rms)
         assert rms["a2"] < 0.10 * rms["b0"], (r, rms)
         air = g["F_z"] <= 0
@@ -219,7 +249,7 @@ def test_flight_cog_parabola_and_angular_momentum(gaits, loops):
     for r, (h, g) in gaits.items():
         ph = REP.flight_physics(h, g, loops[r], "a2")
         assert ph["res_z"] < 1e-3 and ph["res_x"] < 1e-3, (r, ph)
-        if r == "run6":
+        if r.startswith("run6"):
             assert ph["dL"] < 0.10 * ph["L_scale"], (r, ph)
 
 
@@ -347,11 +377,12 @@ def test_lower_K_M_trades_ripple_for_low_frequency_error(tmp_path, gaits):
     """Sec. 5: K_M = 1/dt keeps M_err's low-frequency part smallest; a lower K_M leaves more of it
     (6 km/h, K_M = 200, 100, 50 1/s), and the FB stage's ripple sits between 15 and 50 Hz."""
     exe = build_target("build/double/sim_biped_run")
-    h, g = gaits["run6"]
+    h, g = gaits["run6_approx"]
     low, rip = [], []
     for km in (200, 100, 50):
         out = tmp_path / f"km{km}.csv"
-        subprocess.run([str(exe), "--gait", str(ROOT / "build/gait/run6.csv"), "--out", str(out), "--K_M", str(km)],
+        subprocess.run([str(exe), "--gait", str(ROOT / "build/gait/run6_approx.csv"), "--out", str(out), "--K_M",
+                        str(km)],
                        check=True)
         c = RR.read_gait(out)[1]
         low.append(REP.lowpass_rms(h, c["fb_M_err"]))

@@ -54,6 +54,23 @@ def read_gait(path: str | Path):
     return header, {n: data[:, i] for i, n in enumerate(names)}
 
 
+def read_gait_header(path: str | Path) -> dict:
+    """Only the '# key = value' lines of a gait or run file (fast: stops at the column line)."""
+    header = {}
+    with open(path) as f:
+        for line in f:
+            if not line.startswith("#"):
+                break
+            body = line[1:].strip()
+            if "=" in body:
+                k, v = (x.strip() for x in body.split("=", 1))
+                try:
+                    header[k] = float(v)
+                except ValueError:
+                    header[k] = v
+    return header
+
+
 @dataclass(frozen=True)
 class Robot:
     p: dict

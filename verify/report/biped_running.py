@@ -259,6 +259,21 @@ def _motion_rows(lines, mets, back, which):
                      f"{b['flight_M']:.1f} |")
 
 
+def mapping_kind(h: dict) -> str:
+    """Which constraint 3 made alpha_0 (the gait header's constraint3_* keys; '' if the gait does not say)."""
+    if float(h.get("constraint3_approx", 0.0)) == 1.0:
+        return "the paper's chain: alpha_0 by (23) + D"
+    if float(h.get("constraint3_am", 0.0)) == 1.0:
+        return "beyond the paper: alpha_0 by the full model's angular momentum"
+    return ""
+
+
+def run_order(gait_dir: Path) -> list[str]:
+    """The runs, the paper's chain (approximate alpha_0) first, then by name."""
+    names = sorted(p.stem for p in gait_dir.glob("*.csv"))
+    return sorted(names, key=lambda n: (not mapping_kind(RR.read_gait_header(gait_dir / f"{n}.csv")).startswith("the paper"), n))
+
+
 def report_run(name: str, gait_dir: Path, runs: Path, out: Path, kms: list[float], lines: list, checks: list):
     h, gait = RR.read_gait(gait_dir / f"{name}.csv")
     hr, run = RR.read_gait(runs / "double" / f"{name}_loop.csv")
@@ -296,8 +311,9 @@ def report_run(name: str, gait_dir: Path, runs: Path, out: Path, kms: list[float
     fig14(name, h, gait, run, out / f"biped_running_{name}_fig14.png")
     strip(name, h, gait, run, out / f"biped_running_{name}_strip.png")
     v = float(h["speed"]) * 3.6
+    kind = mapping_kind(h)
     order = [mets[m]["rms"] for m in MOTIONS]
-    lines += [f"### {v:.0f} km/h ({name}): period {h['T_step']:g} s, flight {h['T_flight']:g} s, "
+    lines += [f"### {v:.0f} km/h ({name}{', ' + kind if kind else ''}): period {h['T_step']:g} s, flight {h['T_flight']:g} s, "
               f"{int(h['steps'])} steps, steady steps 3..{int(h['steps']) - 1}", "",
               f"Gait: step {float(h['speed']) * float(h['T_step']):.3f} m; simple-model constants from the full "
               f"model m_pend = {h['m_pend']:.2f} kg, h = {h['h']:.3f} m, I_wheel = {h['I_wheel']:.3f} kg m^2, "
@@ -355,7 +371,7 @@ def report_run(name: str, gait_dir: Path, runs: Path, out: Path, kms: list[float
     if fdiff is not None:
         lines += [f"Float build vs double (look-ahead loop): max |diff| alpha_2 x_body {fdiff[0]:.1e} m, "
                   f"FB M_mdfd {fdiff[1]:.2e} N m.", ""]
-    res = dict(name=name, v=v, rms=order, brms=border, exc=mets["a2"]["exc"] / mg, bexc=back["a2"]["exc"] / mg,
+    res = dict(name=name, kind=kind, v=v, rms=order, brms=border, exc=mets["a2"]["exc"] / mg, bexc=back["a2"]["exc"] / mg,
                flight=(mets["a2"]["flight_F"], mets["a2"]["flight_M"]), ripple=rip.get(""), holds=holds)
     if paper is not None:
         res["paper"] = dict(rms=[mets[m]["rms"] for m in ("a0",)] + [mets["Pa1"]["rms"], mets["Pa2"]["rms"]],
@@ -373,7 +389,7 @@ def main(argv=None) -> int:
     ap.add_argument("--km", default="")
     args = ap.parse_args(argv)
     kms = [float(v) for v in args.km.split()]
-    names = sorted(p.stem for p in args.gait.glob("*.csv"))
+    names = run_order(args.gait)
     lines, checks, summ = [], [], []
     for name in names:
         summ.append(report_run(name, args.gait, args.runs, args.out, kms, lines, checks))
@@ -397,7 +413,7 @@ def main(argv=None) -> int:
              "| --- | --- | --- | --- | --- | --- | --- |"]
     for s in summ:
         rp = s["ripple"] or (0.0, 0.0)
-        head.append(f"| {s['v']:.0f} km/h, look-ahead | {' / '.join(f'{r:.1f}' for r in s['rms'])} "
+        head.append(f"| {s['v']:.0f} km/h {s['name']}, look-ahead | {' / '.join(f'{r:.1f}' for r in s['rms'])} "
                     f"({' / '.join(f'{r:.1f}' for r in s['brms'])}) | "
                     f"{'holds' if all(s['holds']) else 'partly: ' + ''.join('y' if x else 'n' for x in s['holds'])} | "
                     f"{100 * s['rms'][3] / s['rms'][0]:.1f} % | {100 * s['exc']:.1f} % ({100 * s['bexc']:.1f} %) | "
@@ -407,12 +423,16 @@ def main(argv=None) -> int:
             r4 = [s["rms"][0], s["rms"][1], q["rms"][1], q["rms"][2]]
             hq = [r4[i] > r4[i + 1] for i in range(3)]
             rq = q["ripple"] or (0.0, 0.0)
-            head.append(f"| {s['v']:.0f} km/h, paper's | {' / '.join(f'{r:.1f}' for r in r4)} "
+            head.append(f"| {s['v']:.0f} km/h {s['name']}, paper's | {' / '.join(f'{r:.1f}' for r in r4)} "
                         f"({s['brms'][0]:.1f} / {s['brms'][1]:.1f} / {q['brms'][0]:.1f} / {q['brms'][1]:.1f}) | "
                         f"{'holds' if all(hq) else 'partly: ' + ''.join('y' if x else 'n' for x in hq)} | "
                         f"{100 * r4[3] / r4[0]:.1f} % | {100 * q['exc']:.1f} % ({100 * q['bexc']:.1f} %) | "
                         f"{q['flight'][0]:.1f} N, {q['flight'][1]:.1f} N m | {rq[0]:.0f} Hz, {rq[1]:.2f} N m |")
-    head += ["", "ordering: y/n for beta_0 > alpha_0, alpha_0 > alpha_1, alpha_1 > alpha_2.", "", "## Per run", ""]
+    head += ["", "ordering: y/n for beta_0 > alpha_0, alpha_0 > alpha_1, alpha_1 > alpha_2."]
+    kinds = [f"{s['name']}: {s['kind']}" for s in summ if s["kind"]]
+    if kinds:
+        head += ["", "Runs: " + "; ".join(kinds) + "."]
+    head += ["", "## Per run", ""]
     args.out.mkdir(parents=True, exist_ok=True)
     tmp = args.out / ".biped_running_summary.md.tmp"
     tmp.write_text("\n".join(head + lines) + "\n")

@@ -98,11 +98,14 @@ def finite_condition(values: Sequence[str], zero: str) -> str:
 
     ``x - x`` is 0 for finite x and NaN for inf and NaN, and the NaNs survive
     the sum: one subtraction per value, one addition per extra value and one
-    comparison, no libm call, no branch per value.  (Compilers keep it unless
-    told that no value is ever infinite or NaN: not under -ffast-math.)
+    comparison, no libm call, no branch per value.  The comparison is ``<=``,
+    not ``==``: both are false for NaN and true for 0, but an ordered ``<=``
+    is one compare and one branch on x86 and ARM, ``==`` two (the unordered
+    case needs its own).  (Compilers keep it unless told that no value is
+    ever infinite or NaN: not under -ffast-math.)
     """
     total = " + ".join(f"({v} - {v})" for v in values)
-    return f"!({total} == {zero})"
+    return f"!({total} <= {zero})"
 
 
 class CAbs(sp.Function):
@@ -175,6 +178,15 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
     replacements, reduced = sp.cse([e for _, e in defs_in] + exprs, symbols=tmps, order="canonical")
     defs = list(replacements) + [(s, e) for (s, _), e in zip(defs_in, reduced)]
     reduced = reduced[len(defs_in):]
+    # An intermediate that the CSE reduced to another symbol is only an alias: no name of its own.
+    alias = {}
+    for s, e in defs:
+        e = e.xreplace(alias)
+        if e.is_Symbol or e.is_Number:
+            alias[s] = e
+    if alias:
+        defs = [(s, e.xreplace(alias)) for s, e in defs if s not in alias]
+        reduced = [e.xreplace(alias) for e in reduced]
     defs = topological(defs, reduced)
     names = _symbol_names(inputs)
     if derived is not None:

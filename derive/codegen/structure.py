@@ -14,7 +14,8 @@ which the CSE then shares:
                       determinant from those entries and one reciprocal
   forward_derivatives d outputs / d variables through the intermediates
                       (chain rule, forward mode), so a Jacobian reuses the
-                      intermediates of the function itself
+                      intermediates of the function itself (and its one
+                      reciprocal: d(1/u) = -(1/u)^2 du)
 """
 from __future__ import annotations
 
@@ -134,10 +135,19 @@ def forward_derivatives(defs: Defs, outputs: Sequence[sp.Expr], variables: Seque
     intermediates, in dependency order after ``defs``, and the Jacobian).
     """
     syms = [s for s, _ in defs]
+    recip = {s: e.base for s, e in defs if isinstance(e, sp.Pow) and e.exp == -1}
     deriv: dict[tuple[sp.Symbol, sp.Symbol], sp.Expr] = {}
     new: Defs = []
 
     def total(e, v):
+        r = next((f for f in e.args if f in recip), None) if isinstance(e, sp.Mul) else None
+        if r is not None:
+            # e = n / u with r = 1/u: de = r (dn - e du), the quotient rule over the one reciprocal
+            # (no r^2 and no second division; e itself is usually an output already).
+            n = e / r
+            du = total(recip[r], v)
+            dn = total(n, v)
+            return r * (dn - e * du) if du != 0 else r * dn
         d = sp.diff(e, v)
         for s in e.free_symbols & set(syms):
             ds = deriv.get((s, v), 0)
@@ -147,11 +157,17 @@ def forward_derivatives(defs: Defs, outputs: Sequence[sp.Expr], variables: Seque
 
     for s, e in defs:
         for j, v in enumerate(variables):
-            d = total(e, v)
+            if s in recip:
+                # s = 1/u: ds = -s^2 du reuses the reciprocal (no second division by u^2).
+                du = total(recip[s], v)
+                d = -s * s * du if du != 0 else sp.S.Zero
+            else:
+                d = total(e, v)
             if d == 0:
                 continue
-            if d.is_Number or d.is_Symbol:
-                deriv[(s, v)] = d
+            if d.is_Number or d.is_Symbol or (isinstance(d, sp.Mul) and len(d.args) == 2 and d.args[0].is_Number
+                                              and d.args[1].is_Symbol):
+                deriv[(s, v)] = d     # no name for k*x: signs and numbers then cancel where it is used
             else:
                 ds = sp.Symbol(f"{prefix}{s}_{j}", real=True)
                 new.append((ds, d))

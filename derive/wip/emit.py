@@ -59,12 +59,22 @@ def run_time_domain() -> sp.Rel:
     negative; a zero struct leaves 0 >= 0, whose NaN output the finite check
     catches.
     """
+    alpha, beta = denominator_split()
+    return sp.GreaterThan(alpha + beta * sp.cos(m.psi), DENOMINATOR_MARGIN * (alpha + CAbs(beta)))
+
+
+def denominator_split() -> tuple[sp.Expr, sp.Expr]:
+    """(alpha, beta) of the denominator d12 + d22 = alpha + beta cos(psi) of (19) and (21).
+
+    The run-time domain guard and the body of (21) both use alpha + beta cos(psi)
+    in this one form, so that the emitter's CSE computes it once.
+    """
     den = m.inverse_dynamics_denominator()
     c = sp.cos(m.psi)
     beta = den.expand().coeff(c)
     alpha = sp.simplify(den.expand() - beta * c)
     assert sp.simplify(alpha + beta * c - den) == 0 and not alpha.has(m.psi)
-    return sp.GreaterThan(alpha + beta * c, DENOMINATOR_MARGIN * (alpha + CAbs(beta)))
+    return alpha, beta
 
 
 def prepare_function(precision: Precision, derived: DerivedSet):
@@ -131,10 +141,12 @@ def structured_dynamics(values: dict) -> dict:
     Mm = m.mass_matrix().xreplace(values)
     P = m.bias_forces().xreplace(values)
     fd_defs, fd = solve_linear(Mm, list(m.GENERALIZED_FORCE - P), prefix="_m")
-    d12, p1, p2 = sp.symbols("_d12 _p1 _p2", real=True)
+    d12, p1, p2, den = sp.symbols("_d12 _p1 _p2 _den", real=True)
     d11, d22 = Mm[0, 0], Mm[1, 1]
-    id_defs = [(d12, Mm[0, 1]), (p1, P[0]), (p2, P[1])]
-    tau = ((d12**2 - d11 * d22) * m.ddpsi + p2 * d12 - p1 * d22) / (d12 + d22)     # Kimura (21)
+    alpha, beta = denominator_split()
+    # d12 + d22 as alpha + beta cos(psi), the form of the run-time domain guard: one CSE'd value.
+    id_defs = [(d12, Mm[0, 1]), (p1, P[0]), (p2, P[1]), (den, (alpha + beta * sp.cos(m.psi)).xreplace(values))]
+    tau = ((d12**2 - d11 * d22) * m.ddpsi + p2 * d12 - p1 * d22) / den     # Kimura (21)
     x = [m.psi, m.theta_w, m.dpsi, m.dtheta_w]
     ab_defs, jac = forward_derivatives(fd_defs, fd, x + [m.tau_w], prefix="_j")
     A = [0, 0, 1, 0, 0, 0, 0, 1] + [jac[i][j] for i in range(2) for j in range(4)]

@@ -22,7 +22,7 @@ def main(argv=None) -> int:
                     help="folder of the emitted C measured as 'ours' (default: generated/, what ships)")
     ap.add_argument("--quick", action="store_true", help="smoke run: ours and hand, fd only, 20 states")
     ap.add_argument("--skip-programs", action="store_true", help="no whole-program section")
-    ap.add_argument("--kernels", nargs="*", help="subset of fd id ab zoh")
+    ap.add_argument("--kernels", nargs="*", help="subset of fd id ab zoh gr")
     ap.add_argument("--tools", nargs="*", help="subset of " + " ".join(peers.ORDER))
     a = ap.parse_args(argv)
     if shutil.which("valgrind") is None:

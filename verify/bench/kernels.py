@@ -10,7 +10,10 @@ sympy.physics.mechanics (tools.py).  A kernel has the C interface
 the state (``inputs``), ``y`` the outputs.  The reference is mpmath at 40
 digits from the papers' formulas written out here (Kimura (19)-(21), a
 high-precision numerical Jacobian, the ZOH of Takenaka (24) as an mpmath
-matrix exponential), not from the expressions the tools print.
+matrix exponential), not from the expressions the tools print.  The biped
+full model's ground reaction (kernel gr) is checked against the independent
+numpy reference verify/reference/planar.py (double precision: its errors are
+agreement to about 1e-15, not distance to the exact value).
 """
 from __future__ import annotations
 
@@ -75,6 +78,8 @@ def _wip_symbolic(name: str):
 def _expressions(name: str, mode: str) -> list:
     if name == "zoh":
         return zoh_piecewise()
+    if name == "gr":
+        return list(_biped_full().ground)
     exprs = _wip_symbolic(name)
     if mode == "folded":
         vals = wip_values()
@@ -94,6 +99,18 @@ def zoh_piecewise() -> list:
     return out
 
 
+def _biped_full():
+    """The symbolic full model of params/biped_full.toml (derive/biped/full_model.py): its ground reaction
+    (F_x, F_z, M_P) from q, q', q'', P, parameters folded, as generated/ emits it."""
+    from derive.biped import full_model
+    return full_model.symbolic(str(ROOT / "params" / "biped_full.toml"))
+
+
+def _gr_inputs() -> list:
+    S = _biped_full()
+    return list(S.pm.q) + list(S.pm.dq) + list(S.pm.ddq) + [S.xP, S.zP]
+
+
 WIP_STATE = [K.psi, K.theta_w, K.dpsi, K.dtheta_w, K.tau_w]
 KERNELS = [
     Kernel("fd", "WIP forward dynamics (20)", WIP_STATE, 2, ("folded", "runtime"), list(K.PARAMETERS),
@@ -108,6 +125,9 @@ KERNELS = [
             "runtime": ("wip_dynamics_params", "wip_linearization_params(P, x, x + 2, x[4], y, y + 16)")}),
     Kernel("zoh", "BIPED pendulum exact discrete A, B (24)", [T.w2, T.dt, sp.Symbol("inv_hm", positive=True)], 6,
            ("args",), [], {"args": ("biped_kernels", "biped_zoh(x[0], x[1], x[2], y, y + 4)")}),
+    Kernel("gr", "biped full model: ground reaction (F_x, F_z, M_P) from q, q', q''", _gr_inputs(), 3,
+           ("folded",), [],
+           {"folded": ("biped_full", "biped_full_ground_reaction(x, x + 9, x + 18, x[27], x[28], y)")}),
 ]
 BY_NAME = {k.name: k for k in KERNELS}
 
@@ -132,6 +152,18 @@ def states(name: str, n: int = N_RANDOM, seed: int = 11) -> tuple[np.ndarray, np
         zs = T.Z_SERIES / dt ** 2
         sp_w2 = [0.0, 1e-300, -1e-300, 1e-12, -1e-12, zs, -zs, zs * (1 + 1e-12), -zs * (1 + 1e-12), 1e5, -1e5]
         special = np.array([[w, dt, ihm] for w in sp_w2])
+        return rand, special
+    if name == "gr":
+        # Around the upright reference pose: base within 0.2 m / 0.4 rad, joints +-0.8 rad, rates
+        # +-3 /s, accelerations +-30 /s^2, P within 0.3 m of the hip's ground point.
+        ref = np.array([0.0, 0.66, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        qs = ref + np.column_stack([rng.uniform(-0.2, 0.2, (n, 2)), rng.uniform(-0.4, 0.4, (n, 1)),
+                                    rng.uniform(-0.8, 0.8, (n, 6))])
+        rand = np.column_stack([qs, rng.uniform(-3, 3, (n, 9)), rng.uniform(-30, 30, (n, 9)),
+                                qs[:, 0] + rng.uniform(-0.3, 0.3, n), np.zeros(n)])
+        still = np.concatenate([ref, np.zeros(18), [0.0, 0.0]])
+        swing = np.concatenate([ref + 0.5, np.full(9, 2.0), np.full(9, -20.0), [0.1, 0.0]])
+        special = np.array([still, swing, -swing])
         return rand, special
     dom = psi_domain()
     psi = rng.uniform(-dom, dom, n)
@@ -189,6 +221,12 @@ def reference(name: str, x) -> list:
                     A[2 + i][j] = mpmath.diff(lambda v: _fd(P, x[:j] + [v] + x[j + 1:4] + [x[4]])[i], x[j])
             Bv = [0, 0] + [mpmath.diff(lambda u: _fd(P, x[:4] + [u])[i], x[4]) for i in range(2)]
             y = [A[i][j] for i in range(4) for j in range(4)] + Bv
+        elif name == "gr":
+            # The independent numpy reference (verify/reference/planar.py, recursive Newton-Euler from
+            # the TOML): double precision, not 40 digits; it never imports derive/.
+            robot = _planar_robot()
+            xs = np.array([float(v) for v in x])
+            return [float(v) for v in robot.ground_reaction(xs[:9], xs[9:18], xs[18:27], xs[27:29])]
         elif name == "zoh":
             w2, dt, ihm = x
             Mx = mpmath.matrix([[0, 1, 0], [w2, 0, ihm], [0, 0, 0]]) * dt   # Takenaka (3), ZOH by (24)
@@ -197,6 +235,12 @@ def reference(name: str, x) -> list:
         else:
             raise KeyError(name)
         return [float(v) for v in y]
+
+
+@lru_cache(maxsize=1)
+def _planar_robot():
+    from verify.reference import planar
+    return planar.Robot(ROOT / "params" / "biped_full.toml")
 
 
 def error(y, ref) -> float:

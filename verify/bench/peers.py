@@ -13,7 +13,7 @@ from .measure import Result, measure
 ROOT = Path(__file__).resolve().parents[2]
 
 PRECISIONS = ("double", "float")
-ORDER = ("ours", "hand", *TL.PEERS)
+ORDER = ("ours", "hand", *TL.PEERS, *TL.CONTRACT)
 
 
 def run(tools=ORDER, kernels=None, precisions=PRECISIONS, generated: Path = ROOT / "generated",
@@ -73,6 +73,8 @@ def table(results: list[Result]) -> str:
         best = min(peers) if peers else math.nan
         hand = next((r.own.get("gcc") for r in rs if r.tool == "hand" and r.ok), None)
         for r in rs:
+            if not r.ok and r.tool in TL.CONTRACT:
+                continue
             if not r.ok:
                 lines.append(f"| {kern} | {mode} | {prec} | {r.tool} | n/a: {r.reason} |" + " |" * 11)
                 continue
@@ -107,6 +109,11 @@ def goals(results: list[Result]) -> str:
             else:
                 msgs.append(f"{'OK' if g < best_peer and g <= 1.10 * h else 'behind'}: "
                             f"< every peer and <= 1.10 x hand {h:.1f} ({g / h:.2f})")
+        for t in TL.CONTRACT:
+            c = rs.get(t)
+            if c and c.ok:
+                msgs.append(f"{t} (a peer with the same checks as ours) {c.own['gcc']:.1f}: ours "
+                            f"{'below' if g < c.own['gcc'] else 'NOT below'}")
         best_err = min((r.err_random for r in peers), default=math.nan)
         msgs.append(f"err {o.err_random:.1e} vs best peer {best_err:.1e}")
         if prec == "float":

@@ -66,7 +66,8 @@ def ours(k: KN.Kernel, mode: str, precision: str, generated: Path):
     if mode not in k.ours:
         raise NotApplicable("not emitted")
     base, call = k.ours[mode]
-    mod = "biped" if base.startswith("biped") else "wip"
+    generated = Path(generated).resolve()   # the unit includes the .c by absolute path
+    mod = _module_of(base)
     cfile = generated / precision / mod / f"{base}.c"
     text = cfile.read_text()
     fn = call.split("(")[0].replace("(void)", "").strip()
@@ -92,8 +93,13 @@ def ours(k: KN.Kernel, mode: str, precision: str, generated: Path):
     return src, False, fns, ours_generation_seconds(fns, mode, precision), inc
 
 
+def _module_of(base: str) -> str:
+    """The generated/<precision>/ folder of a generated file."""
+    return "biped_full" if base.startswith("biped_full") else "biped" if base.startswith("biped") else "wip"
+
+
 def ours_generation_seconds(names: list[str], mode: str, precision: str) -> float:
-    spent = _ours_spent("biped" if names[0].startswith("biped") else "wip", mode, precision)
+    spent = _ours_spent(_module_of(names[0]), mode, precision)
     return sum(spent.get(n, 0.0) for n in names)
 
 
@@ -115,7 +121,16 @@ def _ours_spent(module: str, mode: str, precision: str) -> dict:
         out = real_bf(name, *a, **kw)
         spent[name] = spent.get(name, 0.0) + time.perf_counter() - t0
         return out
-    if module == "biped":
+    if module == "biped_full":
+        from derive.biped import full_model as FM
+        from derive.mechanics import emit as ME
+        real_mb = ME._build
+        ME._build = timed
+        try:
+            ME.robot_functions(FM.symbolic(str(ROOT / "params" / "biped_full.toml")).pm, PR[precision])
+        finally:
+            ME._build = real_mb
+    elif module == "biped":
         from derive.biped import emit as E, params as BP
         E.build_function = timed
         try:
@@ -151,17 +166,42 @@ def _unpack(k: KN.Kernel, mode: str) -> list[str]:
     return lines, used
 
 
-def sympy_ccode(k: KN.Kernel, mode: str, precision: str, use_cse: bool):
+def _contract_guards(k: KN.Kernel, mode: str, pr) -> tuple[list[str], str]:
+    """The checks of ours' (21) in a peer's kernel: (domain test lines, finite test of y[0]).
+
+    The guarded API (WIP_ERR_DOMAIN, WIP_ERR_NUMERIC, output unwritten on error) as a SymPy
+    user would add it around ccode: |psi| <= the domain folded, alpha + beta cos psi >= the 5 %
+    floor from the raw parameters at run time (SymPy has no prepare step)."""
+    if k.name != "id":
+        raise NotApplicable("ours has no guards here: same as the tool without them")
+    suf = pr._get_func_suffix(real)
+    if mode == "folded":
+        cond = f"fabs{suf}(psi) <= {KN.psi_domain()!r}{suf}"
+    else:
+        from derive.wip import emit as WE
+        rel = WE.run_time_domain()
+        rel = rel.replace(lambda e: type(e).__name__ == "CAbs", lambda e: sp.Abs(e.args[0], evaluate=False))
+        cond = pr.doprint(rel)
+    return [f"    if (!({cond})) {{ return; }}"], "    if (!(y0 - y0 <= (real)0)) { return; }"
+
+
+def sympy_ccode(k: KN.Kernel, mode: str, precision: str, use_cse: bool, guards: bool = False):
     exprs = k.expressions(mode)
     t0 = time.perf_counter()
     pr = _Printer(precision)
     body, _ = _unpack(k, mode)
+    if guards:
+        pre, post = _contract_guards(k, mode, pr)
+        body += pre
     if use_cse:
         reps, red = sp.cse(exprs)
         body += [f"    const real {s} = {pr.doprint(e)};" for s, e in reps]
     else:
         red = exprs
-    body += [f"    y[{i}] = {pr.doprint(e)};" for i, e in enumerate(red)]
+    if guards:   # the output into a local, checked finite, then written
+        body += [f"    const real y0 = {pr.doprint(red[0])};", post, "    y[0] = y0;"]
+    else:
+        body += [f"    y[{i}] = {pr.doprint(e)};" for i, e in enumerate(red)]
     gen = time.perf_counter() - t0
     fn = "sympy_kernel"
     src = (_prologue(precision) + "#include <math.h>\n"
@@ -321,6 +361,8 @@ def _pydy_model():
 def pydy(k: KN.Kernel, mode: str, precision: str):
     if k.name == "zoh":
         raise NotApplicable("not a multibody function")
+    if k.name == "gr":
+        raise NotApplicable("the bench derives only the WIP with sympy.physics.mechanics")
     from pydy.codegen.c_code import CMatrixGenerator
     t0 = time.perf_counter()
     Mm, F, tau = _pydy_model()
@@ -371,7 +413,7 @@ def hand(k: KN.Kernel, mode: str, precision: str):
     path = HAND / f"{k.name}.c"
     if not path.exists():
         raise NotApplicable("no hand version")
-    consts = hand_constants(precision)
+    consts = hand_constants_biped_full(precision) if k.name == "gr" else hand_constants(precision)
     src = (_prologue(precision) + consts + f"#define BENCH_{mode.upper()} 1\n" + f'#include "{path}"\n')
     return src, False, "bench_kernel", 0.0, []
 
@@ -394,14 +436,41 @@ def hand_constants(precision: str) -> str:
     return "#include <math.h>\n" + "\n".join(lines) + "\n"
 
 
+def hand_constants_biped_full(precision: str) -> str:
+    """The links of params/biped_full.toml for hand/gr.c (legs 0 and 1 are alike; checked here)."""
+    import tomllib
+    data = tomllib.loads((ROOT / "params" / "biped_full.toml").read_text())
+    bodies = {b["name"]: b for b in data["body"]}
+    for part in ("thigh", "shank", "foot"):
+        a, b = bodies[f"{part}_0"], bodies[f"{part}_1"]
+        if any(a.get(key) != b.get(key) for key in ("mass", "inertia", "com", "length")):
+            raise NotApplicable(f"hand/gr.c assumes two equal legs ({part}_0 != {part}_1)")
+    suf = "f" if precision == "float" else ""
+    vals = {"G_GRAVITY": data["robot"]["gravity"]}
+    for part, name in (("TORSO", "torso"), ("THIGH", "thigh_0"), ("SHANK", "shank_0"), ("FOOT", "foot_0")):
+        b = bodies[name]
+        vals.update({f"G_{part}_M": b["mass"], f"G_{part}_I": b["inertia"], f"G_{part}_CX": b["com"][0],
+                     f"G_{part}_CZ": b["com"][1]})
+        if "length" in b:
+            vals[f"G_{part}_L"] = b["length"]
+    lines = [f"#define {n} {float(v)!r}{suf}" for n, v in vals.items()]
+    lines.append("#define R(x) x##f" if suf else "#define R(x) x")
+    lines.append("#define SIN sin" + suf + "\n#define COS cos" + suf)
+    return "#include <math.h>\n" + "\n".join(lines) + "\n"
+
+
 TOOLS = {
     "ours": None,    # set up by the runner with the generated/ folder
     "hand": hand,
     "sympy": lambda k, m, p: sympy_ccode(k, m, p, False),
     "sympy+cse": lambda k, m, p: sympy_ccode(k, m, p, True),
+    "sympy+cse+guards": lambda k, m, p: sympy_ccode(k, m, p, True, guards=True),
     "casadi": lambda k, m, p: casadi(k, m, p, False),
     "casadi+cse": lambda k, m, p: casadi(k, m, p, True),
     "symforce": symforce,
     "pydy": pydy,
 }
 PEERS = ("sympy", "sympy+cse", "casadi", "casadi+cse", "symforce", "pydy")
+# Not a peer of the goals (the issue compares the tools as they come): SymPy + cse with ours' checks of
+# (21) added by hand, to show what the guarded API costs a peer (table rows only).
+CONTRACT = ("sympy+cse+guards",)

@@ -156,7 +156,7 @@ IPC_INLINE void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, const i
     *y_next = y + (1 - a)*(u - y);
 }
 
-void biped_zoh(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
+IPC_INLINE void biped_zoh(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t z = (dt * dt) * w2;   /* as biped_zoh_series computes it: one product once inlined */
     if (IPC_FABS(z) <= BIPED_Z_SERIES) {

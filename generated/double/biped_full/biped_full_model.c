@@ -17,11 +17,10 @@ IPC_INLINE void biped_full_leg_ik_raw(const ipc_real_t body[3], const ipc_real_t
     const ipc_real_t _tmp4 = fmin(0.18, _tmp2 - 0.18);
     const ipc_real_t _tmp5 = -atan2(_tmp0, _tmp1) + atan2(0.3*_tmp3, 0.3*_tmp4 + 0.054);
     const ipc_real_t _tmp6 = atan2(_tmp3, _tmp4);
-    const ipc_real_t _g0 = _tmp2;
     joints[0] = -_tmp5 - body[2];
     joints[1] = _tmp6;
     joints[2] = _tmp5 - _tmp6 + foot[2];
-    *cos_knee = 5.555555555555555*_g0 - 0.9999999999999999;
+    *cos_knee = 5.555555555555555*_tmp2 - 0.9999999999999999;
 }
 
 IPC_INLINE void biped_full_feet(const ipc_real_t q[9], ipc_real_t feet[6])

@@ -211,7 +211,6 @@ IPC_INLINE void dpcart_id_jacobians(const ipc_real_t q[3], const ipc_real_t dq[3
     const ipc_real_t _tmp5 = _tmp3 - _tmp4*ddq[2];
     const ipc_real_t _tmp6 = _g0*dq[1];
     const ipc_real_t _tmp23 = _tmp22 + 0.2*_tmp3;
-    const ipc_real_t _g1 = _tmp5;
     const ipc_real_t _g2 = -_tmp4*ddq[1] + _tmp5 + _tmp6;
     const ipc_real_t _g3 = -_tmp10 - _tmp4*_tmp9;
     const ipc_real_t _g4 = _tmp11 + _tmp4*dq[1];
@@ -235,7 +234,7 @@ IPC_INLINE void dpcart_id_jacobians(const ipc_real_t q[3], const ipc_real_t dq[3
     const ipc_real_t _g16 = _tmp1*_tmp31 - _tmp32*_tmp4;
     const ipc_real_t _g17 = -_g0*_tmp4 - _g4*_tmp1;
     Dq[0] = 0;
-    Dq[1] = 0.06*_g1 + 0.3*_tmp22 + _tmp33*ddq[1] - 0.125*_tmp7*(dq[1]*dq[1]);
+    Dq[1] = 0.3*_tmp22 + _tmp33*ddq[1] + 0.06*_tmp5 - 0.125*_tmp7*(dq[1]*dq[1]);
     Dq[2] = 0.06*_g2;
     Dq[3] = 0;
     Dq[4] = 0.2*_g3*ddq[2] + _tmp18*_tmp27 + _tmp18*_tmp30 + _tmp23*_tmp8 + _tmp23*_tmp9 + _tmp33*ddq[0] + _tmp34 - 2.69775*_tmp7 + ddq[1]*(_tmp14*_tmp8 + _tmp14*_tmp9 + _tmp15*_tmp18 + _tmp18*_tmp20);

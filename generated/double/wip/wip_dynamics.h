@@ -71,7 +71,7 @@ int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t
  * @param[out] A[16] df/dx, row-major, x = (psi, theta_w, psi', theta_w') [1/s, 1/s^2]
  * @param[out] B[4] df/dtau_w [1/(kg m^2 s)]
  *
- * Total ops: 67
+ * Total ops: 66
  */
 void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t A[16], ipc_real_t B[4]);
 

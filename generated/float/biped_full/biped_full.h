@@ -166,7 +166,7 @@ void biped_full_actuation(const ipc_real_t u[6], ipc_real_t Q[9]);
  * @param[out] Dq[81] d(M q'' + h)/dq, row-major [-]
  * @param[out] Ddq[81] dh/dq', row-major [-]
  *
- * Total ops: 1440
+ * Total ops: 1439
  */
 void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t ddq[9], ipc_real_t Dq[81], ipc_real_t Ddq[81]);
 

@@ -17,11 +17,10 @@ IPC_INLINE void biped_full_leg_ik_raw(const ipc_real_t body[3], const ipc_real_t
     const ipc_real_t _tmp4 = fminf(0.18f, _tmp2 - 0.18f);
     const ipc_real_t _tmp5 = -atan2f(_tmp0, _tmp1) + atan2f(0.3f*_tmp3, 0.3f*_tmp4 + 0.054f);
     const ipc_real_t _tmp6 = atan2f(_tmp3, _tmp4);
-    const ipc_real_t _g0 = _tmp2;
     joints[0] = -_tmp5 - body[2];
     joints[1] = _tmp6;
     joints[2] = _tmp5 - _tmp6 + foot[2];
-    *cos_knee = 5.5555553f*_g0 - 1.0f;
+    *cos_knee = 5.5555553f*_tmp2 - 1.0f;
 }
 
 IPC_INLINE void biped_full_feet(const ipc_real_t q[9], ipc_real_t feet[6])

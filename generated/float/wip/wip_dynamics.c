@@ -26,14 +26,16 @@ IPC_INLINE int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi,
     if (!(fabsf(psi) <= WIP_PSI_DOMAIN)) {
         return WIP_ERR_DOMAIN;
     }
-    const ipc_real_t _tmp1 = sinf(psi);
+    const ipc_real_t _tmp0 = 0.0216f*cosf(psi);
+    const ipc_real_t _tmp2 = sinf(psi);
     const ipc_real_t _g0 = dpsi - dtheta_w;
-    const ipc_real_t _tmp0 = 0.01f*_g0;
-    const ipc_real_t _d12 = 0.0216f*cosf(psi) - 0.0036f;
-    const ipc_real_t _p1 = _tmp0 - 4.23792f*_tmp1;
-    const ipc_real_t _p2 = -_tmp0 - 0.0216f*_tmp1*(dpsi*dpsi);
-    const ipc_real_t _out0 = (_d12*_p2 - 0.0144f*_p1 + ddpsi*((_d12*_d12) - 0.001230336f))/(_d12 + 0.0144f);
-    if (!((_out0 - _out0) == 0.0f)) {
+    const ipc_real_t _tmp1 = 0.01f*_g0;
+    const ipc_real_t _d12 = _tmp0 - 0.0036f;
+    const ipc_real_t _p1 = _tmp1 - 4.23792f*_tmp2;
+    const ipc_real_t _p2 = -_tmp1 - 0.0216f*_tmp2*(dpsi*dpsi);
+    const ipc_real_t _den = _tmp0 + 0.0108f;
+    const ipc_real_t _out0 = (_d12*_p2 - 0.0144f*_p1 + ddpsi*((_d12*_d12) - 0.001230336f))/_den;
+    if (!((_out0 - _out0) <= 0.0f)) {
         return WIP_ERR_NUMERIC;
     }
     *tau_w = _out0;
@@ -48,7 +50,7 @@ IPC_INLINE int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const
     const ipc_real_t _tmp0 = 0.0216f*cosf(psi);
     const ipc_real_t _tmp1 = sinf(psi);
     const ipc_real_t _out0 = (0.0216f*_tmp1*(dpsi*dpsi) + 4.23792f*_tmp1 - ddpsi*(_tmp0 + 0.08184f))/(_tmp0 + 0.0108f);
-    if (!((_out0 - _out0) == 0.0f)) {
+    if (!((_out0 - _out0) <= 0.0f)) {
         return WIP_ERR_NUMERIC;
     }
     *ddtheta_w = _out0;
@@ -65,20 +67,16 @@ IPC_INLINE void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2],
     const ipc_real_t _g0 = -dq[0] + dq[1];
     const ipc_real_t _tmp2 = 0.01f*_g0;
     const ipc_real_t _m01 = _tmp1 - 0.0036f;
-    const ipc_real_t _tmp6 = 0.001230336f - (_m01*_m01);
+    const ipc_real_t _tmp8 = 0.01f*_m01;
     const ipc_real_t _mb0 = _tmp2 + 4.23792f*_tmp3 - tau_w;
     const ipc_real_t _mb1 = -_tmp2 + _tmp4*_tmp5 + tau_w;
-    const ipc_real_t _minv = 1.0f/(_tmp6);
-    const ipc_real_t _tmp8 = _m01*_minv;
-    const ipc_real_t _tmp9 = 0.000144f*_minv;
-    const ipc_real_t _tmp10 = 0.01f*_tmp8;
-    const ipc_real_t _tmp11 = 0.08544f*_minv;
+    const ipc_real_t _minv = 1.0f/((0.001230336f - (_m01*_m01)));
     const ipc_real_t _j_m01_0 = -_tmp5;
-    const ipc_real_t _tmp7 = _j_m01_0*_minv;
+    const ipc_real_t _tmp6 = 2*_j_m01_0*_m01;
+    const ipc_real_t _tmp7 = _minv*_tmp6;
     const ipc_real_t _j_mb0_0 = 4.23792f*_tmp0;
     const ipc_real_t _j_mb1_0 = _tmp1*_tmp4;
     const ipc_real_t _j_mb1_2 = 0.0432f*_tmp3*dq[0] + 0.01f;
-    const ipc_real_t _j_minv_0 = 2*_j_m01_0*_m01/(_tmp6*_tmp6);
     A[0] = 0;
     A[1] = 0;
     A[2] = 1;
@@ -87,18 +85,18 @@ IPC_INLINE void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2],
     A[5] = 0;
     A[6] = 0;
     A[7] = 1;
-    A[8] = 0.0144f*_j_mb0_0*_minv - _j_mb1_0*_tmp8 + _j_minv_0*(-_m01*_mb1 + 0.0144f*_mb0) - _mb1*_tmp7;
+    A[8] = _minv*(-_j_m01_0*_mb1 + 0.0144f*_j_mb0_0 - _j_mb1_0*_m01 + _tmp7*(-_m01*_mb1 + 0.0144f*_mb0));
     A[9] = 0;
-    A[10] = -_j_mb1_2*_tmp8 - _tmp9;
-    A[11] = _tmp10 + _tmp9;
-    A[12] = -_j_mb0_0*_tmp8 + 0.08544f*_j_mb1_0*_minv + _j_minv_0*(-_m01*_mb0 + 0.08544f*_mb1) - _mb0*_tmp7;
+    A[10] = _minv*(-_j_mb1_2*_m01 - 0.000144f);
+    A[11] = _minv*(_tmp8 + 0.000144f);
+    A[12] = _minv*(-_j_m01_0*_mb0 - _j_mb0_0*_m01 + 0.08544f*_j_mb1_0 + _tmp7*(-_m01*_mb0 + 0.08544f*_mb1));
     A[13] = 0;
-    A[14] = _j_mb1_2*_tmp11 + _tmp10;
-    A[15] = -0.0008544f*_minv - _tmp10;
+    A[14] = _minv*(0.08544f*_j_mb1_2 + _tmp8);
+    A[15] = _minv*(-_tmp8 - 0.0008544f);
     B[0] = 0;
     B[1] = 0;
-    B[2] = -0.0144f*_minv - _tmp8;
-    B[3] = _tmp11 + _tmp8;
+    B[2] = _minv*(-_m01 - 0.0144f);
+    B[3] = _minv*(_m01 + 0.08544f);
 }
 
 IPC_INLINE void wip_generalized_forces(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2])

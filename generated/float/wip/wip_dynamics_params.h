@@ -43,19 +43,20 @@ typedef struct {
     ipc_real_t c9; /**< I_yy + M_g*(l_g*l_g) */
     ipc_real_t c10; /**< 2*M_g*l_g*r_w */
     ipc_real_t c11; /**< c_w*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
-    ipc_real_t c12; /**< I_yy */
-    ipc_real_t c13; /**< M_g*(l_g*l_g) */
-    ipc_real_t c14; /**< I_wa */
-    ipc_real_t c15; /**< M_g*(r_w*r_w) */
-    ipc_real_t c16; /**< m_w*(r_w*r_w) */
-    ipc_real_t c17; /**< (0.5f)*I_wa */
-    ipc_real_t c18; /**< (0.5f)*I_yy */
-    ipc_real_t c19; /**< (l_g*l_g) */
-    ipc_real_t c20; /**< (r_w*r_w) */
-    ipc_real_t c21; /**< 2*l_g*r_w */
-    ipc_real_t c22; /**< (0.5f)*M_g */
-    ipc_real_t c23; /**< (0.5f)*I_ra*(gamma*gamma) */
-    ipc_real_t c24; /**< (0.5f)*m_w*(r_w*r_w) */
+    ipc_real_t c12; /**< c_w*(I_ra*(gamma*gamma) + I_yy + M_g*(l_g*l_g)) */
+    ipc_real_t c13; /**< I_yy */
+    ipc_real_t c14; /**< M_g*(l_g*l_g) */
+    ipc_real_t c15; /**< I_wa */
+    ipc_real_t c16; /**< M_g*(r_w*r_w) */
+    ipc_real_t c17; /**< m_w*(r_w*r_w) */
+    ipc_real_t c18; /**< (0.5f)*I_wa */
+    ipc_real_t c19; /**< (0.5f)*I_yy */
+    ipc_real_t c20; /**< (l_g*l_g) */
+    ipc_real_t c21; /**< (r_w*r_w) */
+    ipc_real_t c22; /**< 2*l_g*r_w */
+    ipc_real_t c23; /**< (0.5f)*M_g */
+    ipc_real_t c24; /**< (0.5f)*I_ra*(gamma*gamma) */
+    ipc_real_t c25; /**< (0.5f)*m_w*(r_w*r_w) */
 } wip_model_t;
 
 /**
@@ -80,7 +81,7 @@ typedef struct {
  * @return WIP_OK, WIP_ERR_ARGUMENT if a field is out of range or not finite, WIP_ERR_ARGUMENT if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 28
+ * Total ops: 29
  */
 int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *model);
 
@@ -115,7 +116,7 @@ void wip_forward_dynamics_params(const wip_model_t *model, const ipc_real_t q[2]
  * @return WIP_OK, WIP_ERR_DOMAIN if !(model->I_wa + model->M_g*model->l_g*model->r_w*cosf(psi) + model->M_g*(model->r_w*model->r_w) + model->m_w*(model->r_w*model->r_w) >= 0.05f*model->I_wa + 0.05f*model->M_g*(model->r_w*model->r_w) + 0.05f*model->m_w*(model->r_w*model->r_w) + 0.05f*fabsf(model->M_g*model->l_g*model->r_w)), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 23
+ * Total ops: 22
  */
 int wip_inverse_dynamics_params(const wip_model_t *model, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
 
@@ -148,7 +149,7 @@ int wip_constraint_params(const wip_model_t *model, const ipc_real_t psi, const 
  * @param[out] A[16] df/dx, row-major, x = (psi, theta_w, psi', theta_w') [1/s, 1/s^2]
  * @param[out] B[4] df/dtau_w [1/(kg m^2 s)]
  *
- * Total ops: 67
+ * Total ops: 66
  */
 void wip_linearization_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t A[16], ipc_real_t B[4]);
 

@@ -13,7 +13,7 @@ from typing import Sequence
 import sympy as sp
 
 from .cprinter import CPrinter, Precision
-from .structure import factor_numeric, topological
+from .structure import common_factors, factor_numeric, topological
 
 
 @dataclass
@@ -172,6 +172,9 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
         raise ValueError(f"{name}: outputs depend on symbols that are not inputs: {sorted(map(str, free - allowed))}")
     groups, collected = factor_numeric([e for _, e in inter] + exprs,
                                        constants=set(derived.fields.values()) if derived is not None else ())
+    # Then the factors the terms of a sum share (absolute rates of the mechanics path): one product each.
+    groups = [(s, common_factors(e)) for s, e in groups]
+    collected = [common_factors(e) for e in collected]
     defs_in = groups + [(s, e) for (s, _), e in zip(inter, collected)]
     exprs = collected[len(inter):]
     tmps = sp.numbered_symbols("_tmp")

@@ -12,6 +12,7 @@ which the CSE then shares:
                       ``k * g`` with ``g`` a new intermediate (the sum once)
   solve_linear        x = M^-1 b by the adjugate over named entries, the
                       determinant from those entries and one reciprocal
+  common_factors      a x + a y + b -> a (x + y) + b in every sum, greedily
   forward_derivatives d outputs / d variables through the intermediates
                       (chain rule, forward mode), so a Jacobian reuses the
                       intermediates of the function itself (and its one
@@ -165,9 +166,10 @@ def forward_derivatives(defs: Defs, outputs: Sequence[sp.Expr], variables: Seque
                 d = total(e, v)
             if d == 0:
                 continue
-            if d.is_Number or d.is_Symbol or (isinstance(d, sp.Mul) and len(d.args) == 2 and d.args[0].is_Number
-                                              and d.args[1].is_Symbol):
-                deriv[(s, v)] = d     # no name for k*x: signs and numbers then cancel where it is used
+            if d.is_Number or d.is_Symbol or (isinstance(d, sp.Mul) and len(d.args) == 2 and d.args[0].is_Number):
+                # No name for k*x (x a symbol or one call, e.g. -0.0216 sin psi): signs and numbers then
+                # cancel where it is used, and the CSE still computes x once.
+                deriv[(s, v)] = d
             else:
                 ds = sp.Symbol(f"{prefix}{s}_{j}", real=True)
                 new.append((ds, d))
@@ -199,3 +201,37 @@ def topological(defs: Iterable[tuple[sp.Symbol, sp.Expr]], roots: Iterable[sp.Ex
         else:
             raise ValueError(f"cyclic intermediates: {[str(s) for s, _ in pending]}")
     return out
+
+
+def common_factors(e: sp.Expr) -> sp.Expr:
+    """Pull factors shared by several terms of a sum out of it, greedily: a x + a y + b -> a (x + y) + b.
+
+    The mechanics path expands absolute rates (theta_b' + hip'), so a sum repeats a factor over
+    its terms (``c dq3 + c dq2``); one multiplication per group instead of one per term, and the
+    CSE then shares the inner sums.  Numbers are left to factor_numeric, powers are whole factors;
+    the most frequent factor goes first (ties: the one printed first), bottom-up.
+    """
+    if e.is_Atom:
+        return e
+    args = [common_factors(a) for a in e.args]
+    if not isinstance(e, sp.Add):
+        return e.func(*args) if args != list(e.args) else e
+    return _factor_sum(args)
+
+
+def _factor_sum(terms: list) -> sp.Expr:
+    def factors(t):
+        return {f for f in (t.args if isinstance(t, sp.Mul) else (t,)) if not f.is_Number}
+    counts: dict = {}
+    for t in terms:
+        for f in factors(t):
+            counts[f] = counts.get(f, 0) + 1
+    shared = [f for f, n in counts.items() if n >= 2]
+    if not shared:
+        return sp.Add(*terms)
+    most = max(counts[f] for f in shared)
+    top = min((f for f in shared if counts[f] == most), key=sp.default_sort_key)
+    inner = [t / top for t in terms if top in factors(t)]
+    rest = [t for t in terms if top not in factors(t)]
+    grouped = top * _factor_sum(inner)
+    return sp.Add(grouped, _factor_sum(rest)) if rest else grouped

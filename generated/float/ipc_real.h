@@ -32,11 +32,20 @@ typedef float ipc_real_t;
 
 /* The generated functions are defined `IPC_INLINE`: C99 `inline` with the
  * headers' plain declarations, so each stays one external definition, and a
- * firmware that includes a generated .c into its own translation unit lets
- * the compiler inline it there (no call, no spill of the arguments around the
- * sin/cos call).  Compile with -DIPC_INLINE= to drop the hint. */
+ * firmware that includes a generated .c into its own translation unit gets
+ * it inlined there (no call, no spill of the arguments around the sin/cos
+ * call).  With GCC and clang that is forced (always_inline): their inliner
+ * would otherwise call a function as large as wip_linearization, which is
+ * what including the .c is meant to avoid.  A separately compiled .c (the
+ * Makefile's builds) is not affected.  Where one function has many call
+ * sites in one unit and size matters more, compile with -DIPC_INLINE=inline
+ * (the compiler's choice) or -DIPC_INLINE= (no hint). */
 #ifndef IPC_INLINE
+#if defined(__GNUC__)
+#define IPC_INLINE inline __attribute__((always_inline))
+#else
 #define IPC_INLINE inline
+#endif
 #endif
 
 #endif /* IPC_REAL_H */

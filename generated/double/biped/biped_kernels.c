@@ -57,14 +57,12 @@ IPC_INLINE void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt
 
 IPC_INLINE void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *ddx_pend)
 {
-    const ipc_real_t _tmp0 = 1.0/(h);
-    *ddx_pend = M_pend*_tmp0/m_pend + _tmp0*x_pend*(ddz_pend + g);
+    *ddx_pend = (M_pend/m_pend + x_pend*(ddz_pend + g))/h;
 }
 
 IPC_INLINE void biped_pend_force(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *F_pend)
 {
-    const ipc_real_t _tmp0 = 1.0/(h);
-    *F_pend = M_pend*_tmp0 + _tmp0*m_pend*x_pend*(ddz_pend + g);
+    *F_pend = (M_pend + m_pend*x_pend*(ddz_pend + g))/h;
 }
 
 IPC_INLINE void biped_wheel_step(const ipc_real_t wheel[2], const ipc_real_t M_wheel, const ipc_real_t I_wheel, const ipc_real_t dt, ipc_real_t wheel_next[2])

@@ -78,7 +78,7 @@ void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc
  * @param[in]  g gravity [m/s^2]
  * @param[out] ddx_pend x_pend'' [m/s^2]
  *
- * Total ops: 7
+ * Total ops: 5
  */
 void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *ddx_pend);
 
@@ -96,7 +96,7 @@ void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const 
  * @param[in]  g gravity [m/s^2]
  * @param[out] F_pend F_pend [N]
  *
- * Total ops: 7
+ * Total ops: 5
  */
 void biped_pend_force(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *F_pend);
 

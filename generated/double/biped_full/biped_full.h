@@ -85,7 +85,7 @@ void biped_full_mass_matrix(const ipc_real_t q[9], ipc_real_t M[81]);
  * @param[in]  dq[9] q' [m/s, rad/s]
  * @param[out] h[9] h [N, N m]
  *
- * Total ops: 402
+ * Total ops: 335
  */
 void biped_full_bias(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t h[9]);
 
@@ -98,7 +98,7 @@ void biped_full_bias(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t h
  * @param[in]  ddq[9] q'' [m/s^2, rad/s^2]
  * @param[out] Q[9] generalized forces [N, N m]
  *
- * Total ops: 668
+ * Total ops: 591
  */
 void biped_full_inverse_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t ddq[9], ipc_real_t Q[9]);
 
@@ -110,7 +110,7 @@ void biped_full_inverse_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9], 
  * @param[in]  dq[9] q' [m/s, rad/s]
  * @param[out] TU[2] (T, U); U = sum m g z_com [J]
  *
- * Total ops: 235
+ * Total ops: 211
  */
 void biped_full_energy(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t TU[2]);
 
@@ -124,7 +124,7 @@ void biped_full_energy(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t
  * @param[in]  z_P z of the point P [m]
  * @param[out] out[3] (p_x, p_z, L_P), L pitch-forward positive [kg m/s, kg m/s, kg m^2/s]
  *
- * Total ops: 274
+ * Total ops: 288
  */
 void biped_full_momentum(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3]);
 
@@ -141,7 +141,7 @@ void biped_full_momentum(const ipc_real_t q[9], const ipc_real_t dq[9], const ip
  * @param[in]  z_P z of the point P [m]
  * @param[out] out[3] (F_x, F_z, M_P): force and moment the floor exerts on the robot [N, N, N m]
  *
- * Total ops: 466
+ * Total ops: 423
  */
 void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t ddq[9], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3]);
 
@@ -166,7 +166,7 @@ void biped_full_actuation(const ipc_real_t u[6], ipc_real_t Q[9]);
  * @param[out] Dq[81] d(M q'' + h)/dq, row-major [-]
  * @param[out] Ddq[81] dh/dq', row-major [-]
  *
- * Total ops: 1439
+ * Total ops: 1139
  */
 void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t ddq[9], ipc_real_t Dq[81], ipc_real_t Ddq[81]);
 

@@ -56,7 +56,7 @@ int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_
  * @return WIP_OK, WIP_ERR_DOMAIN if !(fabs(psi) <= WIP_PSI_DOMAIN), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 13
+ * Total ops: 12
  */
 int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t ddpsi, ipc_real_t *ddtheta_w);
 
@@ -71,7 +71,7 @@ int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t
  * @param[out] A[16] df/dx, row-major, x = (psi, theta_w, psi', theta_w') [1/s, 1/s^2]
  * @param[out] B[4] df/dtau_w [1/(kg m^2 s)]
  *
- * Total ops: 66
+ * Total ops: 65
  */
 void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t A[16], ipc_real_t B[4]);
 
@@ -84,7 +84,7 @@ void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_
  * @param[in]  ddq[2] (psi'', theta_w'') [rad/s^2]
  * @param[out] Q[2] (Q_psi, Q_theta_w) = (-tau_w, tau_w) [N m]
  *
- * Total ops: 23
+ * Total ops: 22
  */
 void wip_generalized_forces(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2]);
 
@@ -107,7 +107,7 @@ void wip_mass_matrix(const ipc_real_t q[2], ipc_real_t M[4]);
  * @param[in]  dq[2] (psi', theta_w') [rad/s]
  * @param[out] energy kinetic plus potential energy [J]
  *
- * Total ops: 16
+ * Total ops: 15
  */
 void wip_total_energy(const ipc_real_t q[2], const ipc_real_t dq[2], ipc_real_t *energy);
 

@@ -42,42 +42,41 @@ IPC_INLINE int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *mode
     const ipc_real_t _tmp0 = mp->M_g*mp->l_g;
     const ipc_real_t _tmp1 = _tmp0*mp->r_w;
     const ipc_real_t _tmp2 = (mp->r_w*mp->r_w);
-    const ipc_real_t _tmp3 = mp->M_g*_tmp2;
-    const ipc_real_t _tmp4 = _tmp2*mp->m_w;
-    const ipc_real_t _tmp5 = mp->I_wa + _tmp3 + _tmp4;
-    const ipc_real_t _tmp6 = mp->I_ra*(mp->gamma*mp->gamma);
-    const ipc_real_t _tmp7 = (mp->l_g*mp->l_g);
-    const ipc_real_t _tmp8 = mp->M_g*_tmp7;
-    const ipc_real_t _tmp9 = mp->I_yy + _tmp8;
-    const ipc_real_t _tmp10 = _tmp6 + _tmp9;
-    const ipc_real_t _tmp11 = _tmp5 + _tmp6;
-    const ipc_real_t _g0 = _tmp5 + fabs(_tmp1);
-    const ipc_real_t _out0 = _tmp10;
+    const ipc_real_t _tmp3 = mp->I_wa + _tmp2*(mp->M_g + mp->m_w);
+    const ipc_real_t _tmp4 = mp->I_ra*(mp->gamma*mp->gamma);
+    const ipc_real_t _tmp5 = (mp->l_g*mp->l_g);
+    const ipc_real_t _tmp6 = mp->M_g*_tmp5;
+    const ipc_real_t _tmp7 = mp->I_yy + _tmp6;
+    const ipc_real_t _tmp8 = _tmp4 + _tmp7;
+    const ipc_real_t _tmp9 = _tmp3 + _tmp4;
+    const ipc_real_t _tmp10 = _tmp2*mp->m_w;
+    const ipc_real_t _g0 = _tmp3 + fabs(_tmp1);
+    const ipc_real_t _out0 = _tmp8;
     const ipc_real_t _out1 = _tmp1;
-    const ipc_real_t _out2 = _tmp6;
-    const ipc_real_t _out3 = _tmp11;
+    const ipc_real_t _out2 = _tmp4;
+    const ipc_real_t _out3 = _tmp9;
     const ipc_real_t _out4 = mp->c_w;
     const ipc_real_t _out5 = _tmp0*mp->g;
-    const ipc_real_t _out6 = _tmp10*_tmp11;
-    const ipc_real_t _out7 = _tmp5;
+    const ipc_real_t _out6 = _tmp8*_tmp9;
+    const ipc_real_t _out7 = _tmp3;
     const ipc_real_t _out8 = 0.05*_g0;
-    const ipc_real_t _out9 = _tmp9;
+    const ipc_real_t _out9 = _tmp7;
     const ipc_real_t _out10 = 2*_tmp1;
-    const ipc_real_t _out11 = _tmp11*mp->c_w;
-    const ipc_real_t _out12 = _tmp10*mp->c_w;
+    const ipc_real_t _out11 = _tmp9*mp->c_w;
+    const ipc_real_t _out12 = _tmp8*mp->c_w;
     const ipc_real_t _out13 = mp->I_yy;
-    const ipc_real_t _out14 = _tmp8;
+    const ipc_real_t _out14 = _tmp6;
     const ipc_real_t _out15 = mp->I_wa;
-    const ipc_real_t _out16 = _tmp3;
-    const ipc_real_t _out17 = _tmp4;
+    const ipc_real_t _out16 = mp->M_g*_tmp2;
+    const ipc_real_t _out17 = _tmp10;
     const ipc_real_t _out18 = (0.5)*mp->I_wa;
     const ipc_real_t _out19 = (0.5)*mp->I_yy;
-    const ipc_real_t _out20 = _tmp7;
+    const ipc_real_t _out20 = _tmp5;
     const ipc_real_t _out21 = _tmp2;
     const ipc_real_t _out22 = 2*mp->l_g*mp->r_w;
     const ipc_real_t _out23 = (0.5)*mp->M_g;
-    const ipc_real_t _out24 = (0.5)*_tmp6;
-    const ipc_real_t _out25 = (0.5)*_tmp4;
+    const ipc_real_t _out24 = (0.5)*_tmp4;
+    const ipc_real_t _out25 = (0.5)*_tmp10;
     if (!((_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2) + (_out3 - _out3) + (_out4 - _out4) + (_out5 - _out5) + (_out6 - _out6) + (_out7 - _out7) + (_out8 - _out8) + (_out9 - _out9) + (_out10 - _out10) + (_out11 - _out11) + (_out12 - _out12) + (_out13 - _out13) + (_out14 - _out14) + (_out15 - _out15) + (_out16 - _out16) + (_out17 - _out17) + (_out18 - _out18) + (_out19 - _out19) + (_out20 - _out20) + (_out21 - _out21) + (_out22 - _out22) + (_out23 - _out23) + (_out24 - _out24) + (_out25 - _out25) <= 0.0)) {
         model->c0 = (ipc_real_t)NAN;
         model->c1 = (ipc_real_t)NAN;
@@ -174,8 +173,7 @@ IPC_INLINE int wip_constraint_params(const wip_model_t *model, const ipc_real_t 
 {
     const ipc_real_t _tmp0 = model->c1*cos(psi);
     const ipc_real_t _tmp1 = model->c7 + _tmp0;
-    const ipc_real_t _tmp2 = sin(psi);
-    const ipc_real_t _out0 = (model->c1*_tmp2*(dpsi*dpsi) + model->c5*_tmp2 - ddpsi*(model->c9 + _tmp0))/_tmp1;
+    const ipc_real_t _out0 = (-ddpsi*(model->c9 + _tmp0) + (model->c1*(dpsi*dpsi) + model->c5)*sin(psi))/_tmp1;
     if (!(_tmp1 >= model->c8)) {
         return WIP_ERR_DOMAIN;
     }
@@ -196,13 +194,13 @@ IPC_INLINE void wip_linearization_params(const wip_model_t *model, const ipc_rea
     const ipc_real_t _g0 = -dq[0] + dq[1];
     const ipc_real_t _tmp2 = model->c4*_g0;
     const ipc_real_t _m01 = -model->c2 + _tmp1;
+    const ipc_real_t _tmp6 = 2*_m01;
     const ipc_real_t _tmp8 = model->c4*_m01;
     const ipc_real_t _mb0 = model->c5*_tmp3 + _tmp2 - tau_w;
     const ipc_real_t _mb1 = -_tmp2 + _tmp4*_tmp5 + tau_w;
     const ipc_real_t _minv = 1.0/((model->c6 - (_m01*_m01)));
-    const ipc_real_t _j_m01_0 = -_tmp5;
-    const ipc_real_t _tmp6 = 2*_j_m01_0*_m01;
     const ipc_real_t _tmp7 = _minv*_tmp6;
+    const ipc_real_t _j_m01_0 = -_tmp5;
     const ipc_real_t _j_mb0_0 = model->c5*_tmp0;
     const ipc_real_t _j_mb1_0 = _tmp1*_tmp4;
     const ipc_real_t _j_mb1_2 = model->c10*_tmp3*dq[0] + model->c4;
@@ -214,11 +212,11 @@ IPC_INLINE void wip_linearization_params(const wip_model_t *model, const ipc_rea
     A[5] = 0;
     A[6] = 0;
     A[7] = 1;
-    A[8] = _minv*(model->c3*_j_mb0_0 - _j_m01_0*_mb1 - _j_mb1_0*_m01 + _tmp7*(model->c3*_mb0 - _m01*_mb1));
+    A[8] = _minv*(model->c3*_j_mb0_0 + _j_m01_0*(-_mb1 + _tmp7*(model->c3*_mb0 - _m01*_mb1)) - _j_mb1_0*_m01);
     A[9] = 0;
     A[10] = _minv*(-model->c11 - _j_mb1_2*_m01);
     A[11] = _minv*(model->c11 + _tmp8);
-    A[12] = _minv*(model->c0*_j_mb1_0 - _j_m01_0*_mb0 - _j_mb0_0*_m01 + _tmp7*(model->c0*_mb1 - _m01*_mb0));
+    A[12] = _minv*(model->c0*_j_mb1_0 + _j_m01_0*(-_mb0 + _tmp7*(model->c0*_mb1 - _m01*_mb0)) - _j_mb0_0*_m01);
     A[13] = 0;
     A[14] = _minv*(model->c0*_j_mb1_2 + _tmp8);
     A[15] = _minv*(-model->c12 - _tmp8);
@@ -237,8 +235,8 @@ IPC_INLINE void wip_generalized_forces_params(const wip_model_t *model, const ip
     const ipc_real_t _g1 = dq[0] - dq[1];
     const ipc_real_t _tmp3 = model->c4*_g1;
     const ipc_real_t _g2 = _tmp0*ddq[0] - _tmp1*(dq[0]*dq[0]);
-    Q[0] = model->c1*_tmp0*ddq[1] + model->c13*ddq[0] + model->c14*ddq[0] - model->c5*_tmp1 + _tmp2 + _tmp3;
-    Q[1] = model->c1*_g2 + model->c15*ddq[1] + model->c16*ddq[1] + model->c17*ddq[1] - _tmp2 - _tmp3;
+    Q[0] = model->c1*_tmp0*ddq[1] - model->c5*_tmp1 + _tmp2 + _tmp3 + ddq[0]*(model->c13 + model->c14);
+    Q[1] = model->c1*_g2 - _tmp2 - _tmp3 + ddq[1]*(model->c15 + model->c16 + model->c17);
 }
 
 IPC_INLINE void wip_mass_matrix_params(const wip_model_t *model, const ipc_real_t q[2], ipc_real_t M[4])
@@ -253,7 +251,7 @@ IPC_INLINE void wip_mass_matrix_params(const wip_model_t *model, const ipc_real_
 IPC_INLINE void wip_total_energy_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], ipc_real_t *energy)
 {
     const ipc_real_t _tmp0 = cos(q[0]);
-    const ipc_real_t _tmp1 = (dq[1]*dq[1]);
-    const ipc_real_t _tmp2 = (dq[0]*dq[0]);
-    *energy = model->c18*_tmp1 + model->c19*_tmp2 + model->c23*(model->c20*_tmp2 + model->c21*_tmp1 + model->c22*_tmp0*dq[0]*dq[1]) + model->c24*((dq[0] - dq[1])*(dq[0] - dq[1])) + model->c25*_tmp1 + model->c5*_tmp0;
+    const ipc_real_t _tmp1 = (dq[0]*dq[0]);
+    const ipc_real_t _tmp2 = (dq[1]*dq[1]);
+    *energy = model->c19*_tmp1 + model->c23*(model->c20*_tmp1 + model->c21*_tmp2 + model->c22*_tmp0*dq[0]*dq[1]) + model->c24*((dq[0] - dq[1])*(dq[0] - dq[1])) + model->c5*_tmp0 + _tmp2*(model->c18 + model->c25);
 }

@@ -81,7 +81,7 @@ typedef struct {
  * @return WIP_OK, WIP_ERR_ARGUMENT if a field is out of range or not finite, WIP_ERR_ARGUMENT if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 29
+ * Total ops: 30
  */
 int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *model);
 
@@ -133,7 +133,7 @@ int wip_inverse_dynamics_params(const wip_model_t *model, const ipc_real_t psi, 
  * @return WIP_OK, WIP_ERR_DOMAIN if !(model->I_wa + model->M_g*model->l_g*model->r_w*cos(psi) + model->M_g*(model->r_w*model->r_w) + model->m_w*(model->r_w*model->r_w) >= 0.05*model->I_wa + 0.05*model->M_g*(model->r_w*model->r_w) + 0.05*model->m_w*(model->r_w*model->r_w) + 0.05*fabs(model->M_g*model->l_g*model->r_w)), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 13
+ * Total ops: 12
  */
 int wip_constraint_params(const wip_model_t *model, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t ddpsi, ipc_real_t *ddtheta_w);
 
@@ -149,7 +149,7 @@ int wip_constraint_params(const wip_model_t *model, const ipc_real_t psi, const 
  * @param[out] A[16] df/dx, row-major, x = (psi, theta_w, psi', theta_w') [1/s, 1/s^2]
  * @param[out] B[4] df/dtau_w [1/(kg m^2 s)]
  *
- * Total ops: 66
+ * Total ops: 65
  */
 void wip_linearization_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t A[16], ipc_real_t B[4]);
 
@@ -163,7 +163,7 @@ void wip_linearization_params(const wip_model_t *model, const ipc_real_t q[2], c
  * @param[in]  ddq[2] (psi'', theta_w'') [rad/s^2]
  * @param[out] Q[2] (Q_psi, Q_theta_w) = (-tau_w, tau_w) [N m]
  *
- * Total ops: 29
+ * Total ops: 26
  */
 void wip_generalized_forces_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2]);
 
@@ -188,7 +188,7 @@ void wip_mass_matrix_params(const wip_model_t *model, const ipc_real_t q[2], ipc
  * @param[in]  dq[2] (psi', theta_w') [rad/s]
  * @param[out] energy kinetic plus potential energy [J]
  *
- * Total ops: 23
+ * Total ops: 22
  */
 void wip_total_energy_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], ipc_real_t *energy);
 

@@ -85,7 +85,7 @@ void dpcart_mass_matrix(const ipc_real_t q[3], ipc_real_t M[9]);
  * @param[in]  dq[3] q' [m/s, rad/s]
  * @param[out] h[3] h [N, N m]
  *
- * Total ops: 68
+ * Total ops: 64
  */
 void dpcart_bias(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t h[3]);
 
@@ -98,7 +98,7 @@ void dpcart_bias(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t h[3])
  * @param[in]  ddq[3] q'' [m/s^2, rad/s^2]
  * @param[out] Q[3] generalized forces [N, N m]
  *
- * Total ops: 112
+ * Total ops: 107
  */
 void dpcart_inverse_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t ddq[3], ipc_real_t Q[3]);
 
@@ -110,7 +110,7 @@ void dpcart_inverse_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], cons
  * @param[in]  dq[3] q' [m/s, rad/s]
  * @param[out] TU[2] (T, U); U = sum m g z_com [J]
  *
- * Total ops: 46
+ * Total ops: 45
  */
 void dpcart_energy(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t TU[2]);
 
@@ -124,7 +124,7 @@ void dpcart_energy(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t TU[
  * @param[in]  z_P z of the point P [m]
  * @param[out] out[3] (p_x, p_z, L_P), L pitch-forward positive [kg m/s, kg m/s, kg m^2/s]
  *
- * Total ops: 60
+ * Total ops: 61
  */
 void dpcart_momentum(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3]);
 
@@ -149,7 +149,7 @@ void dpcart_actuation(const ipc_real_t u[2], ipc_real_t Q[3]);
  * @param[out] Dq[9] d(M q'' + h)/dq, row-major [-]
  * @param[out] Ddq[9] dh/dq', row-major [-]
  *
- * Total ops: 176
+ * Total ops: 147
  */
 void dpcart_id_jacobians(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t ddq[3], ipc_real_t Dq[9], ipc_real_t Ddq[9]);
 

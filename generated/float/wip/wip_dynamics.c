@@ -48,8 +48,7 @@ IPC_INLINE int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const
         return WIP_ERR_DOMAIN;
     }
     const ipc_real_t _tmp0 = 0.0216f*cosf(psi);
-    const ipc_real_t _tmp1 = sinf(psi);
-    const ipc_real_t _out0 = (0.0216f*_tmp1*(dpsi*dpsi) + 4.23792f*_tmp1 - ddpsi*(_tmp0 + 0.08184f))/(_tmp0 + 0.0108f);
+    const ipc_real_t _out0 = (-ddpsi*(_tmp0 + 0.08184f) + (0.0216f*(dpsi*dpsi) + 4.23792f)*sinf(psi))/(_tmp0 + 0.0108f);
     if (!((_out0 - _out0) <= 0.0f)) {
         return WIP_ERR_NUMERIC;
     }
@@ -64,6 +63,7 @@ IPC_INLINE void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2],
     const ipc_real_t _tmp3 = sinf(q[0]);
     const ipc_real_t _tmp4 = (dq[0]*dq[0]);
     const ipc_real_t _tmp5 = 0.0216f*_tmp3;
+    const ipc_real_t _tmp6 = 0.0432f*_tmp3;
     const ipc_real_t _g0 = -dq[0] + dq[1];
     const ipc_real_t _tmp2 = 0.01f*_g0;
     const ipc_real_t _m01 = _tmp1 - 0.0036f;
@@ -71,12 +71,9 @@ IPC_INLINE void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2],
     const ipc_real_t _mb0 = _tmp2 + 4.23792f*_tmp3 - tau_w;
     const ipc_real_t _mb1 = -_tmp2 + _tmp4*_tmp5 + tau_w;
     const ipc_real_t _minv = 1.0f/((0.001230336f - (_m01*_m01)));
-    const ipc_real_t _j_m01_0 = -_tmp5;
-    const ipc_real_t _tmp6 = 2*_j_m01_0*_m01;
     const ipc_real_t _tmp7 = _minv*_tmp6;
-    const ipc_real_t _j_mb0_0 = 4.23792f*_tmp0;
     const ipc_real_t _j_mb1_0 = _tmp1*_tmp4;
-    const ipc_real_t _j_mb1_2 = 0.0432f*_tmp3*dq[0] + 0.01f;
+    const ipc_real_t _j_mb1_2 = _tmp6*dq[0] + 0.01f;
     A[0] = 0;
     A[1] = 0;
     A[2] = 1;
@@ -85,11 +82,11 @@ IPC_INLINE void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2],
     A[5] = 0;
     A[6] = 0;
     A[7] = 1;
-    A[8] = _minv*(-_j_m01_0*_mb1 + 0.0144f*_j_mb0_0 - _j_mb1_0*_m01 + _tmp7*(-_m01*_mb1 + 0.0144f*_mb0));
+    A[8] = _minv*(_m01*(-_j_mb1_0 - _tmp7*(-_m01*_mb1 + 0.0144f*_mb0)) + _mb1*_tmp5 + 0.061026048f*_tmp0);
     A[9] = 0;
     A[10] = _minv*(-_j_mb1_2*_m01 - 0.000144f);
     A[11] = _minv*(_tmp8 + 0.000144f);
-    A[12] = _minv*(-_j_m01_0*_mb0 - _j_mb0_0*_m01 + 0.08544f*_j_mb1_0 + _tmp7*(-_m01*_mb0 + 0.08544f*_mb1));
+    A[12] = _minv*(0.08544f*_j_mb1_0 + _m01*(-4.23792f*_tmp0 - _tmp7*(-_m01*_mb0 + 0.08544f*_mb1)) + _mb0*_tmp5);
     A[13] = 0;
     A[14] = _minv*(0.08544f*_j_mb1_2 + _tmp8);
     A[15] = _minv*(-_tmp8 - 0.0008544f);
@@ -106,7 +103,7 @@ IPC_INLINE void wip_generalized_forces(const ipc_real_t q[2], const ipc_real_t d
     const ipc_real_t _g0 = dq[0] - dq[1];
     const ipc_real_t _tmp2 = 0.01f*_g0;
     const ipc_real_t _g1 = _tmp0*ddq[0] - _tmp1*(dq[0]*dq[0]);
-    Q[0] = 0.0216f*_tmp0*ddq[1] - 4.23792f*_tmp1 + _tmp2 + 0.08544f*ddq[0] - 0.0036f*ddq[1];
+    Q[0] = -4.23792f*_tmp1 + _tmp2 + 0.08544f*ddq[0] + ddq[1]*(0.0216f*_tmp0 - 0.0036f);
     Q[1] = 0.0216f*_g1 - _tmp2 - 0.0036f*ddq[0] + 0.0144f*ddq[1];
 }
 
@@ -121,6 +118,5 @@ IPC_INLINE void wip_mass_matrix(const ipc_real_t q[2], ipc_real_t M[4])
 
 IPC_INLINE void wip_total_energy(const ipc_real_t q[2], const ipc_real_t dq[2], ipc_real_t *energy)
 {
-    const ipc_real_t _tmp0 = cosf(q[0]);
-    *energy = 0.0216f*_tmp0*dq[0]*dq[1] + 4.23792f*_tmp0 + 0.04092f*(dq[0]*dq[0]) + 0.0054f*(dq[1]*dq[1]) + 0.0018f*((dq[0] - dq[1])*(dq[0] - dq[1]));
+    *energy = 0.04092f*(dq[0]*dq[0]) + 0.0054f*(dq[1]*dq[1]) + 0.0018f*((dq[0] - dq[1])*(dq[0] - dq[1])) + (0.0216f*dq[0]*dq[1] + 4.23792f)*cosf(q[0]);
 }

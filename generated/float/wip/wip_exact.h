@@ -31,7 +31,7 @@
  * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0f) || isnan(t) || !isfinite(lam), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 54
+ * Total ops: 53
  */
 int wip_trajectory_exact(const ipc_real_t t, const ipc_real_t psi_0, const ipc_real_t t_f, const ipc_real_t lam, ipc_real_t psi[3]);
 
@@ -47,7 +47,7 @@ int wip_trajectory_exact(const ipc_real_t t, const ipc_real_t psi_0, const ipc_r
  * @param[in]  node[6] p6, p6', p6'', b, b', b'' at the node (WIP_STOP_NODE_TABLE) [-]
  * @param[out] R[2] (remainder, d remainder / d lambda) [rad/s^2]
  *
- * Total ops: 167
+ * Total ops: 171
  */
 void wip_stop_integrand(const ipc_real_t psi_0, const ipc_real_t t_f, const ipc_real_t lam, const ipc_real_t node[6], ipc_real_t R[2]);
 

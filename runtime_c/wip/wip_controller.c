@@ -7,6 +7,7 @@
 #include "wip_balance.h"
 #include "wip_stop.h"
 #include "wip_trajectory.h"
+#include "wip_tvlqr.h"
 
 #define WIP_TWO_PI IPC_REAL(6.283185307179586)
 
@@ -41,6 +42,50 @@ int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t
     return wip_controller_init_config(ctl, &cfg);
 }
 
+int wip_controller_limits(ipc_real_t psi_seat, ipc_real_t t_f, int trajectory, int *binding)
+{
+    static const ipc_real_t t5[WIP_LIMIT_NODES][2] = WIP_LIMIT_T_ORDER5;
+    static const ipc_real_t t6[WIP_LIMIT_NODES][2] = WIP_LIMIT_T_ORDER6;
+    static const ipc_real_t tx[WIP_LIMIT_NODES][2] = WIP_LIMIT_T_EXACT;
+    static const uint8_t b5[WIP_LIMIT_NODES][2] = WIP_LIMIT_BIND_ORDER5_TABLE;
+    static const uint8_t b6[WIP_LIMIT_NODES][2] = WIP_LIMIT_BIND_ORDER6_TABLE;
+    static const uint8_t bx[WIP_LIMIT_NODES][2] = WIP_LIMIT_BIND_EXACT_TABLE;
+    int bits = 0;
+    if (binding != NULL) {
+        *binding = 0;
+    }
+    if ((trajectory != 5 && trajectory != 6 && trajectory != WIP_TRAJECTORY_EXACT) || !isfinite(t_f)) {
+        return WIP_ERR_ARGUMENT;
+    }
+    const ipc_real_t a = IPC_FABS(psi_seat);
+    if (!(a <= WIP_LIMIT_PSI_MAX)) {
+        bits = WIP_LIMIT_BIND_RANGE;
+    } else {
+        /* the node at or above |psi_seat| (t_min grows, t_max shrinks with |psi_0|: checked at generation) */
+        int k = (int)(a / WIP_LIMIT_PSI_STEP);
+        if ((ipc_real_t)k * WIP_LIMIT_PSI_STEP < a) {
+            k += 1;
+        }
+        if (k > WIP_LIMIT_NODES - 1) {
+            k = WIP_LIMIT_NODES - 1;
+        }
+        const ipc_real_t (*t)[2] = trajectory == 5 ? t5 : (trajectory == 6 ? t6 : tx);
+        const uint8_t (*b)[2] = trajectory == 5 ? b5 : (trajectory == 6 ? b6 : bx);
+        if (t_f < t[k][0]) {
+            bits = b[k][0];
+        } else if (t_f > t[k][1]) {
+            bits = b[k][1];
+        }
+        if (!(t_f >= t[k][0] && t_f <= t[k][1]) && bits == 0) {
+            bits = WIP_LIMIT_BIND_RANGE;
+        }
+    }
+    if (binding != NULL) {
+        *binding = bits;
+    }
+    return bits != 0 ? WIP_ERR_LIMIT : WIP_OK;
+}
+
 int wip_controller_init_config(wip_controller_t *ctl, const wip_controller_config_t *cfg)
 {
     if (ctl == NULL) {
@@ -55,6 +100,16 @@ int wip_controller_init_config(wip_controller_t *ctl, const wip_controller_confi
               (order != 5 && order != 6 && order != WIP_TRAJECTORY_EXACT) ||
               !(IPC_FABS(psi_seat) <= WIP_PSI_DOMAIN);
     ipc_real_t lambda = IPC_REAL(0.0), residual = IPC_REAL(0.0);
+    int limit_binding = 0;
+    int status_bad = WIP_ERR_ARGUMENT;
+    if (!bad && cfg->check_limits && wip_controller_limits(psi_seat, t_f, order, &limit_binding) != WIP_OK) {
+        bad = 1;
+        status_bad = WIP_ERR_LIMIT;
+    }
+    /* theta_w feedback tracks the theta_w reference: it must exist and stop (the exact trajectory). */
+    if (!bad && cfg->tvlqr && (order != WIP_TRAJECTORY_EXACT || !WIP_THETA_REFERENCE)) {
+        bad = 1;
+    }
     if (!bad && order == WIP_TRAJECTORY_EXACT) {
         bad = wip_stop_solve(psi_seat, t_f, &lambda, &residual) != WIP_OK;
     }
@@ -113,7 +168,9 @@ int wip_controller_init_config(wip_controller_t *ctl, const wip_controller_confi
     ctl->dtheta_w_ref = IPC_REAL(0.0);
     ctl->ddtheta_w_ref = IPC_REAL(0.0);
     ctl->have_next = 0;
-    ctl->status = bad ? WIP_ERR_ARGUMENT : WIP_OK;
+    ctl->limit_binding = limit_binding;
+    ctl->tvlqr = (!bad && cfg->tvlqr) ? 1 : 0;
+    ctl->status = bad ? status_bad : WIP_OK;
     return ctl->status;
 }
 
@@ -169,8 +226,30 @@ void wip_double_motor(ipc_real_t tau_w, ipc_real_t motor_speed, ipc_real_t volta
     voltage[3] = voltage[1];
 }
 
+/* theta_w feedback (issue 10, derive/wip/tvlqr.py): psi''* = psi''_d - K(psi_d) e, with the LQR
+ * gains of the computed-torque plant interpolated linearly at the reference psi_d (wip_tvlqr.h)
+ * and e the error of (psi, theta_w, psi', theta_w') against the reference (22)-(27), (19). */
+static ipc_real_t tvlqr_command(const wip_controller_t *ctl, const ipc_real_t psi_ref[3])
+{
+    static const ipc_real_t gains[WIP_TVLQR_NODES][5] = WIP_TVLQR_GAINS;   /* psi_s, then K */
+    ipc_real_t u = (psi_ref[0] + WIP_TVLQR_PSI_MAX) / WIP_TVLQR_STEP;
+    u = u < IPC_REAL(0.0) ? IPC_REAL(0.0) : (u > (ipc_real_t)(WIP_TVLQR_NODES - 1) ? (ipc_real_t)(WIP_TVLQR_NODES - 1) : u);
+    int i = (int)u;
+    if (i > WIP_TVLQR_NODES - 2) {
+        i = WIP_TVLQR_NODES - 2;
+    }
+    const ipc_real_t w = u - (ipc_real_t)i;
+    const ipc_real_t e[4] = { ctl->psi - psi_ref[0], ctl->theta_w - ctl->theta_w_ref, ctl->dpsi - psi_ref[1],
+                              ctl->dtheta_w - ctl->dtheta_w_ref };
+    ipc_real_t v = psi_ref[2];
+    for (int j = 0; j < 4; ++j) {
+        v -= ((IPC_REAL(1.0) - w) * gains[i][j + 1] + w * gains[i + 1][j + 1]) * e[j];
+    }
+    return v;
+}
+
 /* The paper's controller, one step: the stand-up of Kimura (17)-(18), (21),
- * also the STANDING_UP state of the state machine. */
+ * also the STANDING_UP state of the state machine (with tvlqr: psi''* from tvlqr_command). */
 static int computed_torque_step(wip_controller_t *ctl, const wip_sensors_t *in, wip_output_t *out)
 {
     const ipc_real_t h = WIP_PERIOD;
@@ -199,7 +278,8 @@ static int computed_torque_step(wip_controller_t *ctl, const wip_sensors_t *in, 
     /* Computed torque (17)-(18): psi''* = psi''_d - K_v e' - K_p e, into (21). */
     ipc_real_t tau = IPC_REAL(0.0);
     if (st == WIP_OK) {
-        const ipc_real_t ddpsi_star = psi_ref[2] - WIP_K_V * (ctl->dpsi - psi_ref[1]) - WIP_K_P * (ctl->psi - psi_ref[0]);
+        const ipc_real_t ddpsi_star = ctl->tvlqr ? tvlqr_command(ctl, psi_ref)
+            : psi_ref[2] - WIP_K_V * (ctl->dpsi - psi_ref[1]) - WIP_K_P * (ctl->psi - psi_ref[0]);
         st = wip_inverse_dynamics(ctl->psi, ctl->dpsi, ctl->dtheta_w, ddpsi_star, &tau);
         if (st == WIP_OK && !isfinite(tau)) {
             st = WIP_ERR_NUMERIC;

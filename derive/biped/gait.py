@@ -32,10 +32,12 @@ What a run is (Takenaka Sec. 2.1, Fig. 1 (a)):
   (whole-CoG height), 2 (whole-CoG horizontal) and 3 solved for (x_body,
   z_body, theta_body) by Newton's method (finite-difference Jacobian)
   warm-started from the previous sample.  Constraint 3 is either the paper's
-  pseudo angular momentum, Appendix A (23) (map_alpha0; always computed, the
-  gait file's p0_* motion), or ours (map_alpha0_am, gait.constraint3 =
-  "angular_momentum"): the full model's discrete angular momentum about its
-  CoG equals the simple model's plus a constant, periodic over the step, (23)
+  pseudo angular momentum, Appendix A (23) ("pseudo"; map_alpha0, always
+  computed: the gait file's p0_* motion), (23) with one periodic correction of
+  the angular momentum ("approximate", App. A's approximate relation; the
+  paper's chain, run6, run9), or, beyond the paper, ours ("centroidal",
+  map_alpha0_am; run6_centroidal, run9_centroidal): the full model's discrete
+  angular momentum about its CoG equals the simple model's plus a constant, periodic over the step, (23)
   on average -- then alpha_0's full-model reaction by central differences is
   the simple model's (docs/biped_gait.md).
 
@@ -68,11 +70,11 @@ GAIT_SCHEMA = {
     "wheel_weight": nonnegative("rad^-2", "weight of theta_wheel^2"),
     "wheel_smooth": nonnegative("-", "weight of the flywheel's second difference"),
     "knee_min": nonnegative("rad", "least knee bend allowed"),
-    "constraint3": Key("", "constraint 3 of the mapping: 'angular_momentum' (ours: the full model's angular "
-                       "momentum about the CoG = the simple model's), 'approximate' ((23) + one periodic "
-                       "angular-momentum correction) or 'pseudo' (Takenaka (23))", kind="str"),
+    "constraint3": Key("", "constraint 3 of the mapping: 'approximate' ((23) + one periodic angular-momentum "
+                       "correction), 'pseudo' (Takenaka (23)) or 'centroidal' (beyond the paper: the full model's "
+                       "angular momentum about the CoG = the simple model's)", kind="str"),
 }
-CONSTRAINT3 = ("angular_momentum", "approximate", "pseudo")
+CONSTRAINT3 = ("approximate", "pseudo", "centroidal")
 RUN_SCHEMA = {
     "name": Key("", "run name (file name)", kind="str"),
     "speed_kmh": positive("km/h", "running speed", maximum=40.0),
@@ -438,7 +440,7 @@ def build_run(p: GaitParams, run: Run, consts: dict | None = None) -> dict:
             a1, iters, resid, _ = map_alpha0(p, consts, run, plain[:, :1], feet1, z_cog1, x_cog1,
                                              pam1 - np.append(D[:N], D[0]))
             info.update(approximate=True)
-        else:
+        else:                               # "centroidal"
             x_pend1 = np.append(one["x_pend"], one["x_pend"][0] + tm.L)
             z_pend1 = np.append(one["z_pend"], one["z_pend"][0])
             th_w1 = np.append(one["theta_wheel"], one["theta_wheel"][0])
@@ -543,8 +545,8 @@ def simple_am(consts: dict, x_pend, z_pend, feet, x_cog, z_cog, theta_wheel, dt:
 
 def map_alpha0_am(p: GaitParams, consts: dict, run: Run, start, feet, z_cog, x_cog, x_pend, z_pend, theta_wheel,
                   pam_target):
-    """alpha_0 by constraints 1, 2 and constraint 3 of ours, on one steady step (samples 0..N; N is the first
-    of the next step):
+    """alpha_0 by constraints 1, 2 and constraint 3 of ours ("centroidal", beyond the paper), on one steady
+    step (samples 0..N; N is the first of the next step):
 
     constraint 3 (ours): H_full(k - 1/2) = H_smpl(k - 1/2) + c, the full model's discrete angular momentum
     about its CoG (gait_kinematics.GaitModel.centroidal_am) equals the simple model's (simple_am) up to a
@@ -668,12 +670,13 @@ HEADER_KEYS = ["dt", "g", "speed", "T_step", "T_flight", "n_step", "steps", "m_t
 # Further header keys, not read by sim_biped_run (it ignores keys it does not know): Z_wheel (the z_b
 # part of the CoG-keeping body tilt of I_wheel, C_wheel), h_upright (the full model's h).
 EXTRA_KEYS = ["Z_wheel", "h_upright"]
-# and the mapping's figures: constraint3_am (1: angular momentum, ours), constraint3_approx (1: (23) + the
+# and the mapping's figures: constraint3_am (1: "centroidal", ours), constraint3_approx (1: (23) + the
 # periodic correction; both 0: (23)), Newton's iterations and
 # residuals per sample (max over the run; constraints 1, 2 in m, 3 in kg m^2/s), the shooting's
 # iterations and residuals (theta_b(N) - theta_b(0) [rad], mean (23) residual [kg m^2]), c = am_offset
 # [kg m^2/s], and Newton's iterations and residual of the (23) mapping (p0_*)
-MAPPING_KEYS = ["constraint3_am", "constraint3_approx", "newton_iterations_max", "newton_residual_cog_max", "newton_residual_am_max",
+MAPPING_KEYS = ["constraint3_am", "constraint3_approx", "newton_iterations_max", "newton_residual_cog_max",
+                "newton_residual_am_max",
                 "shooting_iterations", "periodic_residual", "pam_mean_residual", "am_offset",
                 "newton_iterations_plain_max", "newton_residual_plain_max"]
 FORMAT = "invpend-codegen biped gait v1"

@@ -14,7 +14,7 @@ import pytest
 from verify.reference import biped_running as RR
 from verify.tests.conftest import ROOT, build_target
 
-RUNS = ("run6", "run9")
+RUNS = ("run6_centroidal", "run9_centroidal")     # constraint 3 "centroidal" (beyond the paper)
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +50,7 @@ def test_gait_robot_is_the_full_model_description(gaits):
     and the reference's kinematics of the upright reference pose gives the full model's upright CoG."""
     from derive.mechanics.description import load
     d = load(ROOT / "params/biped_full.toml", check_regular=False)
-    h, _ = gaits["run6"]
+    h, _ = gaits["run6_centroidal"]
     assert h["robot.m_body"] == d.body("torso").mass and h["robot.l_thigh"] == d.body("thigh_0").length
     assert h["robot.sole"] == -d.body("foot_0").points["sole"][1]
     rb = RR.Robot.from_header(h)
@@ -100,7 +100,7 @@ def _centroidal_am(rb, X, Z, T, dt):
 
 
 def test_mapping_constraint3_angular_momentum_every_sample(gaits):
-    """Constraint 3 (ours, derive/biped/gait.py map_alpha0_am): alpha_0's discrete angular momentum about its
+    """Constraint 3 "centroidal" (ours, beyond the paper; derive/biped/gait.py map_alpha0_am): alpha_0's discrete angular momentum about its
     CoG is the simple model's plus one constant, between every two samples of the run (across the steps);
     recomputed from the file's poses by the reference kinematics, the simple model from its own columns
     (pendulum, foot masses at the ankles, flywheel)."""
@@ -156,7 +156,7 @@ def test_bad_constraint3_is_rejected(tmp_path):
     import subprocess
     import sys
     text = (ROOT / "params/biped_gait.toml").read_text()
-    old = 'constraint3 = "angular_momentum"'
+    old = 'constraint3 = "approximate"'
     assert old in text
     p = tmp_path / "g.toml"
     p.write_text(text.replace(old, 'constraint3 = "exact"', 1))
@@ -168,9 +168,9 @@ def test_bad_constraint3_is_rejected(tmp_path):
 
 
 def test_approximate_mapping_runs_leave_the_stages_work():
-    """run*_approx: the same gaits with constraint 3 = (23) + one periodic correction: alpha_0's moment (central
+    """run6, run9 (the paper's chain): constraint 3 = (23) + one periodic correction: alpha_0's moment (central
     differences) lies between ours (0) and (23)'s alone, a few N m rms: the input for the stages' figures."""
-    for r in ("run6_approx", "run9_approx"):
+    for r in ("run6", "run9"):
         h, g = RR.read_gait(build_target(f"build/gait/{r}.csv"))
         assert h["constraint3_approx"] == 1.0 and h["constraint3_am"] == 0.0, r
         n = len(g["t"]) - 1

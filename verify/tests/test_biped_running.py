@@ -15,11 +15,11 @@ from verify.reference import biped_running as RR
 from verify.report import biped_running as REP
 from verify.tests.conftest import ROOT, build_target
 
-# run6, run9: the gaits of the exact mapping (constraint 3 = angular momentum, docs/biped_gait.md): alpha_0's
-# reaction is already the simple model's, the stages have nothing to remove; run*_approx: the same gaits with
-# the approximate mapping ((23) + one correction), the input on which the stages show their work.
-EXACT_RUNS = ("run6", "run9")
-STAGE_RUNS = ("run6_approx", "run9_approx")
+# run6, run9: the paper's chain, alpha_0 by the approximate mapping ((23) + one periodic correction), the
+# input on which the stages show their work; run*_centroidal: beyond the paper, the same gaits with the exact
+# mapping (constraint 3 "centroidal", docs/biped_gait.md): alpha_0's reaction is already the simple model's.
+EXACT_RUNS = ("run6_centroidal", "run9_centroidal")
+STAGE_RUNS = ("run6", "run9")
 RUNS = EXACT_RUNS + STAGE_RUNS
 
 
@@ -180,7 +180,7 @@ def test_corrections_order_and_ranges(gaits, loops):
 
 
 def test_stages_keep_the_exact_alpha0(gaits, loops, paper_loops):
-    """The exact mapping's gaits: alpha_0's reaction (central differences) is the simple model's, so the
+    """Beyond the paper, the exact ("centroidal") mapping's gaits: alpha_0's reaction (central differences) is the simple model's, so the
     look-ahead stages leave it as it is: alpha_0, alpha_1, alpha_2 all below 0.05 N m rms, in their force
     ranges and 0 in flight, while beta_0 has ~100 N m; the ordering holds with equality.  The paper's loop,
     which sees alpha_0 through backward differences (biased by m g v dt), moves it away (measured in the
@@ -377,11 +377,11 @@ def test_lower_K_M_trades_ripple_for_low_frequency_error(tmp_path, gaits):
     """Sec. 5: K_M = 1/dt keeps M_err's low-frequency part smallest; a lower K_M leaves more of it
     (6 km/h, K_M = 200, 100, 50 1/s), and the FB stage's ripple sits between 15 and 50 Hz."""
     exe = build_target("build/double/sim_biped_run")
-    h, g = gaits["run6_approx"]
+    h, g = gaits["run6"]
     low, rip = [], []
     for km in (200, 100, 50):
         out = tmp_path / f"km{km}.csv"
-        subprocess.run([str(exe), "--gait", str(ROOT / "build/gait/run6_approx.csv"), "--out", str(out), "--K_M",
+        subprocess.run([str(exe), "--gait", str(ROOT / "build/gait/run6.csv"), "--out", str(out), "--K_M",
                         str(km)],
                        check=True)
         c = RR.read_gait(out)[1]

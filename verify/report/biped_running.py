@@ -411,11 +411,16 @@ def main(argv=None) -> int:
              "| speed, loop | M rms beta_0 / alpha_0 / alpha_1 / alpha_2 [N m] | ordering | "
              "alpha_2/beta_0 | alpha_2 F excess / m g | alpha_2 flight max abs F, M | ripple |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
+    def order_text(r4, holds):
+        if r4[1] < 0.05 and r4[2] < 0.05 and r4[3] < 0.05:
+            return "alpha_0 exact, kept"
+        return "holds" if all(holds) else "partly: " + "".join("y" if x else "n" for x in holds)
+
     for s in summ:
         rp = s["ripple"] or (0.0, 0.0)
         head.append(f"| {s['v']:.0f} km/h {s['name']}, look-ahead | {' / '.join(f'{r:.1f}' for r in s['rms'])} "
                     f"({' / '.join(f'{r:.1f}' for r in s['brms'])}) | "
-                    f"{'holds' if all(s['holds']) else 'partly: ' + ''.join('y' if x else 'n' for x in s['holds'])} | "
+                    f"{order_text(s['rms'], s['holds'])} | "
                     f"{100 * s['rms'][3] / s['rms'][0]:.1f} % | {100 * s['exc']:.1f} % ({100 * s['bexc']:.1f} %) | "
                     f"{s['flight'][0]:.1f} N, {s['flight'][1]:.1f} N m | {rp[0]:.0f} Hz, {rp[1]:.2f} N m |")
         if "paper" in s:
@@ -425,7 +430,7 @@ def main(argv=None) -> int:
             rq = q["ripple"] or (0.0, 0.0)
             head.append(f"| {s['v']:.0f} km/h {s['name']}, paper's | {' / '.join(f'{r:.1f}' for r in r4)} "
                         f"({s['brms'][0]:.1f} / {s['brms'][1]:.1f} / {q['brms'][0]:.1f} / {q['brms'][1]:.1f}) | "
-                        f"{'holds' if all(hq) else 'partly: ' + ''.join('y' if x else 'n' for x in hq)} | "
+                        f"{order_text(r4, hq)} | "
                         f"{100 * r4[3] / r4[0]:.1f} % | {100 * q['exc']:.1f} % ({100 * q['bexc']:.1f} %) | "
                         f"{q['flight'][0]:.1f} N, {q['flight'][1]:.1f} N m | {rq[0]:.0f} Hz, {rq[1]:.2f} N m |")
     head += ["", "ordering: y/n for beta_0 > alpha_0, alpha_0 > alpha_1, alpha_1 > alpha_2."]

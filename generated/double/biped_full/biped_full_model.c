@@ -17,11 +17,10 @@ IPC_INLINE void biped_full_leg_ik_raw(const ipc_real_t body[3], const ipc_real_t
     const ipc_real_t _tmp4 = fmin(0.18, _tmp2 - 0.18);
     const ipc_real_t _tmp5 = -atan2(_tmp0, _tmp1) + atan2(0.3*_tmp3, 0.3*_tmp4 + 0.054);
     const ipc_real_t _tmp6 = atan2(_tmp3, _tmp4);
-    const ipc_real_t _g0 = _tmp2;
     joints[0] = -_tmp5 - body[2];
     joints[1] = _tmp6;
     joints[2] = _tmp5 - _tmp6 + foot[2];
-    *cos_knee = 5.555555555555555*_g0 - 0.9999999999999999;
+    *cos_knee = 5.555555555555555*_tmp2 - 0.9999999999999999;
 }
 
 IPC_INLINE void biped_full_feet(const ipc_real_t q[9], ipc_real_t feet[6])
@@ -188,7 +187,7 @@ int32_t biped_full_leg_ik(const ipc_real_t body[3], const ipc_real_t foot[3], ip
     ipc_real_t cos_knee;
     int i;
     for (i = 0; i < 3; ++i) {
-        if (!(IPC_FABS(body[i]) <= 1e+30) || !(IPC_FABS(foot[i]) <= 1e+30)) {
+        if (!(IPC_FABS(body[i]) <= BIPED_FULL_IK_POSE_MAX) || !(IPC_FABS(foot[i]) <= BIPED_FULL_IK_POSE_MAX)) {
             joints[0] = joints[1] = joints[2] = 0.0;
             return BIPED_FULL_IK_ERR_ARGUMENT;
         }

@@ -230,20 +230,18 @@ IPC_INLINE void biped_full_mass_matrix(const ipc_real_t q[9], ipc_real_t M[81])
     const ipc_real_t _g8 = -_tmp12 - _tmp8;
     const ipc_real_t _tmp51 = 0.3f*_g8 - _tmp32;
     const ipc_real_t _tmp52 = _tmp20*_tmp24 + _tmp21*_tmp25 + (_tmp50*_tmp50) + (_tmp51*_tmp51);
+    const ipc_real_t _tmp56 = 0.0648f*_tmp18 + _tmp52 + 0.0695f;
     const ipc_real_t _tmp59 = _tmp50*_tmp57 + _tmp51*_tmp58 + 0.0295f;
     const ipc_real_t _tmp61 = _tmp36*_tmp51 + _tmp44*_tmp50 + 0.0045f;
     const ipc_real_t _g9 = -_tmp13 - _tmp9;
     const ipc_real_t _tmp54 = 0.3f*_g9 - _tmp37;
     const ipc_real_t _tmp55 = _tmp22*_tmp26 + _tmp23*_tmp27 + (_tmp53*_tmp53) + (_tmp54*_tmp54);
+    const ipc_real_t _tmp62 = 0.0648f*_tmp19 + _tmp55 + 0.0695f;
     const ipc_real_t _tmp65 = _tmp53*_tmp63 + _tmp54*_tmp64 + 0.0295f;
     const ipc_real_t _tmp67 = _tmp41*_tmp54 + _tmp47*_tmp53 + 0.0045f;
     const ipc_real_t _g10 = _tmp18 + _tmp19;
-    const ipc_real_t _g11 = _tmp18;
-    const ipc_real_t _tmp56 = 0.0648f*_g11 + _tmp52 + 0.0695f;
     const ipc_real_t _g12 = _tmp14*_tmp20 - _tmp21*_tmp8;
     const ipc_real_t _tmp60 = 0.12f*_g12 + _tmp59;
-    const ipc_real_t _g13 = _tmp19;
-    const ipc_real_t _tmp62 = 0.0648f*_g13 + _tmp55 + 0.0695f;
     const ipc_real_t _g14 = _tmp15*_tmp22 - _tmp23*_tmp9;
     const ipc_real_t _tmp66 = 0.12f*_g14 + _tmp65;
     const ipc_real_t _g15 = _tmp14*_tmp24 - _tmp25*_tmp8;
@@ -435,34 +433,28 @@ IPC_INLINE void biped_full_bias(const ipc_real_t q[9], const ipc_real_t dq[9], i
     const ipc_real_t _tmp83 = _tmp25*_tmp59 - _tmp29*_tmp55 + _tmp74*(0.9f*_tmp5 + 0.36f*_tmp7) + _tmp75*(-0.9f*_tmp42 - 0.36f*_tmp43);
     const ipc_real_t _g14 = _tmp40*dq[3] + _tmp40*dq[2];
     const ipc_real_t _tmp68 = _g14*dq[3] + _g14*dq[2];
+    const ipc_real_t _tmp70 = _tmp1*_tmp68 - _tmp38*_tmp40;
     const ipc_real_t _g15 = _tmp42*dq[6] + _tmp42*dq[2];
     const ipc_real_t _tmp69 = _g15*dq[6] + _g15*dq[2];
+    const ipc_real_t _tmp71 = -_tmp39*_tmp42 + _tmp5*_tmp69;
     const ipc_real_t _g16 = _tmp52 + _tmp59;
     const ipc_real_t _g17 = _tmp62 + _tmp65;
     const ipc_real_t _g18 = _tmp66 + _tmp67;
     const ipc_real_t _g19 = _tmp68 + _tmp69;
-    const ipc_real_t _g20 = _tmp68;
-    const ipc_real_t _g21 = _tmp69;
-    const ipc_real_t _g22 = _tmp38;
-    const ipc_real_t _tmp70 = _g20*_tmp1 - _g22*_tmp40;
-    const ipc_real_t _g23 = _tmp39;
-    const ipc_real_t _tmp71 = _g21*_tmp5 - _g23*_tmp42;
     const ipc_real_t _g24 = _tmp1 + _tmp5;
     const ipc_real_t _g25 = _tmp11 + _tmp21;
     const ipc_real_t _g26 = _tmp3 + _tmp7;
     const ipc_real_t _g27 = -_tmp12 - _tmp22;
     const ipc_real_t _g28 = _tmp70 + _tmp71;
-    const ipc_real_t _g29 = _tmp70;
     const ipc_real_t _g30 = _tmp3*_tmp72 - _tmp41*_tmp73;
-    const ipc_real_t _g31 = _tmp71;
     const ipc_real_t _g32 = -_tmp43*_tmp75 + _tmp7*_tmp74;
     h[0] = 1.0f*_g6 + 3.0f*_g7 + 0.36f*_g8 + 0.54f*_g9 + _tmp78*_tmp80;
     h[1] = 1.0f*_g16 + 3.0f*_g17 + 0.36f*_g18 + 0.54f*_g19 + _tmp80*_tmp81 + 490.5f;
     h[2] = 17.0694f*_g24 + 0.3924f*_g25 + 6.4746f*_g26 + 0.2943f*_g27 + 0.0648f*_g28 - 80.9325f*_tmp76 - 6.4746f*_tmp77 + _tmp78*_tmp79*(-0.66f*_tmp76 + 8.25f*_tmp77) + _tmp79*_tmp81*(-8.25f*_tmp76 - 0.66f*_tmp77) + _tmp82 + _tmp83;
-    h[3] = 0.0648f*_g29 + 17.0694f*_tmp1 + 6.4746f*_tmp3 + _tmp82 + _tmp84;
+    h[3] = 17.0694f*_tmp1 + 6.4746f*_tmp3 + 0.0648f*_tmp70 + _tmp82 + _tmp84;
     h[4] = 0.36f*_g30 + _tmp16*_tmp52 - _tmp19*_tmp49 + 6.4746f*_tmp3 + _tmp84;
     h[5] = _tmp13*_tmp52 - _tmp19*_tmp46 + _tmp84;
-    h[6] = 0.0648f*_g31 + 17.0694f*_tmp5 + 6.4746f*_tmp7 + _tmp83 + _tmp85;
+    h[6] = 17.0694f*_tmp5 + 6.4746f*_tmp7 + 0.0648f*_tmp71 + _tmp83 + _tmp85;
     h[7] = 0.36f*_g32 + _tmp26*_tmp59 - _tmp29*_tmp56 + 6.4746f*_tmp7 + _tmp85;
     h[8] = _tmp23*_tmp59 - _tmp29*_tmp53 + _tmp85;
 }
@@ -592,6 +584,7 @@ IPC_INLINE void biped_full_inverse_dynamics(const ipc_real_t q[9], const ipc_rea
     const ipc_real_t _tmp108 = -_tmp48;
     const ipc_real_t _tmp109 = (_tmp108*_tmp108) + (_tmp22*_tmp22) + _tmp34*_tmp72 + _tmp73*_tmp78;
     const ipc_real_t _tmp112 = _tmp108*_tmp89 + _tmp20*_tmp22 + 0.0045f;
+    const ipc_real_t _tmp113 = _tmp109 + 0.0648f*_tmp70 + 0.0695f;
     const ipc_real_t _tmp115 = _tmp108*_tmp114 + _tmp22*_tmp23 + 0.0295f;
     const ipc_real_t _g17 = _tmp13 + _tmp9;
     const ipc_real_t _tmp55 = 0.3f*_g17 + _tmp53;
@@ -600,6 +593,7 @@ IPC_INLINE void biped_full_inverse_dynamics(const ipc_real_t q[9], const ipc_rea
     const ipc_real_t _tmp110 = -_tmp55;
     const ipc_real_t _tmp111 = (_tmp110*_tmp110) + (_tmp29*_tmp29) + _tmp37*_tmp74 + _tmp75*_tmp81;
     const ipc_real_t _tmp117 = _tmp110*_tmp90 + _tmp27*_tmp29 + 0.0045f;
+    const ipc_real_t _tmp118 = _tmp111 + 0.0648f*_tmp71 + 0.0695f;
     const ipc_real_t _tmp120 = _tmp110*_tmp119 + _tmp29*_tmp30 + 0.0295f;
     const ipc_real_t _g18 = _tmp44 + _tmp8*dq[3] + _tmp8*dq[2];
     const ipc_real_t _tmp66 = _g18*dq[4];
@@ -609,34 +603,24 @@ IPC_INLINE void biped_full_inverse_dynamics(const ipc_real_t q[9], const ipc_rea
     const ipc_real_t _tmp82 = _tmp65 + 0.12f*_tmp67;
     const ipc_real_t _g20 = _tmp12*dq[3] + _tmp12*dq[2];
     const ipc_real_t _tmp68 = _g20*dq[3] + _g20*dq[2];
+    const ipc_real_t _tmp76 = -_tmp12*_tmp42 + _tmp14*_tmp68;
     const ipc_real_t _g21 = _tmp13*dq[6] + _tmp13*dq[2];
     const ipc_real_t _tmp69 = _g21*dq[6] + _g21*dq[2];
+    const ipc_real_t _tmp77 = -_tmp13*_tmp43 + _tmp16*_tmp69;
     const ipc_real_t _g22 = _tmp52 + _tmp59;
     const ipc_real_t _g23 = _tmp62 + _tmp65;
     const ipc_real_t _g24 = _tmp66 + _tmp67;
     const ipc_real_t _g25 = _tmp68 + _tmp69;
-    const ipc_real_t _g26 = _tmp70;
-    const ipc_real_t _tmp113 = 0.0648f*_g26 + _tmp109 + 0.0695f;
-    const ipc_real_t _g27 = _tmp71;
-    const ipc_real_t _tmp118 = 0.0648f*_g27 + _tmp111 + 0.0695f;
     const ipc_real_t _g28 = _tmp15*_tmp72 - _tmp73*_tmp8;
     const ipc_real_t _tmp116 = _tmp108*_tmp26 + _tmp112*ddq[5] + _tmp113*ddq[3] + _tmp22*_tmp52 + _tmp72*_tmp79 + _tmp73*_tmp80 + ddq[4]*(0.12f*_g28 + _tmp115);
     const ipc_real_t _g29 = _tmp17*_tmp74 - _tmp75*_tmp9;
     const ipc_real_t _tmp121 = _tmp110*_tmp33 + _tmp117*ddq[8] + _tmp118*ddq[6] + _tmp29*_tmp59 + _tmp74*_tmp82 + _tmp75*_tmp83 + ddq[7]*(0.12f*_g29 + _tmp120);
     const ipc_real_t _g30 = _tmp70 + _tmp71;
-    const ipc_real_t _g31 = _tmp68;
-    const ipc_real_t _g32 = _tmp69;
-    const ipc_real_t _g33 = _tmp42;
-    const ipc_real_t _tmp76 = _g31*_tmp14 - _g33*_tmp12;
-    const ipc_real_t _g34 = _tmp43;
-    const ipc_real_t _tmp77 = _g32*_tmp16 - _g34*_tmp13;
     const ipc_real_t _g35 = _tmp76 + _tmp77;
-    const ipc_real_t _g36 = _tmp76;
     const ipc_real_t _g37 = _tmp15*_tmp34 - _tmp78*_tmp8;
     const ipc_real_t _tmp124 = 0.36f*_g37 + _tmp115;
     const ipc_real_t _g38 = (_tmp15*_tmp15) + (_tmp8*_tmp8);
     const ipc_real_t _g39 = _tmp15*_tmp79 - _tmp8*_tmp80;
-    const ipc_real_t _g40 = _tmp77;
     const ipc_real_t _g41 = _tmp17*_tmp37 - _tmp81*_tmp9;
     const ipc_real_t _tmp127 = 0.36f*_g41 + _tmp120;
     const ipc_real_t _g42 = (_tmp17*_tmp17) + (_tmp9*_tmp9);
@@ -644,10 +628,10 @@ IPC_INLINE void biped_full_inverse_dynamics(const ipc_real_t q[9], const ipc_rea
     Q[0] = 1.0f*_g10 + 3.0f*_g11 + 0.36f*_g12 + 0.54f*_g13 + _tmp86*_tmp88 + _tmp89*ddq[5] + _tmp90*ddq[8] + _tmp92*ddq[2] + _tmp94*ddq[4] + _tmp96*ddq[7] + _tmp97*ddq[3] + _tmp98*ddq[6] + 5e+01f*ddq[0];
     Q[1] = 1.0f*_g22 + 3.0f*_g23 + 0.36f*_g24 + 0.54f*_g25 + _tmp101*ddq[2] + _tmp102*ddq[4] + _tmp103*ddq[7] + _tmp104*ddq[3] + _tmp105*ddq[6] + _tmp20*ddq[5] + _tmp27*ddq[8] + _tmp88*_tmp99 + 5e+01f*ddq[1] + 490.5f;
     Q[2] = -0.3924f*_g0 + 6.4746f*_g14 + 17.0694f*_g15 + 0.2943f*_g2 + 0.0648f*_g35 + _tmp101*ddq[1] + _tmp106*_tmp86*_tmp87 + _tmp107*_tmp87*_tmp99 + _tmp116 + _tmp121 - 80.9325f*_tmp84 - 6.4746f*_tmp85 + _tmp92*ddq[0] + ddq[2]*(0.0648f*_g30 - _tmp106*_tmp99 + _tmp107*_tmp86 + _tmp109 + _tmp111 + 1.389f);
-    Q[3] = 0.0648f*_g36 + _tmp104*ddq[1] + _tmp113*ddq[2] + _tmp116 + _tmp122 + 17.0694f*_tmp14 + 6.4746f*_tmp15 + _tmp97*ddq[0];
+    Q[3] = _tmp104*ddq[1] + _tmp113*ddq[2] + _tmp116 + _tmp122 + 17.0694f*_tmp14 + 6.4746f*_tmp15 + 0.0648f*_tmp76 + _tmp97*ddq[0];
     Q[4] = 0.36f*_g39 + _tmp102*ddq[1] + _tmp114*_tmp26 + _tmp122 + _tmp123*ddq[5] + _tmp124*ddq[3] + _tmp124*ddq[2] + 6.4746f*_tmp15 + _tmp23*_tmp52 + _tmp94*ddq[0] + ddq[4]*(0.0432f*_g38 + (_tmp114*_tmp114) + (_tmp23*_tmp23) + 0.0295f);
     Q[5] = _tmp112*ddq[3] + _tmp112*ddq[2] + _tmp122 + _tmp123*ddq[4] + _tmp20*_tmp52 + _tmp20*ddq[1] + _tmp26*_tmp89 + _tmp89*ddq[0] + ddq[5]*((_tmp20*_tmp20) + (_tmp89*_tmp89) + 0.0045f);
-    Q[6] = 0.0648f*_g40 + _tmp105*ddq[1] + _tmp118*ddq[2] + _tmp121 + _tmp125 + 17.0694f*_tmp16 + 6.4746f*_tmp17 + _tmp98*ddq[0];
+    Q[6] = _tmp105*ddq[1] + _tmp118*ddq[2] + _tmp121 + _tmp125 + 17.0694f*_tmp16 + 6.4746f*_tmp17 + 0.0648f*_tmp77 + _tmp98*ddq[0];
     Q[7] = 0.36f*_g43 + _tmp103*ddq[1] + _tmp119*_tmp33 + _tmp125 + _tmp126*ddq[8] + _tmp127*ddq[6] + _tmp127*ddq[2] + 6.4746f*_tmp17 + _tmp30*_tmp59 + _tmp96*ddq[0] + ddq[7]*(0.0432f*_g42 + (_tmp119*_tmp119) + (_tmp30*_tmp30) + 0.0295f);
     Q[8] = _tmp117*ddq[6] + _tmp117*ddq[2] + _tmp125 + _tmp126*ddq[7] + _tmp27*_tmp59 + _tmp27*ddq[1] + _tmp33*_tmp90 + _tmp90*ddq[0] + ddq[8]*((_tmp27*_tmp27) + (_tmp90*_tmp90) + 0.0045f);
 }
@@ -791,14 +775,12 @@ IPC_INLINE void biped_full_momentum(const ipc_real_t q[9], const ipc_real_t dq[9
     const ipc_real_t _g11 = _tmp33*dq[4] + _tmp35*dq[7];
     const ipc_real_t _g12 = -_tmp30;
     const ipc_real_t _g13 = -_tmp31;
-    const ipc_real_t _g14 = _tmp48;
-    const ipc_real_t _g15 = _tmp49;
     const ipc_real_t _g16 = dq[3] + dq[6];
     const ipc_real_t _g17 = dq[5] + dq[8];
     const ipc_real_t _g18 = dq[4] + dq[7];
     const ipc_real_t _g19 = (-_tmp12 - _tmp50)*(_tmp14 + dq[0]) + (-_tmp19 - _tmp50)*(_tmp21 + dq[0]) - (-_tmp37 - _tmp51)*(_tmp38 + dq[1]) - (-_tmp40 - _tmp51)*(_tmp41 + dq[1]);
     const ipc_real_t _g20 = (-_tmp23 - _tmp50)*(-_tmp22*dq[4] + _tmp25 + dq[0]) + (-_tmp27 - _tmp50)*(-_tmp26*dq[7] + _tmp29 + dq[0]) - (-_tmp43 - _tmp51)*(_tmp42*dq[4] + _tmp44 + dq[1]) - (-_tmp46 - _tmp51)*(_tmp45*dq[7] + _tmp47 + dq[1]);
-    const ipc_real_t _g21 = (0.12f*_g12 + dq[0])*(-0.12f*_tmp1 - _tmp50) + (0.12f*_g13 + dq[0])*(-0.12f*_tmp5 - _tmp50) - (0.12f*_g14 + dq[1])*(-0.12f*_tmp32 - _tmp51) - (0.12f*_g15 + dq[1])*(-0.12f*_tmp34 - _tmp51);
+    const ipc_real_t _g21 = (0.12f*_g12 + dq[0])*(-0.12f*_tmp1 - _tmp50) + (0.12f*_g13 + dq[0])*(-0.12f*_tmp5 - _tmp50) - (-0.12f*_tmp32 - _tmp51)*(0.12f*_tmp48 + dq[1]) - (-0.12f*_tmp34 - _tmp51)*(0.12f*_tmp49 + dq[1]);
     const ipc_real_t _g22 = (-_tmp50 - _tmp56)*(_tmp57 + dq[0]) - (_tmp55 + dq[1])*(_tmp54 - x_P + q[0]);
     out[0] = 1.0f*_g2 + 3.0f*_g3 + 0.54f*_g4 + 0.36f*_g5 + 33.0f*_tmp57 + 5e+01f*dq[0];
     out[1] = 0.54f*_g10 + 0.36f*_g11 + 1.0f*_g8 + 3.0f*_g9 + 33.0f*_tmp55 + 5e+01f*dq[1];
@@ -900,7 +882,6 @@ IPC_INLINE void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real
     const ipc_real_t _g9 = _tmp47 + _tmp53;
     const ipc_real_t _g10 = _tmp54 + _tmp55;
     const ipc_real_t _g11 = _tmp56 + _tmp57;
-    const ipc_real_t _g12 = _tmp64;
     const ipc_real_t _g13 = _tmp3*dq[3] + _tmp3*dq[4] + _tmp3*dq[2];
     const ipc_real_t _tmp77 = _g13*dq[4] + _tmp9*ddq[4];
     const ipc_real_t _g14 = _tmp7*dq[6] + _tmp7*dq[7] + _tmp7*dq[2];
@@ -913,24 +894,15 @@ IPC_INLINE void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real
     const ipc_real_t _g18 = _tmp74 + _tmp76;
     const ipc_real_t _g19 = _tmp77 + _tmp78;
     const ipc_real_t _g20 = _tmp79 + _tmp80;
-    const ipc_real_t _g21 = _tmp81;
-    const ipc_real_t _g22 = _tmp54;
-    const ipc_real_t _g23 = _tmp55;
-    const ipc_real_t _g24 = _tmp56;
-    const ipc_real_t _g25 = _tmp57;
-    const ipc_real_t _g26 = _tmp77;
-    const ipc_real_t _g27 = _tmp78;
-    const ipc_real_t _g28 = _tmp79;
-    const ipc_real_t _g29 = _tmp80;
     const ipc_real_t _g30 = ddq[3] + ddq[6];
     const ipc_real_t _g31 = ddq[5] + ddq[8];
     const ipc_real_t _g32 = ddq[4] + ddq[7];
     const ipc_real_t _g33 = (-_tmp20 - _tmp82)*(_tmp27 + ddq[0]) - (-_tmp23 - _tmp83)*(_tmp68 + _tmp84) + (-_tmp34 - _tmp82)*(_tmp41 + ddq[0]) - (-_tmp37 - _tmp83)*(_tmp72 + _tmp84);
-    const ipc_real_t _g34 = (-_tmp43 - _tmp82)*(0.12f*_g22 + _tmp47 + ddq[0]) - (-_tmp45 - _tmp83)*(0.12f*_g26 + _tmp74 + _tmp84) + (-_tmp49 - _tmp82)*(0.12f*_g23 + _tmp53 + ddq[0]) - (-_tmp51 - _tmp83)*(0.12f*_g27 + _tmp76 + _tmp84);
-    const ipc_real_t _g35 = (0.12f*_g24 + ddq[0])*(-0.12f*_tmp1 - _tmp82) + (0.12f*_g25 + ddq[0])*(-0.12f*_tmp5 - _tmp82) - (0.12f*_g28 + _tmp84)*(-0.12f*_tmp8 - _tmp83) - (0.12f*_g29 + _tmp84)*(-0.12f*_tmp10 - _tmp83);
+    const ipc_real_t _g34 = (-_tmp43 - _tmp82)*(_tmp47 + 0.12f*_tmp54 + ddq[0]) - (-_tmp45 - _tmp83)*(_tmp74 + 0.12f*_tmp77 + _tmp84) + (-_tmp49 - _tmp82)*(_tmp53 + 0.12f*_tmp55 + ddq[0]) - (-_tmp51 - _tmp83)*(_tmp76 + 0.12f*_tmp78 + _tmp84);
+    const ipc_real_t _g35 = (-0.12f*_tmp1 - _tmp82)*(0.12f*_tmp56 + ddq[0]) - (-0.12f*_tmp10 - _tmp83)*(0.12f*_tmp80 + _tmp84) + (-0.12f*_tmp5 - _tmp82)*(0.12f*_tmp57 + ddq[0]) - (0.12f*_tmp79 + _tmp84)*(-0.12f*_tmp8 - _tmp83);
     const ipc_real_t _g36 = (-_tmp60 - _tmp82)*(_tmp64 + ddq[0]) - (_tmp81 + _tmp84)*(_tmp62 - x_P + q[0]);
-    out[0] = 0.36f*_g10 + 0.54f*_g11 + 33.0f*_g12 + 1.0f*_g8 + 3.0f*_g9 + 5e+01f*ddq[0];
-    out[1] = 1.0f*_g17 + 3.0f*_g18 + 0.36f*_g19 + 0.54f*_g20 + 33.0f*_g21 + 5e+01f*ddq[1] + 490.5f;
+    out[0] = 0.36f*_g10 + 0.54f*_g11 + 1.0f*_g8 + 3.0f*_g9 + 33.0f*_tmp64 + 5e+01f*ddq[0];
+    out[1] = 1.0f*_g17 + 3.0f*_g18 + 0.36f*_g19 + 0.54f*_g20 + 33.0f*_tmp81 + 5e+01f*ddq[1] + 490.5f;
     out[2] = 0.0695f*_g30 + 0.0045f*_g31 + 0.0295f*_g32 + 1.0f*_g33 + 3.0f*_g34 + 4.5f*_g35 + 33.0f*_g36 + 1.389f*ddq[2];
 }
 
@@ -1011,6 +983,8 @@ IPC_INLINE void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t 
     const ipc_real_t _tmp69 = _tmp67 + _tmp68;
     const ipc_real_t _tmp70 = 0.12f*_tmp19 + _tmp69;
     const ipc_real_t _tmp71 = _tmp70*dq[6] + _tmp70*dq[2];
+    const ipc_real_t _tmp74 = _tmp20*dq[3] + _tmp20*dq[2];
+    const ipc_real_t _tmp75 = _tmp21*dq[6] + _tmp21*dq[2];
     const ipc_real_t _tmp76 = _tmp38*dq[3] + _tmp38*dq[2] + _tmp39;
     const ipc_real_t _tmp77 = _tmp34*dq[3] + _tmp34*dq[4] + _tmp34*dq[2] + _tmp35;
     const ipc_real_t _tmp78 = _tmp57*dq[6] + _tmp57*dq[2] + _tmp58;
@@ -1141,6 +1115,7 @@ IPC_INLINE void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t 
     const ipc_real_t _tmp238 = 0.08f*_tmp13 + 0.06f*_tmp9;
     const ipc_real_t _tmp240 = _tmp202*_tmp227;
     const ipc_real_t _tmp241 = _tmp201*_tmp202;
+    const ipc_real_t _tmp242 = 0;
     const ipc_real_t _tmp243 = -_tmp22;
     const ipc_real_t _tmp246 = -_tmp27;
     const ipc_real_t _tmp251 = -_tmp41;
@@ -1210,26 +1185,12 @@ IPC_INLINE void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t 
     const ipc_real_t _g7 = _tmp17*dq[6] + _tmp17*dq[2] + _tmp19;
     const ipc_real_t _tmp73 = _g7*dq[7];
     const ipc_real_t _tmp159 = _tmp71 + 0.12f*_tmp73;
-    const ipc_real_t _g8 = _tmp20;
-    const ipc_real_t _tmp74 = _g8*dq[3] + _g8*dq[2];
-    const ipc_real_t _g9 = _tmp21;
-    const ipc_real_t _tmp75 = _g9*dq[6] + _g9*dq[2];
     const ipc_real_t _g10 = _tmp40 + _tmp59;
     const ipc_real_t _g11 = _tmp65 + _tmp71;
     const ipc_real_t _g12 = _tmp72 + _tmp73;
     const ipc_real_t _g13 = _tmp74 + _tmp75;
-    const ipc_real_t _g14 = _tmp40;
-    const ipc_real_t _g15 = _tmp65;
-    const ipc_real_t _g16 = _tmp74;
-    const ipc_real_t _g17 = _tmp76;
     const ipc_real_t _g18 = _g6*dq[3] + _g6*dq[2] + _tmp72;
-    const ipc_real_t _g19 = _tmp77;
-    const ipc_real_t _g20 = _tmp59;
-    const ipc_real_t _g21 = _tmp71;
-    const ipc_real_t _g22 = _tmp75;
-    const ipc_real_t _g23 = _tmp78;
     const ipc_real_t _g24 = _g7*dq[6] + _g7*dq[2] + _tmp73;
-    const ipc_real_t _g25 = _tmp79;
     const ipc_real_t _g26 = _tmp15 + _tmp17;
     const ipc_real_t _g27 = _tmp14 + _tmp16;
     const ipc_real_t _tmp215 = 0.03f*_g1 + 0.66f*_g26 + 1.74f*_g27 - 0.04f*_g3 + _tmp214;
@@ -1307,33 +1268,23 @@ IPC_INLINE void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t 
     const ipc_real_t _tmp161 = _tmp123 + _tmp152;
     const ipc_real_t _g32 = -_tmp82;
     const ipc_real_t _tmp126 = _g32*dq[3] + _g32*dq[2];
-    const ipc_real_t _tmp190 = _g32*_tmp14 + _g8*_tmp10;
+    const ipc_real_t _tmp190 = _g32*_tmp14 + _tmp10*_tmp20;
+    const ipc_real_t _tmp337 = 0.1296f*_tmp190 + _tmp329;
     const ipc_real_t _g33 = -_tmp83;
     const ipc_real_t _tmp127 = _g33*dq[6] + _g33*dq[2];
-    const ipc_real_t _tmp191 = _g33*_tmp16 + _g9*_tmp11;
+    const ipc_real_t _tmp191 = _g33*_tmp16 + _tmp11*_tmp21;
+    const ipc_real_t _tmp344 = 0.1296f*_tmp191 + _tmp336;
     const ipc_real_t _g34 = _tmp113 + _tmp98;
     const ipc_real_t _g35 = _tmp118 + _tmp123;
     const ipc_real_t _g36 = _tmp124 + _tmp125;
     const ipc_real_t _g37 = _tmp126 + _tmp127;
-    const ipc_real_t _g38 = _tmp98;
-    const ipc_real_t _g39 = _tmp118;
-    const ipc_real_t _g40 = _tmp126;
-    const ipc_real_t _g41 = _tmp128;
     const ipc_real_t _g42 = _g30*dq[3] + _g30*dq[2] + _tmp124;
-    const ipc_real_t _g43 = _tmp129;
-    const ipc_real_t _g44 = _tmp113;
-    const ipc_real_t _g45 = _tmp123;
-    const ipc_real_t _g46 = _tmp127;
-    const ipc_real_t _g47 = _tmp130;
     const ipc_real_t _g48 = _g31*dq[6] + _g31*dq[2] + _tmp125;
-    const ipc_real_t _g49 = _tmp131;
     const ipc_real_t _g50 = _tmp132*_tmp2 + _tmp134;
-    const ipc_real_t _g51 = _tmp135*_tmp5 + _tmp137;
-    const ipc_real_t _tmp258 = _tmp113*_tmp169 + _tmp135*_tmp159 + _tmp136*_tmp159 + _tmp149*_tmp157 + _tmp149*_tmp161 + _tmp169*_tmp257 + _tmp237*_tmp59 + _tmp239*ddq[6] + _tmp253*ddq[8] + _tmp42*_tmp59 + ddq[7]*(0.12f*_g51 + _tmp256);
-    const ipc_real_t _g52 = 0;
-    const ipc_real_t _tmp242 = 0.0648f*_g52;
     const ipc_real_t _tmp250 = _tmp132*_tmp148 + _tmp133*_tmp148 + _tmp138*_tmp146 + _tmp138*_tmp160 + _tmp162*_tmp249 + _tmp162*_tmp98 + _tmp23*_tmp40 + _tmp233*_tmp40 + _tmp235*ddq[3] + _tmp242 + _tmp245*ddq[5] + ddq[4]*(0.12f*_g50 + _tmp248);
     const ipc_real_t _tmp261 = 17.0694f*_tmp14 + _tmp205*ddq[0] + _tmp218*ddq[1] + _tmp235*ddq[2] + _tmp250 + _tmp259 + _tmp260;
+    const ipc_real_t _g51 = _tmp135*_tmp5 + _tmp137;
+    const ipc_real_t _tmp258 = _tmp113*_tmp169 + _tmp135*_tmp159 + _tmp136*_tmp159 + _tmp149*_tmp157 + _tmp149*_tmp161 + _tmp169*_tmp257 + _tmp237*_tmp59 + _tmp239*ddq[6] + _tmp253*ddq[8] + _tmp42*_tmp59 + ddq[7]*(0.12f*_g51 + _tmp256);
     const ipc_real_t _tmp283 = 17.0694f*_tmp16 + _tmp210*ddq[0] + _tmp223*ddq[1] + _tmp239*ddq[2] + _tmp242 + _tmp258 + _tmp281 + _tmp282;
     const ipc_real_t _g53 = _tmp134 + _tmp138*_tmp15;
     const ipc_real_t _tmp265 = 0.12f*_g53;
@@ -1369,33 +1320,13 @@ IPC_INLINE void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t 
     const ipc_real_t _g68 = _tmp144 + _tmp155;
     const ipc_real_t _g69 = _tmp82 + _tmp83;
     const ipc_real_t _g70 = _tmp80 + _tmp81;
-    const ipc_real_t _g71 = _tmp168;
-    const ipc_real_t _g72 = _tmp144;
-    const ipc_real_t _g73 = _tmp178;
-    const ipc_real_t _g74 = _tmp182;
-    const ipc_real_t _g75 = _tmp175;
-    const ipc_real_t _g76 = _tmp155;
-    const ipc_real_t _g77 = _tmp185;
-    const ipc_real_t _g78 = _tmp189;
     const ipc_real_t _g79 = _tmp30 + _tmp49;
     const ipc_real_t _g80 = _tmp63 + _tmp69;
     const ipc_real_t _g81 = _tmp20 + _tmp21;
     const ipc_real_t _g82 = _tmp18 + _tmp19;
-    const ipc_real_t _g83 = _tmp30;
-    const ipc_real_t _g84 = _tmp63;
-    const ipc_real_t _g85 = _tmp38;
-    const ipc_real_t _g86 = _tmp34;
-    const ipc_real_t _g87 = _tmp49;
-    const ipc_real_t _g88 = _tmp69;
-    const ipc_real_t _g89 = _tmp57;
-    const ipc_real_t _g90 = _tmp53;
     const ipc_real_t _g91 = _tmp190 + _tmp191;
-    const ipc_real_t _g92 = _tmp190;
-    const ipc_real_t _tmp337 = 0.1296f*_g92 + _tmp329;
     const ipc_real_t _g93 = -_g30*_tmp133 + _g6*_tmp138;
     const ipc_real_t _tmp340 = 0.24f*_g93 + _tmp162*_tmp338 + _tmp233*_tmp339;
-    const ipc_real_t _g94 = _tmp191;
-    const ipc_real_t _tmp344 = 0.1296f*_g94 + _tmp336;
     const ipc_real_t _g95 = -_g31*_tmp136 + _g7*_tmp149;
     const ipc_real_t _tmp347 = 0.24f*_g95 + _tmp169*_tmp345 + _tmp237*_tmp346;
     const ipc_real_t _g96 = -_tmp15*_tmp192 + _tmp193*_tmp2;
@@ -1407,21 +1338,21 @@ IPC_INLINE void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t 
     Dq[0] = 0;
     Dq[1] = 0;
     Dq[2] = 1.0f*_g10 + 3.0f*_g11 + 0.36f*_g12 + 0.54f*_g13 + _tmp200*ddq[2] + _tmp201*_tmp203 + _tmp208 + _tmp213;
-    Dq[3] = 1.0f*_g14 + 3.0f*_g15 + 0.54f*_g16 + _tmp205*ddq[2] + _tmp208 + 0.36f*_tmp72;
-    Dq[4] = 1.0f*_g17 + 0.36f*_g18 + _tmp204*ddq[3] + _tmp204*ddq[2] + _tmp207;
-    Dq[5] = 1.0f*_g19 + _tmp206 + _tmp87*ddq[3] + _tmp87*ddq[4] + _tmp87*ddq[2];
-    Dq[6] = 1.0f*_g20 + 3.0f*_g21 + 0.54f*_g22 + _tmp210*ddq[2] + _tmp213 + 0.36f*_tmp73;
-    Dq[7] = 1.0f*_g23 + 0.36f*_g24 + _tmp209*ddq[6] + _tmp209*ddq[2] + _tmp212;
-    Dq[8] = 1.0f*_g25 + _tmp102*ddq[6] + _tmp102*ddq[7] + _tmp102*ddq[2] + _tmp211;
+    Dq[3] = _tmp205*ddq[2] + _tmp208 + 1.0f*_tmp40 + 3.0f*_tmp65 + 0.36f*_tmp72 + 0.54f*_tmp74;
+    Dq[4] = 0.36f*_g18 + _tmp204*ddq[3] + _tmp204*ddq[2] + _tmp207 + 1.0f*_tmp76;
+    Dq[5] = _tmp206 + 1.0f*_tmp77 + _tmp87*ddq[3] + _tmp87*ddq[4] + _tmp87*ddq[2];
+    Dq[6] = _tmp210*ddq[2] + _tmp213 + 1.0f*_tmp59 + 3.0f*_tmp71 + 0.36f*_tmp73 + 0.54f*_tmp75;
+    Dq[7] = 0.36f*_g24 + _tmp209*ddq[6] + _tmp209*ddq[2] + _tmp212 + 1.0f*_tmp78;
+    Dq[8] = _tmp102*ddq[6] + _tmp102*ddq[7] + _tmp102*ddq[2] + _tmp211 + 1.0f*_tmp79;
     Dq[9] = 0;
     Dq[10] = 0;
     Dq[11] = 1.0f*_g34 + 3.0f*_g35 + 0.36f*_g36 + 0.54f*_g37 + _tmp203*_tmp216 + _tmp215*ddq[2] + _tmp221 + _tmp226;
-    Dq[12] = 1.0f*_g38 + 3.0f*_g39 + 0.54f*_g40 + 0.36f*_tmp124 + _tmp218*ddq[2] + _tmp221;
-    Dq[13] = 1.0f*_g41 + 0.36f*_g42 + _tmp217*ddq[3] + _tmp217*ddq[2] + _tmp220;
-    Dq[14] = 1.0f*_g43 + _tmp219 + _tmp22*ddq[3] + _tmp22*ddq[4] + _tmp22*ddq[2];
-    Dq[15] = 1.0f*_g44 + 3.0f*_g45 + 0.54f*_g46 + 0.36f*_tmp125 + _tmp223*ddq[2] + _tmp226;
-    Dq[16] = 1.0f*_g47 + 0.36f*_g48 + _tmp222*ddq[6] + _tmp222*ddq[2] + _tmp225;
-    Dq[17] = 1.0f*_g49 + _tmp224 + _tmp41*ddq[6] + _tmp41*ddq[7] + _tmp41*ddq[2];
+    Dq[12] = 3.0f*_tmp118 + 0.36f*_tmp124 + 0.54f*_tmp126 + _tmp218*ddq[2] + _tmp221 + 1.0f*_tmp98;
+    Dq[13] = 0.36f*_g42 + 1.0f*_tmp128 + _tmp217*ddq[3] + _tmp217*ddq[2] + _tmp220;
+    Dq[14] = 1.0f*_tmp129 + _tmp219 + _tmp22*ddq[3] + _tmp22*ddq[4] + _tmp22*ddq[2];
+    Dq[15] = 1.0f*_tmp113 + 3.0f*_tmp123 + 0.36f*_tmp125 + 0.54f*_tmp127 + _tmp223*ddq[2] + _tmp226;
+    Dq[16] = 0.36f*_g48 + 1.0f*_tmp130 + _tmp222*ddq[6] + _tmp222*ddq[2] + _tmp225;
+    Dq[17] = 1.0f*_tmp131 + _tmp224 + _tmp41*ddq[6] + _tmp41*ddq[7] + _tmp41*ddq[2];
     Dq[18] = 0;
     Dq[19] = 0;
     Dq[20] = 0.2943f*_g1 + 6.4746f*_g26 + 17.0694f*_g27 - 0.3924f*_g3 + 6.4746f*_tmp196 - 80.9325f*_tmp198 + _tmp200*ddq[0] + _tmp214*_tmp241 + _tmp215*ddq[1] + _tmp216*_tmp240 + _tmp228*_tmp241 + _tmp229*_tmp240 + _tmp250 + _tmp258 + ddq[2]*(-_tmp201*_tmp227 + _tmp214*_tmp229 + _tmp230 + _tmp231 + _tmp235 + _tmp239);
@@ -1488,21 +1419,21 @@ IPC_INLINE void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t 
     Ddq[0] = 0;
     Ddq[1] = 0;
     Ddq[2] = 2.0f*_g67 + 6.0f*_g68 + 1.08f*_g69 + 0.72f*_g70 + _tmp229*_tmp321;
-    Ddq[3] = -1.08f*_g32 + 2.0f*_g71 + 6.0f*_g72 + 0.72f*_tmp80;
-    Ddq[4] = -0.72f*_g30 + 2.0f*_g73;
-    Ddq[5] = 2.0f*_g74;
-    Ddq[6] = -1.08f*_g33 + 2.0f*_g75 + 6.0f*_g76 + 0.72f*_tmp81;
-    Ddq[7] = -0.72f*_g31 + 2.0f*_g77;
-    Ddq[8] = 2.0f*_g78;
+    Ddq[3] = -1.08f*_g32 + 6.0f*_tmp144 + 2.0f*_tmp168 + 0.72f*_tmp80;
+    Ddq[4] = -0.72f*_g30 + 2.0f*_tmp178;
+    Ddq[5] = 2.0f*_tmp182;
+    Ddq[6] = -1.08f*_g33 + 6.0f*_tmp155 + 2.0f*_tmp175 + 0.72f*_tmp81;
+    Ddq[7] = -0.72f*_g31 + 2.0f*_tmp185;
+    Ddq[8] = 2.0f*_tmp189;
     Ddq[9] = 0;
     Ddq[10] = 0;
     Ddq[11] = 2.0f*_g79 + 6.0f*_g80 + 1.08f*_g81 + 0.72f*_g82 + _tmp201*_tmp321;
-    Ddq[12] = 1.08f*_g8 + 2.0f*_g83 + 6.0f*_g84 + 0.72f*_tmp18;
-    Ddq[13] = 0.72f*_g6 + 2.0f*_g85;
-    Ddq[14] = 2.0f*_g86;
-    Ddq[15] = 2.0f*_g87 + 6.0f*_g88 + 1.08f*_g9 + 0.72f*_tmp19;
-    Ddq[16] = 0.72f*_g7 + 2.0f*_g89;
-    Ddq[17] = 2.0f*_g90;
+    Ddq[12] = 0.72f*_tmp18 + 1.08f*_tmp20 + 2.0f*_tmp30 + 6.0f*_tmp63;
+    Ddq[13] = 0.72f*_g6 + 2.0f*_tmp38;
+    Ddq[14] = 2.0f*_tmp34;
+    Ddq[15] = 0.72f*_tmp19 + 1.08f*_tmp21 + 2.0f*_tmp49 + 6.0f*_tmp69;
+    Ddq[16] = 0.72f*_g7 + 2.0f*_tmp57;
+    Ddq[17] = 2.0f*_tmp53;
     Ddq[18] = 0;
     Ddq[19] = 0;
     Ddq[20] = 0.1296f*_g91 + _tmp230*_tmp322 + _tmp231*_tmp322 + _tmp329 + _tmp336;
@@ -1594,6 +1525,18 @@ static int32_t biped_full_cholesky(ipc_real_t M[81])
     return BIPED_FULL_OK;
 }
 
+/* 1 if every v[i] is finite: v - v is 0 for a finite v and NaN for inf and NaN, and the
+ * NaNs survive the sum (one subtraction per value, no libm call; not under -ffast-math). */
+static int biped_full_all_finite(const ipc_real_t *v, int n)
+{
+    ipc_real_t s = 0.0f;
+    int i;
+    for (i = 0; i < n; ++i) {
+        s += v[i] - v[i];
+    }
+    return s == 0.0f;
+}
+
 /* Solve L L^T x = b in place (b becomes x). */
 static void biped_full_cholesky_solve(const ipc_real_t L[81], ipc_real_t b[9])
 {
@@ -1618,6 +1561,7 @@ int32_t biped_full_forward_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9
 {
     ipc_real_t M[81];
     ipc_real_t h[9];
+    ipc_real_t x[9];
     ipc_real_t Bu[9];
     int i;
     biped_full_mass_matrix(q, M);
@@ -1630,9 +1574,15 @@ int32_t biped_full_forward_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9
         return BIPED_FULL_ERR_SINGULAR;
     }
     for (i = 0; i < 9; ++i) {
-        ddq[i] = Bu[i] - h[i];
+        x[i] = Bu[i] - h[i];
     }
-    biped_full_cholesky_solve(M, ddq);
+    biped_full_cholesky_solve(M, x);
+    if (!biped_full_all_finite(x, 9)) {
+        return BIPED_FULL_ERR_NUMERIC;   /* ddq unwritten */
+    }
+    for (i = 0; i < 9; ++i) {
+        ddq[i] = x[i];
+    }
     return BIPED_FULL_OK;
 }
 
@@ -1643,32 +1593,34 @@ int32_t biped_full_linearize(const ipc_real_t q[9], const ipc_real_t dq[9], cons
     ipc_real_t Dq[81];
     ipc_real_t Ddq[81];
     ipc_real_t col[9];
-    int i, j;
-    if (biped_full_forward_dynamics(q, dq, u, ddq) != BIPED_FULL_OK) {
+    ipc_real_t Bl[54];   /* lower block of B, M^-1 B */
+    int i, j, st;
+    st = biped_full_forward_dynamics(q, dq, u, ddq);
+    if (st == BIPED_FULL_ERR_SINGULAR) {
         for (i = 0; i < 324; ++i) {
             A[i] = (ipc_real_t)NAN;
         }
         for (i = 0; i < 108; ++i) {
             B[i] = (ipc_real_t)NAN;
         }
-        return BIPED_FULL_ERR_SINGULAR;
+        return st;
+    }
+    if (st != BIPED_FULL_OK) {
+        return st;   /* ERR_NUMERIC: A, B unwritten */
     }
     biped_full_mass_matrix(q, L);
     (void)biped_full_cholesky(L);   /* succeeded inside forward_dynamics on the same M */
     biped_full_id_jacobians(q, dq, ddq, Dq, Ddq);
-    for (i = 0; i < 324; ++i) {
-        A[i] = 0.0f;
-    }
-    for (i = 0; i < 9; ++i) {
-        A[i * 18 + 9 + i] = 1.0f;
-    }
+    /* the lower blocks -M^-1 Dq, -M^-1 Ddq, column by column, in place */
     for (j = 0; j < 18; ++j) {
+        ipc_real_t *D = j < 9 ? Dq : Ddq;
+        const int c = j < 9 ? j : j - 9;
         for (i = 0; i < 9; ++i) {
-            col[i] = j < 9 ? -Dq[i * 9 + j] : -Ddq[i * 9 + (j - 9)];
+            col[i] = -D[i * 9 + c];
         }
         biped_full_cholesky_solve(L, col);
         for (i = 0; i < 9; ++i) {
-            A[(9 + i) * 18 + j] = col[i];
+            D[i * 9 + c] = col[i];
         }
     }
     for (j = 0; j < 6; ++j) {
@@ -1680,8 +1632,26 @@ int32_t biped_full_linearize(const ipc_real_t q[9], const ipc_real_t dq[9], cons
         biped_full_actuation(e, col);
         biped_full_cholesky_solve(L, col);
         for (i = 0; i < 9; ++i) {
+            Bl[i * 6 + j] = col[i];
+        }
+    }
+    if (!biped_full_all_finite(Dq, 81) || !biped_full_all_finite(Ddq, 81) || !biped_full_all_finite(Bl, 54)) {
+        return BIPED_FULL_ERR_NUMERIC;   /* A, B unwritten */
+    }
+    for (i = 0; i < 324; ++i) {
+        A[i] = 0.0f;
+    }
+    for (i = 0; i < 9; ++i) {
+        A[i * 18 + 9 + i] = 1.0f;
+        for (j = 0; j < 9; ++j) {
+            A[(9 + i) * 18 + j] = Dq[i * 9 + j];
+            A[(9 + i) * 18 + 9 + j] = Ddq[i * 9 + j];
+        }
+    }
+    for (i = 0; i < 9; ++i) {
+        for (j = 0; j < 6; ++j) {
             B[i * 6 + j] = 0.0f;
-            B[(9 + i) * 6 + j] = col[i];
+            B[(9 + i) * 6 + j] = Bl[i * 6 + j];
         }
     }
     return BIPED_FULL_OK;

@@ -85,7 +85,7 @@ WIP_BINS := $(foreach p,$(PRECISIONS),$(BUILD)/$(p)/sim_wip $(BUILD)/$(p)/libwip
 # come from the parameter file through a generated fragment (WIP_CASES,
 # case_args_<case>, WIP_MISMATCH, mismatch_case_<m>, mismatch_args_<m>).
 WIP_CASES_MK := $(BUILD)/wip_cases.mk
-$(WIP_CASES_MK): params/wip.toml derive/wip/params.py derive/params.py | $(VENV_STAMP)
+$(WIP_CASES_MK): params/wip.toml derive/wip/params.py derive/params.py derive/mechanics/description.py | $(VENV_STAMP)
 	@mkdir -p $(@D)
 	@$(PY) -m derive.wip.params params/wip.toml $@
 ifeq ($(filter clean,$(MAKECMDGOALS)),)

@@ -19,7 +19,7 @@ import math
 
 import sympy as sp
 
-from . import balance, exact_stop, limits
+from . import balance, exact_stop, limits, tvlqr
 from . import trajectory as traj
 from . import kimura as m
 from ..codegen.structure import forward_derivatives, solve_linear
@@ -59,12 +59,22 @@ def run_time_domain(robot=None) -> sp.Rel:
     negative; a zero struct leaves 0 >= 0, whose NaN output the finite check
     catches.
     """
+    alpha, beta = denominator_split(robot)
+    return sp.GreaterThan(alpha + beta * sp.cos(m.psi), DENOMINATOR_MARGIN * (alpha + CAbs(beta)))
+
+
+def denominator_split(robot=None) -> tuple[sp.Expr, sp.Expr]:
+    """(alpha, beta) of the denominator d12 + d22 = alpha + beta cos(psi) of (19) and (21).
+
+    The run-time domain guard and the body of (21) both use alpha + beta cos(psi)
+    in this one form, so that the emitter's CSE computes it once.
+    """
     den = m.inverse_dynamics_denominator(robot)
     c = sp.cos(m.psi)
     beta = den.expand().coeff(c)
     alpha = sp.simplify(den.expand() - beta * c)
     assert sp.simplify(alpha + beta * c - den) == 0 and not alpha.has(m.psi)
-    return sp.GreaterThan(alpha + beta * c, DENOMINATOR_MARGIN * (alpha + CAbs(beta)))
+    return alpha, beta
 
 
 def prepare_function(precision: Precision, derived: DerivedSet):
@@ -132,10 +142,12 @@ def structured_dynamics(values: dict, robot=None) -> dict:
     Mm = m.mass_matrix(robot).xreplace(values)
     P = m.bias_forces(robot).xreplace(values)
     fd_defs, fd = solve_linear(Mm, list(m.generalized_force(robot) - P), prefix="_m")
-    d12, p1, p2 = sp.symbols("_d12 _p1 _p2", real=True)
+    d12, p1, p2, den = sp.symbols("_d12 _p1 _p2 _den", real=True)
     d11, d22 = Mm[0, 0], Mm[1, 1]
-    id_defs = [(d12, Mm[0, 1]), (p1, P[0]), (p2, P[1])]
-    tau = ((d12**2 - d11 * d22) * m.ddpsi + p2 * d12 - p1 * d22) / (d12 + d22)     # Kimura (21)
+    alpha, beta = denominator_split(robot)
+    # d12 + d22 as alpha + beta cos(psi), the form of the run-time domain guard: one CSE'd value.
+    id_defs = [(d12, Mm[0, 1]), (p1, P[0]), (p2, P[1]), (den, (alpha + beta * sp.cos(m.psi)).xreplace(values))]
+    tau = ((d12**2 - d11 * d22) * m.ddpsi + p2 * d12 - p1 * d22) / den     # Kimura (21)
     x = [m.psi, m.theta_w, m.dpsi, m.dtheta_w]
     ab_defs, jac = forward_derivatives(fd_defs, fd, x + [m.tau_w], prefix="_j")
     A = [0, 0, 1, 0, 0, 0, 0, 1] + [jac[i][j] for i in range(2) for j in range(4)]
@@ -406,6 +418,12 @@ def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
                      "description": "The robot's limits (params/wip.toml [limits]), what stand-up times meet them "
                                     "per seated angle, and the plant's realism values [realism] (issue 10).",
                      "defines": limits.defines(params, precision)}),
+        EmittedFile(f"{d}/wip_tvlqr.h", "common/module.h.jinja",
+                    {**common, "source": "derive/wip/tvlqr.py", "guard": "WIP_TVLQR_H",
+                     "includes": ["wip_params.h"], "functions": [],
+                     "description": "theta_w feedback during the stand-up (issue 10): LQR gains of the computed-torque "
+                                    "plant scheduled on the reference psi; psi''* = psi''_d - K(psi_d) e.",
+                     "defines": tvlqr.defines(params, precision)}),
         EmittedFile(f"{d}/wip_exact.h", "common/module.h.jinja",
                     {**common, "source": "derive/wip/exact_stop.py", "guard": "WIP_EXACT_H",
                      "includes": ["wip_params.h"], "functions": stop,

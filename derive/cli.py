@@ -1,7 +1,7 @@
 """invpend-generate: C for a planar robot of your own, from its description file.
 
     invpend-generate ROBOT.toml --out DIR [--precision double|float|both]
-                     [--parameters folded|runtime]
+                     [--parameters folded|runtime] [--ignore-section NAME ...]
 
 writes DIR/<precision>/ipc_real.h and DIR/<precision>/<name>/<name>.{h,c}
 (<name> = robot.name of the file): kinematics, M, h, inverse and forward
@@ -11,6 +11,11 @@ physical parameter of the file (masses, CoMs, inertias, points, lengths,
 joint origins, damping, transmissions, gravity) as a field of a struct
 ``<name>_params_t`` passed to each function (``<NAME>_PARAMS_DEFAULT``
 initializes it with the file's values); ``folded`` (default) folds them in.
+
+``--ignore-section NAME`` (repeatable) skips a top-level table that another
+tool reads from the same file, e.g. ``--ignore-section control`` ... for
+params/wip.toml, whose control, sensor, motor, case tables are the WIP
+module's; any other unknown table stays an error.
 
 The file gets the same checks and one-line errors as the repository's own
 robots (file, key, value, what is allowed; exit 2); nothing is written then,
@@ -33,13 +38,15 @@ def main(argv=None) -> int:
     ap.add_argument("--precision", choices=["double", "float", "both"], default="both")
     ap.add_argument("--parameters", choices=["folded", "runtime"], default="folded",
                     help="fold the physical parameters into the C, or pass them at run time")
+    ap.add_argument("--ignore-section", action="append", default=[], metavar="NAME",
+                    help="a top-level table of the file that is not part of the description (repeatable)")
     args = ap.parse_args(argv)
     from . import generate
     from .mechanics import description, emit as mech_emit
     precisions = [p for n, p in PRECISIONS.items() if args.precision in (n, "both")]
     texts: dict[Path, str] = {}
     try:
-        desc = description.load(args.description)
+        desc = description.load(args.description, ignore=tuple(args.ignore_section))
         ctx0 = {"params_file": args.description.name, "params_hash": file_hash(args.description)}
         for precision in precisions:
             texts[args.out / precision.name / "ipc_real.h"] = render_template(

@@ -345,10 +345,15 @@ def parse(path: Path, data: dict[str, Any]) -> Description:
                        joints_in_file_order=tuple(joints))
 
 
-def load(path: str | Path, check_regular: bool = True) -> Description:
-    """Read and check a description file; with ``check_regular`` also that M(q_ref) is regular."""
+def load(path: str | Path, check_regular: bool = True, ignore: tuple[str, ...] = ()) -> Description:
+    """Read and check a description file; with ``check_regular`` also that M(q_ref) is regular.
+
+    ``ignore`` names top-level tables that belong to another reader of the same
+    file (e.g. the WIP's [control], [[case]] of params/wip.toml); every other
+    table must be one of SECTIONS, so that a misspelt table is still an error.
+    """
     path = Path(path)
-    d = parse(path, read_toml(path))
+    d = parse(path, {k: v for k, v in read_toml(path).items() if k not in ignore})
     if check_regular:
         from .planar import mass_matrix_numeric
         import numpy as np

@@ -112,3 +112,40 @@ def test_bad_user_file_one_line_error_nothing_written(tmp_path, edit, key, reaso
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and str(f) in lines[0] and f"key '{key}'" in lines[0] and reason in lines[0], r.stderr
     assert tree_hash(out) == before
+
+
+WIP_TABLES = ("control", "sensors", "motor", "case", "simulation", "limits", "realism", "mismatch")
+
+
+def test_wip_file_through_the_console_script(tmp_path):
+    """params/wip.toml is a description too: with its WIP-module tables named by --ignore-section
+    the console script emits its generic C, whose mass matrix is Kimura's (20) of the independent
+    reference (trace and determinant: invariant to the coordinates' order); without them the
+    first foreign table is the one-line error, and a misspelt table stays an error."""
+    wip = ROOT / "params" / "wip.toml"
+    r = run([str(wip), "--out", str(tmp_path / "bad")], tmp_path)
+    assert r.returncode == 2 and "key 'control': unknown section" in r.stderr and not (tmp_path / "bad").exists()
+    ignore = [a for t in WIP_TABLES for a in ("--ignore-section", t)]
+    typo = tmp_path / "typo.toml"
+    typo.write_text(wip.read_text() + "\n[[bodie]]\nname = \"x\"\n")
+    r = run([str(typo), "--out", str(tmp_path / "typo"), *ignore], tmp_path)
+    assert r.returncode == 2 and "key 'bodie': unknown section" in r.stderr
+    out = tmp_path / "out"
+    r = run([str(wip), "--out", str(out), "--precision", "double", *ignore], tmp_path)
+    assert r.returncode == 0, r.stderr
+    src = out / "double" / "wip" / "wip.c"
+    lib = out / "double" / "libwip.so"
+    subprocess.run(["cc", *WARN, "-O2", "-fPIC", "-shared", str(src), "-lm", "-o", str(lib)], check=True)
+    c = cplanar.load("wip", "double", ("wip.h",), folder=str(out / "double" / "wip"), build=str(out / "double"))
+    from verify.reference import wip as ref
+    p = ref.load_params()
+    for psi in np.linspace(-0.6, 0.6, 7):
+        q = np.array([psi, 0.3])     # (psi, theta_w) or (theta_w, psi): both orders are tried
+        best = None
+        for qq in (q, q[::-1]):
+            (M,) = c.call("wip_mass_matrix", qq)
+            M = np.asarray(M).reshape(2, 2)
+            Mr = np.asarray(ref.mass_matrix(p, psi))
+            err = max(abs(np.trace(M) - np.trace(Mr)), abs(np.linalg.det(M) - np.linalg.det(Mr)) / np.trace(Mr))
+            best = err if best is None else min(best, err)
+        assert best < 1e-12 * np.trace(Mr)

@@ -38,13 +38,7 @@ def read_gait(path: str | Path):
         for line in f:
             line = line.rstrip("\n")
             if line.startswith("#"):
-                body = line[1:].strip()
-                if "=" in body:
-                    k, v = (s.strip() for s in body.split("=", 1))
-                    try:
-                        header[k] = float(v)
-                    except ValueError:
-                        header[k] = v
+                _header_line(header, line)
                 continue
             if names is None:
                 names = [c.split("[")[0] for c in line.split(",")]
@@ -61,14 +55,19 @@ def read_gait_header(path: str | Path) -> dict:
         for line in f:
             if not line.startswith("#"):
                 break
-            body = line[1:].strip()
-            if "=" in body:
-                k, v = (x.strip() for x in body.split("=", 1))
-                try:
-                    header[k] = float(v)
-                except ValueError:
-                    header[k] = v
+            _header_line(header, line)
     return header
+
+
+def _header_line(header: dict, line: str) -> None:
+    """One '# key = value' line into ``header`` (a number where it parses as one)."""
+    body = line[1:].strip()
+    if "=" in body:
+        k, v = (x.strip() for x in body.split("=", 1))
+        try:
+            header[k] = float(v)
+        except ValueError:
+            header[k] = v
 
 
 @dataclass(frozen=True)

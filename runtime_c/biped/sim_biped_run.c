@@ -362,6 +362,27 @@ static void write_row(FILE *f, const double *r, const ipc_real_t rg[4], const bi
     }
 }
 
+/* The FF stage's input of one gait row: alpha_0's body, the target ZMP, F_z, z_pend'', the ranges
+ * (biped_allowed_ranges: proportional to F_z, [0, 0] in flight) into rg, and the full model's reaction R0 = (F_x, F_z, M);
+ * back [m] is subtracted from the row's x columns (gait_sample). */
+static void ff_input(const gait_t *g, const double *r, double back, const ipc_real_t R0[3], ipc_real_t rg[4],
+                     biped_comp_input_t *in)
+{
+    biped_allowed_ranges((ipc_real_t)r[C_FZ], (ipc_real_t)(r[C_XZMP] - back), (ipc_real_t)(r[C_SMIN] - back),
+                         (ipc_real_t)(r[C_SMAX] - back), (ipc_real_t)g->key[K_WMU], (ipc_real_t)g->key[K_MARGIN], rg);
+    in->x_zmp = (ipc_real_t)(r[C_XZMP] - back);
+    in->F_z = (ipc_real_t)r[C_FZ];
+    in->ddz_pend = (ipc_real_t)r[C_DDZ];
+    in->x_body = (ipc_real_t)(r[C_A0X] - back);
+    in->theta_body = (ipc_real_t)r[C_A0T];
+    in->M_full = R0[2];
+    in->F_full = R0[0];
+    in->F_min = rg[0];
+    in->F_max = rg[1];
+    in->M_min = rg[2];
+    in->M_max = rg[3];
+}
+
 /* The FF stage's cycle of sample j with the look-ahead (the gait's pose j+1 is known): alpha_0's
  * reaction at j by central differences (poses j-1, j, j+1 in a0[0..2]), this cycle's non-feedthrough
  * force (cfg.F_bias_current = 1).  Returns 0 or 1 (message printed). */
@@ -381,19 +402,7 @@ static int ff_cycle_lookahead(const gait_t *g, const char *gait_path, biped_comp
         return 1;
     }
     reaction_central(a0[0], a0[1], a0[2], ff->cfg.dt, (ipc_real_t)g->key[K_G], (ipc_real_t)(r[C_XZMP] - back), R0);
-    biped_allowed_ranges((ipc_real_t)r[C_FZ], (ipc_real_t)(r[C_XZMP] - back), (ipc_real_t)(r[C_SMIN] - back),
-                         (ipc_real_t)(r[C_SMAX] - back), (ipc_real_t)g->key[K_WMU], (ipc_real_t)g->key[K_MARGIN], rg);
-    in.x_zmp = (ipc_real_t)(r[C_XZMP] - back);
-    in.F_z = (ipc_real_t)r[C_FZ];
-    in.ddz_pend = (ipc_real_t)r[C_DDZ];
-    in.x_body = (ipc_real_t)(r[C_A0X] - back);
-    in.theta_body = (ipc_real_t)r[C_A0T];
-    in.M_full = R0[2];
-    in.F_full = R0[0];
-    in.F_min = rg[0];
-    in.F_max = rg[1];
-    in.M_min = rg[2];
-    in.M_max = rg[3];
+    ff_input(g, r, back, R0, rg, &in);
     if (biped_comp_step(ff, &in, o1) != BIPED_OK) {
         fprintf(stderr, "sim_biped: %s: FF step failed at sample %d\n", gait_path, j);
         return 1;
@@ -552,19 +561,7 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
             break;
         }
         biped_full_ground_reaction_bd(a0[2], a0[1], a0[0], cfg.dt, (ipc_real_t)r[C_XZMP], IPC_REAL(0.0), R0);
-        biped_allowed_ranges((ipc_real_t)r[C_FZ], (ipc_real_t)r[C_XZMP], (ipc_real_t)r[C_SMIN], (ipc_real_t)r[C_SMAX],
-                             (ipc_real_t)g.key[K_WMU], (ipc_real_t)g.key[K_MARGIN], rg);
-        in.x_zmp = (ipc_real_t)r[C_XZMP];
-        in.F_z = (ipc_real_t)r[C_FZ];
-        in.ddz_pend = (ipc_real_t)r[C_DDZ];
-        in.x_body = (ipc_real_t)r[C_A0X];
-        in.theta_body = (ipc_real_t)r[C_A0T];
-        in.M_full = R0[2];
-        in.F_full = R0[0];
-        in.F_min = rg[0];
-        in.F_max = rg[1];
-        in.M_min = rg[2];
-        in.M_max = rg[3];
+        ff_input(&g, r, 0.0, R0, rg, &in);
         if (biped_comp_step(&ff, &in, &o1) != BIPED_OK) {
             fprintf(stderr, "sim_biped: %s: FF step failed at sample %d\n", gait_path, k);
             rc = 1;

@@ -24,6 +24,7 @@ import sympy as sp
 
 from ..codegen import Arg, EmittedFile, Precision, build_function as _build
 from .description import Description
+from . import recursive
 from .planar import PlanarModel, model
 
 CT = "ipc_real_t"
@@ -86,14 +87,16 @@ def robot_functions(pm: PlanarModel, precision: Precision) -> list:
                               [Arg("out", [px, pz, pm.angular_momentum(xP, zP)], "kg m/s, kg m/s, kg m^2/s",
                                    "(p_x, p_z, L_P), L pitch-forward positive", array=True)], precision, CT))
     if d.floating:
+        gr_defs, gr_out = recursive.ground_reaction(pm, xP, zP)   # link by link, parent to child
         fns.append(build_function(
             f"{p}_ground_reaction", "Ground reaction the motion demands (Newton-Euler on the whole body).",
             "F = sum m (c'' + g e_z), M_P = sum m (r - P) x (c'' + g e_z) + I theta''",
             [qa, dqa, ddqa, xPa, zPa],
-            [Arg("out", [G(e) for e in pm.ground_reaction(xP, zP)], "N, N, N m",
+            [Arg("out", list(gr_out), "N, N, N m",
                  "(F_x, F_z, M_P): force and moment the floor exerts on the robot", array=True)], precision, CT,
             notes=["M_P pitch-forward positive: a force F at (x, z) gives (z - z_P) F_x - (x - x_P) F_z;",
-                   "standing still M_P = -m g (x_cog - x_P) (Takenaka (3) sign of M_pend)."]))
+                   "standing still M_P = -m g (x_cog - x_P) (Takenaka (3) sign of M_pend)."],
+            intermediates=gr_defs))
     if pm.u:
         fns.append(build_function(f"{p}_actuation", "Generalized forces of the actuators.", "B u",
                                   [Arg("u", pm.u, "N m or N", f"inputs ({', '.join(a.name for a in d.actuators)})",

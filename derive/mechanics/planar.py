@@ -70,6 +70,12 @@ class PlanarModel:
     mass: dict         # body -> mass (a number, or a symbol in run-time parameter mode)
     inertia: dict      # body -> pitch inertia
     params: list       # run-time parameter mode: [(symbol, value, unit, doc)], else []
+    # the geometry as built (numbers, or the parameter symbols): joint -> origin (x, z) in the
+    # parent frame and wheel radius (None), body -> CoM in its frame; for derive/mechanics/recursive.py
+    origins: dict = None
+    radii: dict = None
+    com_offsets: dict = None
+    M_rotor: sp.Matrix = None   # the rotors' part of M (Kimura (7)): M_rotor q'' adds to the bodies' Newton-Euler
 
     @property
     def n(self) -> int:
@@ -182,6 +188,7 @@ def build(desc: Description, runtime: bool = False) -> PlanarModel:
                                    P(f"{b.name}_{pn}_z", pv[1], "m", f"point {pn} of {b.name}, z"))
 
     frames = {"world": (sp.Integer(0), sp.Integer(0), sp.Integer(0))}
+    origins, radii = {}, {}
     for j in desc.joints:
         x, z, th = frames[j.parent]
         if runtime and j.origin_point is not None:
@@ -191,6 +198,7 @@ def build(desc: Description, runtime: bool = False) -> PlanarModel:
                       P(f"{j.name}_origin_z", j.origin[1], "m", f"joint {j.name} in its parent frame, z"))
         else:
             origin = j.origin
+        origins[j.name] = origin
         ox, oz = rotate(th, origin)
         x, z = x + ox, z + oz
         for t, c in zip(j.types, j.coords):
@@ -204,7 +212,8 @@ def build(desc: Description, runtime: bool = False) -> PlanarModel:
                 dx, dz = rotate(th, (0, qc))
                 x, z = x + dx, z + dz
             elif t == "wheel":      # rolling without slip on z = 0: travel r q, pitch q
-                x, th = x + P(f"{j.name}_radius", j.radius, "m", f"wheel radius of {j.name}") * qc, th + qc
+                radii[j.name] = P(f"{j.name}_radius", j.radius, "m", f"wheel radius of {j.name}")
+                x, th = x + radii[j.name] * qc, th + qc
         frames[j.child] = (x, z, th)
     del frames["world"]
 
@@ -242,6 +251,7 @@ def build(desc: Description, runtime: bool = False) -> PlanarModel:
         theta_acc[b.name] = (Jt * sp.Matrix(ddq))[0] + bias_t
     D = 0
     hd = sp.zeros(n, 1)
+    M_rotor = sp.zeros(n, n)
     gear = {}
     # an absolute revolute joint's relative angle and its Jacobian (else the coordinate itself)
     rel_rate = {}
@@ -270,6 +280,7 @@ def build(desc: Description, runtime: bool = False) -> PlanarModel:
                 Ir = (P(f"{j.name}_rotor_inertia", j.rotor_inertia, "kg m^2", f"rotor inertia of {j.name}, Kimura (7)")
                       if runtime else sp.Float(j.rotor_inertia)) * n_g ** 2
                 M += Ir * J.T * J                                 # Kimura (7) on the relative angle
+                M_rotor += Ir * J.T * J
                 T += sp.Rational(1, 2) * Ir * w ** 2
             continue
         for k, (c, cd) in enumerate(zip(j.coords, j.damping)):
@@ -290,6 +301,7 @@ def build(desc: Description, runtime: bool = False) -> PlanarModel:
             else:
                 Ir = sp.Float(j.rotor_inertia) * sp.Float(j.gear_ratio) ** 2
             M[i, i] += Ir                                    # Kimura (7)
+            M_rotor[i, i] += Ir
             T += sp.Rational(1, 2) * Ir * dq[i] ** 2
         elif j.gear_ratio is not None and runtime:
             gear[j.coords[0]] = P(f"{j.name}_gear_ratio", j.gear_ratio, "-", f"transmission ratio of {j.name}")
@@ -302,7 +314,7 @@ def build(desc: Description, runtime: bool = False) -> PlanarModel:
         else:
             B[desc.coords.index(a.coord), k] = gain
     return PlanarModel(desc, q, dq, ddq, u, g, frames, coms, points, M, hv, hg, hd, B, T, U, D,
-                       com_acc, theta_acc, mass, inertia, params)
+                       com_acc, theta_acc, mass, inertia, params, origins, radii, com, M_rotor)
 
 
 _CACHE: dict = {}

@@ -445,6 +445,8 @@ def hand_constants_biped_full(precision: str) -> str:
         a, b = bodies[f"{part}_0"], bodies[f"{part}_1"]
         if any(a.get(key) != b.get(key) for key in ("mass", "inertia", "com", "length")):
             raise NotApplicable(f"hand/gr.c assumes two equal legs ({part}_0 != {part}_1)")
+        if part != "foot" and a["com"][0] != 0.0:
+            raise NotApplicable(f"hand/gr.c assumes the {part}'s CoM on its axis (com x = 0)")
     suf = "f" if precision == "float" else ""
     vals = {"G_GRAVITY": data["robot"]["gravity"]}
     for part, name in (("TORSO", "torso"), ("THIGH", "thigh_0"), ("SHANK", "shank_0"), ("FOOT", "foot_0")):

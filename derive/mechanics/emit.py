@@ -66,17 +66,26 @@ def robot_functions(pm: PlanarModel, precision: Precision) -> list:
         fns.append(build_function(f"{p}_points", "Named points.", "planar forward kinematics",
                                   [qa], [Arg("points", _flat(pm.points.values()), "m",
                                              f"(x, z) of {', '.join(pm.points)}", array=True)], precision, CT))
+    mm_defs, mm_out = recursive.mass_matrix(pm)             # composite rigid bodies, child to parent
+    id_defs, id_out = recursive.inverse_dynamics(pm)       # parent to child, then child to parent
+    rest = {a: 0 for a in pm.ddq}
+    bias_defs = [(s, e.xreplace(rest)) for s, e in id_defs]
+    bias_out = [sp.sympify(e).xreplace(rest) for e in id_out]
     fns += [
         build_function(f"{p}_mass_matrix", "Mass matrix M(q).", "Euler-Lagrange: d/dt dT/dq' = M q'' + ...",
-                       [qa], [Arg("M", list(pm.M), "kg, kg m, kg m^2", "M, row-major", array=True)],
-                       precision, CT, notes=["Symmetric positive-definite; rotors enter as Kimura (7)."]),
+                       [qa], [Arg("M", list(mm_out), "kg, kg m, kg m^2", "M, row-major", array=True)],
+                       precision, CT, notes=["Symmetric positive-definite; rotors enter as Kimura (7).",
+                                             "Computed by composite rigid bodies (link by link)."],
+                       intermediates=mm_defs),
         build_function(f"{p}_bias", "Bias h(q, q') = Coriolis/centrifugal + gravity + damping.",
                        "Euler-Lagrange with Rayleigh dissipation",
-                       [qa, dqa], [Arg("h", [G(e) for e in pm.h], "N, N m", "h", array=True)], precision, CT,
-                       notes=["Equations of motion: M(q) q'' + h(q, q') = B u."]),
+                       [qa, dqa], [Arg("h", bias_out, "N, N m", "h", array=True)], precision, CT,
+                       notes=["Equations of motion: M(q) q'' + h(q, q') = B u.",
+                              "Computed by recursive Newton-Euler at q'' = 0."], intermediates=bias_defs),
         build_function(f"{p}_inverse_dynamics", "Generalized forces that produce q''.", "M q'' + h",
-                       [qa, dqa, ddqa], [Arg("Q", [G(e) for e in pm.inverse_dynamics()], "N, N m",
-                                             "generalized forces", array=True)], precision, CT),
+                       [qa, dqa, ddqa], [Arg("Q", id_out, "N, N m", "generalized forces", array=True)],
+                       precision, CT, notes=["Computed by recursive Newton-Euler (link by link)."],
+                       intermediates=id_defs),
         build_function(f"{p}_energy", "Kinetic and potential energy.", "Lagrangian T, U",
                        [qa, dqa], [Arg("TU", [G(pm.T), G(pm.U)], "J", "(T, U); U = sum m g z_com", array=True)],
                        precision, CT),

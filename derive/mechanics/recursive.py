@@ -91,9 +91,11 @@ def _point(ch: Chain, f: Frame, a, label: str):
     return pos, acc
 
 
-def chain(pm: PlanarModel, origin=(ZERO, ZERO), gravity: bool = True) -> Chain:
+def chain(pm: PlanarModel, origin=(ZERO, ZERO), gravity: bool = True, root_relative: bool = False) -> Chain:
     """Recursive kinematics of ``pm`` with the world origin at ``origin`` (e.g. (-x_P, -z_P): positions
-    relative to P) and, with ``gravity``, the world accelerating upward at g (accelerations + g e_z)."""
+    relative to P) and, with ``gravity``, the world accelerating upward at g (accelerations + g e_z).
+    ``root_relative``: positions from the root body's frame origin instead (for what does not depend
+    on where the robot is: no cancellation of large moments far from the world origin)."""
     ch = Chain()
     g = pm.subs_gravity(pm.g) if gravity else ZERO
     world = Frame(ZERO, ONE, ZERO, ZERO, ZERO, tuple(sp.sympify(o) for o in origin), (ZERO, g))
@@ -130,6 +132,12 @@ def chain(pm: PlanarModel, origin=(ZERO, ZERO), gravity: bool = True) -> Chain:
                 pos = tuple(_moved(ch, f"{k}_{coord}", p, p + qc * ei) for k, p, ei in zip("xz", pos, e))
                 acc = tuple(_moved(ch, f"a{k}_{coord}", a, a + ddqc * ei + 2 * dqc * w * epi + qc * (al * epi - w ** 2 * ei))
                             for k, a, ei, epi in zip("xz", acc, e, ep))
+        if root_relative and j.parent == "world" and len(frames) == 1:
+            for coord in j.coords:
+                ax = ch.axes[coord]
+                if ax[0] != "prismatic":
+                    ch.axes[coord] = (*ax[:-1], (ax[-1][0] - pos[0], ax[-1][1] - pos[1]))
+            pos = (ZERO, ZERO)
         frames[b] = Frame(th, c, s, w, al, pos, acc)
     del frames["world"]
     ch.frames = frames
@@ -165,8 +173,9 @@ def inverse_dynamics(pm: PlanarModel):
       wheel (travel r):       Q = r F_x + N - z_p F_x + x_p F_z
     A joint with an absolute pitch does not turn with its parent: its subtree passes up only its force,
     applied at the joint point (N -> z_p F_x - x_p F_z).  The rotors (Kimura (7): M_rotor q'') and the
-    viscous damping h_damping are added as planar.py derives them."""
-    ch = chain(pm)
+    viscous damping h_damping are added as planar.py derives them.  Positions and moments are taken
+    from the root body's frame origin (Q does not depend on the point; this one keeps N small)."""
+    ch = chain(pm, root_relative=True)
     W = {}
     for bd in pm.desc.bodies:
         x, z = ch.com_pos[bd.name]
@@ -191,3 +200,119 @@ def inverse_dynamics(pm: PlanarModel):
         W[j.parent] = [a + b for a, b in zip(W[j.parent], (Fx, Fz, N))]
     extra = pm.M_rotor * sp.Matrix(pm.ddq) + pm.subs_gravity(pm.h_damping)
     return ch.defs, [Q[c] + extra[i] for i, c in enumerate(pm.desc.coords)]
+
+
+def used(defs, outputs):
+    """The intermediates that ``outputs`` need (in their order): the mass matrix needs no rates."""
+    need = set().union(*(sp.sympify(e).free_symbols for e in outputs))
+    keep = []
+    for s, e in reversed(defs):
+        if s in need:
+            keep.append((s, e))
+            need |= e.free_symbols
+    return keep[::-1]
+
+
+def _cross(a, v):
+    """a x' v = a_z v_x - a_x v_z: the pitch-forward moment of v applied at a."""
+    return a[1] * v[0] - a[0] * v[1]
+
+
+def mass_matrix(pm: PlanarModel):
+    """(intermediates, M) with M the mass matrix of planar.py, by composite rigid bodies.
+
+    Coordinate j moves the subtree S_j of its joint's child with the velocity field
+    v_j(c) = t_j + w_j R90(c - p_j) per unit q_j' (t_j: the prismatic axis e, a wheel's (r, 0), else 0;
+    w_j = 1 for a revolute or wheel about p_j, else 0; R90(a) = (a_z, -a_x)).  With the composite
+    mass m, first moment C = sum m (c - p_j) and rotational inertia K = sum m |c - p_j|^2 + I of S_j
+    about p_j (built child to parent, each link's |r|^2 a constant of its geometry):
+      P_j = m t_j + w_j R90(C)                      (momentum per unit q_j')
+      L_j(p) = C x' t_j + w_j K + (p_j - p) x' P_j  (angular momentum about p, a x' v = a_z v_x - a_x v_z)
+      M_ij = t_i . P_j + w_i L_j(p_i)               (i above j; 0 on different branches)
+    A joint with an absolute pitch does not turn with its parent: above it its subtree counts as a
+    point mass at the joint, and a coordinate above sees it only translate (L_j(p_i) -> (p_k - p_i) x' P_j).
+    The rotors' M_rotor (Kimura (7)) is added."""
+    ch = chain(pm, gravity=False, root_relative=True)
+    joints = list(pm.desc.joints)
+    by_child = {j.child: j for j in joints}
+    child_joints = {b.name: [j for j in joints if j.parent == b.name] for b in pm.desc.bodies}
+
+    def sq(v):
+        return sp.sympify(v[0]) ** 2 + sp.sympify(v[1]) ** 2
+
+    comp = {}     # joint -> (m, C, K) of its child's subtree about the child frame origin
+    for j in reversed(joints):
+        b = j.child
+        o = ch.frames[b].pos
+        a = pm.com_offsets[b]
+        r = ch.com_pos[b][0] - o[0], ch.com_pos[b][1] - o[1]
+        m = pm.mass[b]
+        C = [m * r[0], m * r[1]]
+        K = m * (sp.sympify(a[0]) ** 2 + sp.sympify(a[1]) ** 2) + pm.inertia[b]
+        for l in child_joints[b]:
+            ml, Cl, Kl = comp[l.name]
+            ol = ch.frames[l.child].pos
+            d = (ol[0] - o[0], ol[1] - o[1])
+            pure = all(t == "revolute" for t in l.types)
+            d2 = sq(pm.origins[l.name]) if pure else sq(d)
+            if l.absolute:                 # a point mass at the joint, seen from here
+                C = [C[0] + ml * d[0], C[1] + ml * d[1]]
+                K = K + ml * d2
+            else:
+                C = [C[0] + Cl[0] + ml * d[0], C[1] + Cl[1] + ml * d[1]]
+                K = K + Kl + 2 * (d[0] * Cl[0] + d[1] * Cl[1]) + ml * d2
+            m = m + ml
+        m = ch.name(f"m_{b}", m)
+        C = [ch.name(f"Cx_{b}", C[0]), ch.name(f"Cz_{b}", C[1])]
+        K = ch.name(f"K_{b}", K)
+        comp[j.name] = (m, C, K)
+
+    # per coordinate: t, w, p, P, L(p_j), and the joints above it (for the ancestor test and the cuts)
+    info = {}
+    for j in joints:
+        m, C, K = comp[j.name]
+        o = ch.frames[j.child].pos
+        for coord in j.coords:
+            ax = ch.axes[coord]
+            if ax[0] == "prismatic":
+                t, w, p = ax[1], 0, o
+            elif ax[0] == "wheel":
+                t, w, p = (ax[1], ZERO), 1, ax[2]
+            else:
+                t, w, p = (ZERO, ZERO), 1, ax[1]
+            s = (o[0] - p[0], o[1] - p[1])
+            Cp = [C[0] + m * s[0], C[1] + m * s[1]]
+            Kp = K + 2 * (s[0] * C[0] + s[1] * C[1]) + m * sq(s) if w else 0
+            P = [ch.name(f"Px_{coord}", m * t[0] + w * Cp[1]), ch.name(f"Pz_{coord}", m * t[1] - w * Cp[0])]
+            L = ch.name(f"L_{coord}", _cross(Cp, t) + w * Kp)
+            info[coord] = (j, t, w, p, P, L)
+
+    def path(j):
+        """Joints from j up to the root, j first."""
+        out = []
+        while j is not None:
+            out.append(j)
+            j = by_child.get(j.parent)
+        return out
+
+    coords = pm.desc.coords
+    n = len(coords)
+    M = sp.zeros(n, n)
+    for a in range(n):
+        for bidx in range(n):
+            ji, ti, wi, pi, _, _ = info[coords[a]]
+            jj, tj, wj, pj, Pj, Lj = info[coords[bidx]]
+            up = path(jj)
+            if ji not in up:
+                continue
+            if ji is jj and jj.coords.index(coords[a]) > jj.coords.index(coords[bidx]):
+                continue
+            cut = [k for k in up[:up.index(ji)] if k.absolute]
+            if cut:                        # the highest absolute joint between them: S_j only translates
+                pk = ch.axes[cut[-1].coords[0]][1]
+                Lip = _cross((pk[0] - pi[0], pk[1] - pi[1]), Pj)
+            else:
+                Lip = Lj + _cross((pj[0] - pi[0], pj[1] - pi[1]), Pj)
+            M[a, bidx] = M[bidx, a] = ti[0] * Pj[0] + ti[1] * Pj[1] + wi * Lip
+    M = M + pm.M_rotor
+    return used(ch.defs, list(M)), M

@@ -108,3 +108,19 @@ def test_inverse_dynamics_equals_euler_lagrange(robot, runtime):
         got = [_num(e, vals) for e in Q]
         want = [_num(e, st) for e in ref]
         assert got == pytest.approx(want, rel=1e-11, abs=1e-9)
+
+
+@pytest.mark.parametrize("robot,runtime", [("wip", False), ("wip", True), ("dpcart", False),
+                                           ("dpcart", True), ("biped_full", False), ("biped_full", True)])
+def test_mass_matrix_equals_lagrangian(robot, runtime):
+    """Composite rigid bodies against sum m Jc^T Jc + I Jt^T Jt (+ rotors) of planar.py."""
+    pm = planar.model(_desc(robot), runtime)
+    defs, M = recursive.mass_matrix(pm)
+    prm = {s: v for s, v, _, _ in pm.params}
+    rng = np.random.default_rng(13)
+    for _ in range(4):
+        st = {**_state(pm, rng), **prm}
+        vals = _evaluate(defs, st)
+        got = np.array([[_num(e, vals) for e in row] for row in M.tolist()])
+        want = np.array([[_num(e, st) for e in row] for row in pm.M.tolist()])
+        assert got == pytest.approx(want, rel=1e-11, abs=1e-11)

@@ -69,11 +69,12 @@ void biped_full_points(const ipc_real_t q[9], ipc_real_t points[20]);
  * Mass matrix M(q).
  * Paper: Euler-Lagrange: d/dt dT/dq' = M q'' + ....
  * Symmetric positive-definite; rotors enter as Kimura (7).
+ * Computed by composite rigid bodies (link by link).
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] M[81] M, row-major [kg, kg m, kg m^2]
  *
- * Total ops: 252
+ * Total ops: 201
  */
 void biped_full_mass_matrix(const ipc_real_t q[9], ipc_real_t M[81]);
 
@@ -81,25 +82,27 @@ void biped_full_mass_matrix(const ipc_real_t q[9], ipc_real_t M[81]);
  * Bias h(q, q') = Coriolis/centrifugal + gravity + damping.
  * Paper: Euler-Lagrange with Rayleigh dissipation.
  * Equations of motion: M(q) q'' + h(q, q') = B u.
+ * Computed by recursive Newton-Euler at q'' = 0.
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[in]  dq[9] q' [m/s, rad/s]
  * @param[out] h[9] h [N, N m]
  *
- * Total ops: 335
+ * Total ops: 217
  */
 void biped_full_bias(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t h[9]);
 
 /**
  * Generalized forces that produce q''.
  * Paper: M q'' + h.
+ * Computed by recursive Newton-Euler (link by link).
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[in]  dq[9] q' [m/s, rad/s]
  * @param[in]  ddq[9] q'' [m/s^2, rad/s^2]
  * @param[out] Q[9] generalized forces [N, N m]
  *
- * Total ops: 591
+ * Total ops: 294
  */
 void biped_full_inverse_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t ddq[9], ipc_real_t Q[9]);
 

@@ -69,11 +69,12 @@ void dpcart_points(const ipc_real_t q[3], ipc_real_t points[4]);
  * Mass matrix M(q).
  * Paper: Euler-Lagrange: d/dt dT/dq' = M q'' + ....
  * Symmetric positive-definite; rotors enter as Kimura (7).
+ * Computed by composite rigid bodies (link by link).
  *
  * @param[in]  q[3] generalized coordinates (x, theta_1, theta_2) [m, rad]
  * @param[out] M[9] M, row-major [kg, kg m, kg m^2]
  *
- * Total ops: 45
+ * Total ops: 31
  */
 void dpcart_mass_matrix(const ipc_real_t q[3], ipc_real_t M[9]);
 
@@ -81,25 +82,27 @@ void dpcart_mass_matrix(const ipc_real_t q[3], ipc_real_t M[9]);
  * Bias h(q, q') = Coriolis/centrifugal + gravity + damping.
  * Paper: Euler-Lagrange with Rayleigh dissipation.
  * Equations of motion: M(q) q'' + h(q, q') = B u.
+ * Computed by recursive Newton-Euler at q'' = 0.
  *
  * @param[in]  q[3] generalized coordinates (x, theta_1, theta_2) [m, rad]
  * @param[in]  dq[3] q' [m/s, rad/s]
  * @param[out] h[3] h [N, N m]
  *
- * Total ops: 64
+ * Total ops: 51
  */
 void dpcart_bias(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t h[3]);
 
 /**
  * Generalized forces that produce q''.
  * Paper: M q'' + h.
+ * Computed by recursive Newton-Euler (link by link).
  *
  * @param[in]  q[3] generalized coordinates (x, theta_1, theta_2) [m, rad]
  * @param[in]  dq[3] q' [m/s, rad/s]
  * @param[in]  ddq[3] q'' [m/s^2, rad/s^2]
  * @param[out] Q[3] generalized forces [N, N m]
  *
- * Total ops: 107
+ * Total ops: 71
  */
 void dpcart_inverse_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t ddq[3], ipc_real_t Q[3]);
 

@@ -15,7 +15,7 @@ From a description alone (derive/mechanics/planar.py), per robot with prefix
   <name>_momentum(q, dq, x_P, z_P, out[3])    (p_x, p_z, L about P)
   <name>_ground_reaction(q, dq, ddq, x_P, z_P, out[3])  floating base only
   <name>_id_jacobians(q, dq, ddq, Dq[n n], Ddq[n n])    d(M q'' + h)/dq, dh/dq'
-  <name>_forward_dynamics(q, dq, u, ddq)      Cholesky solve of M q'' = B u - h (template C)
+  <name>_forward_dynamics(q, dq, u, ddq)      M q'' = B u - h by M = L^T D L (sparse.py; template C)
   <name>_linearize(q, dq, u, A[4 n n], B[2 n nu])   A = df/dx, B = df/du (template C)
 """
 from __future__ import annotations
@@ -24,7 +24,7 @@ import sympy as sp
 
 from ..codegen import Arg, EmittedFile, Precision, build_function as _build
 from .description import Description
-from . import recursive
+from . import recursive, sparse
 from .planar import PlanarModel, model
 
 CT = "ipc_real_t"
@@ -38,7 +38,6 @@ def robot_functions(pm: PlanarModel, precision: Precision) -> list:
     d = pm.desc
     p = d.name
     gv = pm.gravity_subs
-    G = lambda e: sp.sympify(e).subs(gv)
     qa = Arg("q", pm.q, "m, rad", f"generalized coordinates ({', '.join(d.coords)})", array=True)
     dqa = Arg("dq", pm.dq, "m/s, rad/s", "q'", array=True)
     ddqa = Arg("ddq", pm.ddq, "m/s^2, rad/s^2", "q''", array=True)
@@ -52,7 +51,7 @@ def robot_functions(pm: PlanarModel, precision: Precision) -> list:
     def build_function(name, summary, equation, inputs, *rest, **kw):
         return _build(name, summary, equation, prm + list(inputs), *rest, **kw)
 
-    fns = [
+    fns = [       # poses stay expanded: their sums share more than the link-by-link chain (cog: 57 vs 114 ops)
         build_function(f"{p}_frames", "Pose of every body frame.", "planar forward kinematics",
                        [qa], [Arg("frames", _flat(pm.frames[b] for b in bodies), "m, m, rad",
                                   f"(x, z, theta) of {', '.join(bodies)}", array=True)], precision, CT),
@@ -66,6 +65,7 @@ def robot_functions(pm: PlanarModel, precision: Precision) -> list:
         fns.append(build_function(f"{p}_points", "Named points.", "planar forward kinematics",
                                   [qa], [Arg("points", _flat(pm.points.values()), "m",
                                              f"(x, z) of {', '.join(pm.points)}", array=True)], precision, CT))
+    e_defs, e_out = recursive.energy(pm)
     mm_defs, mm_out = recursive.mass_matrix(pm)             # composite rigid bodies, child to parent
     id_defs, id_out = recursive.inverse_dynamics(pm)       # parent to child, then child to parent
     rest = {a: 0 for a in pm.ddq}
@@ -87,14 +87,15 @@ def robot_functions(pm: PlanarModel, precision: Precision) -> list:
                        precision, CT, notes=["Computed by recursive Newton-Euler (link by link)."],
                        intermediates=id_defs),
         build_function(f"{p}_energy", "Kinetic and potential energy.", "Lagrangian T, U",
-                       [qa, dqa], [Arg("TU", [G(pm.T), G(pm.U)], "J", "(T, U); U = sum m g z_com", array=True)],
-                       precision, CT),
+                       [qa, dqa], [Arg("TU", list(e_out), "J", "(T, U); U = sum m g z_com", array=True)],
+                       precision, CT, intermediates=e_defs),
     ]
-    px, pz = pm.linear_momentum()
+    m_defs, m_out = recursive.momentum(pm, xP, zP)
     fns.append(build_function(f"{p}_momentum", "Linear momentum and angular momentum about a fixed point P.",
                               "sum m v, sum m (r - P) x v + I theta'", [qa, dqa, xPa, zPa],
-                              [Arg("out", [px, pz, pm.angular_momentum(xP, zP)], "kg m/s, kg m/s, kg m^2/s",
-                                   "(p_x, p_z, L_P), L pitch-forward positive", array=True)], precision, CT))
+                              [Arg("out", list(m_out), "kg m/s, kg m/s, kg m^2/s",
+                                   "(p_x, p_z, L_P), L pitch-forward positive", array=True)], precision, CT,
+                              intermediates=m_defs))
     if d.floating:
         gr_defs, gr_out = recursive.ground_reaction(pm, xP, zP)   # link by link, parent to child
         fns.append(build_function(
@@ -119,6 +120,37 @@ def robot_functions(pm: PlanarModel, precision: Precision) -> list:
                                Arg("Ddq", list(idx.jacobian(pm.dq)), "-", "dh/dq', row-major", array=True)],
                               precision, CT))
     return fns
+
+
+def mass_solve_functions(pm: PlanarModel, precision: Precision) -> list:
+    """<name>_mass_factor (M = L^T D L with the tree's sparsity, derive/mechanics/sparse.py) and
+    <name>_mass_solve (x = M^-1 b from the factor): unrolled, for the template's forward dynamics and
+    linearization."""
+    d = pm.desc
+    p, P, n = d.name, d.name.upper(), pm.n
+    parent = sparse.coordinate_parents(d)
+    Ms = [[sp.Symbol(f"M_{i}_{j}", real=True) for j in range(n)] for i in range(n)]
+    fdefs, D, R, L = sparse.factor(parent, Ms)
+    nz = sparse.pattern(parent)
+    F = R + [L[k] for k in nz]
+    Fs = [sp.Symbol(f"F_{i}", real=True) for i in range(len(F))]
+    bs = [sp.Symbol(f"b_{i}", real=True) for i in range(n)]
+    sdefs, x = sparse.solve(parent, Fs[:n], dict(zip(nz, Fs[n:])), bs)
+    Fdoc = f"(1/D_0 .. 1/D_{n - 1}, then L_ki for (k, i) = {', '.join(f'({k}, {i})' for k, i in nz) or 'none'})"
+    fa = Arg("F", Fs, "SI", f"the factor of M: {Fdoc}", array=True)
+    return [
+        _build(f"{p}_mass_factor", "M = L^T D L, L unit lower triangular with the sparsity of the kinematic tree.",
+               "Featherstone's LTDL (from the leaves up: no fill-in between branches)",
+               [Arg("M", [e for r in Ms for e in r], "kg, kg m, kg m^2", "M(q), row-major (lower triangle read)",
+                          array=True)],
+               [Arg("F", F, "SI", f"the factor: {Fdoc}", array=True)], precision, CT,
+               guards=[(sp.StrictGreaterThan(Dk, 0), f"{P}_ERR_SINGULAR", "a pivot D_k is not > 0") for Dk in D],
+               status=("int32_t", f"{P}_OK"), intermediates=fdefs,
+               notes=["Returns " + f"{P}_ERR_SINGULAR (F unwritten) if a pivot is not > 0 (NaN included)."]),
+        _build(f"{p}_mass_solve", "x = M^-1 b from the factor of <name>_mass_factor.".replace("<name>", p),
+               "L^T y = b, z = D^-1 y, L x = z", [fa, Arg("b", bs, "N, N m", "right-hand side", array=True)],
+               [Arg("x", x, "m/s^2, rad/s^2", "M^-1 b", array=True)], precision, CT, intermediates=sdefs),
+    ]
 
 
 def _one_line(fns):
@@ -155,8 +187,9 @@ def files(desc: Description, precision: Precision, folder: str | None = None,
     pm = model(desc, runtime)
     p = desc.name
     fns = _one_line(robot_functions(pm, precision))
-    ctx = {"precision": precision, "source": "derive/mechanics/planar.py", "p": p, "P": p.upper(),
-           "n": pm.n, "nu": len(pm.u), "functions": fns, "coords": desc.coords,
+    private = _one_line(mass_solve_functions(pm, precision))   # static in the .c: the template's solver
+    ctx = {"precision": precision, "nf": pm.n + len(sparse.pattern(sparse.coordinate_parents(desc))), "source": "derive/mechanics/planar.py", "p": p, "P": p.upper(),
+           "n": pm.n, "nu": len(pm.u), "functions": fns, "private": private, "coords": desc.coords,
            "floating": desc.floating, "robot": desc, "lit": precision.literal, "runtime": runtime,
            "typedefs": params_typedef(pm, precision) if runtime else [],
            "prm_decl": f"const {p}_params_t *prm, " if runtime else "", "prm": "prm, " if runtime else ""}

@@ -75,6 +75,7 @@ class PlanarModel:
     origins: dict = None
     radii: dict = None
     com_offsets: dict = None
+    point_offsets: dict = None  # "body.point" -> its frame vector (numbers or parameter symbols)
     M_rotor: sp.Matrix = None   # the rotors' part of M (Kimura (7)): M_rotor q'' adds to the bodies' Newton-Euler
 
     @property
@@ -314,7 +315,8 @@ def build(desc: Description, runtime: bool = False) -> PlanarModel:
         else:
             B[desc.coords.index(a.coord), k] = gain
     return PlanarModel(desc, q, dq, ddq, u, g, frames, coms, points, M, hv, hg, hd, B, T, U, D,
-                       com_acc, theta_acc, mass, inertia, params, origins, radii, com, M_rotor)
+                       com_acc, theta_acc, mass, inertia, params, origins, radii, com,
+                       {f"{b}.{p}": v for b, d in pts.items() for p, v in d.items()}, M_rotor)
 
 
 _CACHE: dict = {}

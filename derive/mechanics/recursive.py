@@ -47,6 +47,7 @@ class Frame:
     al: sp.Expr
     pos: tuple
     acc: tuple
+    vel: tuple = (ZERO, ZERO)
 
     def world(self, a):
         """A frame vector a = (a_x, a_z) in the world."""
@@ -60,6 +61,7 @@ class Chain:
     frames: dict = field(default_factory=dict)
     com_pos: dict = field(default_factory=dict)
     com_acc: dict = field(default_factory=dict)
+    com_vel: dict = field(default_factory=dict)
     # coordinate -> ("prismatic", e) | ("revolute", p) | ("wheel", r, p): the world axis e it moves along,
     # or the point p it rotates about (a wheel also travels r per radian); for the backward pass
     axes: dict = field(default_factory=dict)
@@ -81,14 +83,16 @@ def _moved(ch: Chain, label: str, old, new):
 
 
 def _point(ch: Chain, f: Frame, a, label: str):
-    """Position and acceleration of the frame vector a of frame f, named."""
+    """Position, acceleration and velocity of the frame vector a of frame f, named (the emitters keep
+    what a function uses: see used())."""
     rx, rz = f.world(a)
     rx, rz = ch.name(f"rx_{label}", rx), ch.name(f"rz_{label}", rz)
     pos = tuple(ch.name(f"{k}_{label}", p + r) for k, p, r in (("x", f.pos[0], rx), ("z", f.pos[1], rz)))
     w2 = f.w ** 2
     acc = (ch.name(f"ax_{label}", f.acc[0] + f.al * rz - w2 * rx),
            ch.name(f"az_{label}", f.acc[1] - f.al * rx - w2 * rz))
-    return pos, acc
+    vel = (ch.name(f"vx_{label}", f.vel[0] + f.w * rz), ch.name(f"vz_{label}", f.vel[1] - f.w * rx))
+    return pos, acc, vel
 
 
 def chain(pm: PlanarModel, origin=(ZERO, ZERO), gravity: bool = True, root_relative: bool = False) -> Chain:
@@ -98,16 +102,16 @@ def chain(pm: PlanarModel, origin=(ZERO, ZERO), gravity: bool = True, root_relat
     on where the robot is: no cancellation of large moments far from the world origin)."""
     ch = Chain()
     g = pm.subs_gravity(pm.g) if gravity else ZERO
-    world = Frame(ZERO, ONE, ZERO, ZERO, ZERO, tuple(sp.sympify(o) for o in origin), (ZERO, g))
+    world = Frame(ZERO, ONE, ZERO, ZERO, ZERO, tuple(sp.sympify(o) for o in origin), (ZERO, g), (ZERO, ZERO))
     frames = {"world": world}
     qmap = dict(zip(pm.desc.coords, zip(pm.q, pm.dq, pm.ddq)))
     for j in pm.desc.joints:
         f = frames[j.parent]
         b = j.child
         if not all(sp.sympify(v).is_zero for v in pm.origins[j.name]):
-            pos, acc = _point(ch, f, pm.origins[j.name], f"o_{b}")
+            pos, acc, vel = _point(ch, f, pm.origins[j.name], f"o_{b}")
         else:
-            pos, acc = f.pos, f.acc
+            pos, acc, vel = f.pos, f.acc, f.vel
         th, c, s, w, al = f.th, f.c, f.s, f.w, f.al
         for t, coord in zip(j.types, j.coords):
             qc, dqc, ddqc = qmap[coord]
@@ -116,6 +120,7 @@ def chain(pm: PlanarModel, origin=(ZERO, ZERO), gravity: bool = True, root_relat
                     r = pm.radii[j.name]
                     pos = (ch.name(f"x_w_{b}", pos[0] + r * qc), pos[1])
                     acc = (ch.name(f"ax_w_{b}", acc[0] + r * ddqc), acc[1])
+                    vel = (ch.name(f"vx_w_{b}", vel[0] + r * dqc), vel[1])
                     ch.axes[coord] = ("wheel", r, pos)
                 else:
                     ch.axes[coord] = ("revolute", pos)
@@ -132,17 +137,20 @@ def chain(pm: PlanarModel, origin=(ZERO, ZERO), gravity: bool = True, root_relat
                 pos = tuple(_moved(ch, f"{k}_{coord}", p, p + qc * ei) for k, p, ei in zip("xz", pos, e))
                 acc = tuple(_moved(ch, f"a{k}_{coord}", a, a + ddqc * ei + 2 * dqc * w * epi + qc * (al * epi - w ** 2 * ei))
                             for k, a, ei, epi in zip("xz", acc, e, ep))
+                vel = tuple(_moved(ch, f"v{k}_{coord}", v, v + dqc * ei + qc * w * epi)
+                            for k, v, ei, epi in zip("xz", vel, e, ep))
         if root_relative and j.parent == "world" and len(frames) == 1:
             for coord in j.coords:
                 ax = ch.axes[coord]
                 if ax[0] != "prismatic":
                     ch.axes[coord] = (*ax[:-1], (ax[-1][0] - pos[0], ax[-1][1] - pos[1]))
             pos = (ZERO, ZERO)
-        frames[b] = Frame(th, c, s, w, al, pos, acc)
+        frames[b] = Frame(th, c, s, w, al, pos, acc, vel)
     del frames["world"]
     ch.frames = frames
     for bd in pm.desc.bodies:
-        ch.com_pos[bd.name], ch.com_acc[bd.name] = _point(ch, frames[bd.name], pm.com_offsets[bd.name], bd.name)
+        ch.com_pos[bd.name], ch.com_acc[bd.name], ch.com_vel[bd.name] = _point(
+            ch, frames[bd.name], pm.com_offsets[bd.name], bd.name)
     return ch
 
 
@@ -157,7 +165,7 @@ def ground_reaction(pm: PlanarModel, xP, zP):
         Fx += m * ax
         Fz += m * az
         Mp += m * (z * ax - x * az) + pm.inertia[bd.name] * ch.frames[bd.name].al
-    return ch.defs, (Fx, Fz, Mp)
+    return used(ch.defs, [Fx, Fz, Mp]), (Fx, Fz, Mp)
 
 
 def inverse_dynamics(pm: PlanarModel):
@@ -199,7 +207,8 @@ def inverse_dynamics(pm: PlanarModel):
             N = p[1] * Fx - p[0] * Fz
         W[j.parent] = [a + b for a, b in zip(W[j.parent], (Fx, Fz, N))]
     extra = pm.M_rotor * sp.Matrix(pm.ddq) + pm.subs_gravity(pm.h_damping)
-    return ch.defs, [Q[c] + extra[i] for i, c in enumerate(pm.desc.coords)]
+    Q = [Q[c] + extra[i] for i, c in enumerate(pm.desc.coords)]
+    return used(ch.defs, Q), Q
 
 
 def used(defs, outputs):
@@ -316,3 +325,41 @@ def mass_matrix(pm: PlanarModel):
             M[a, bidx] = M[bidx, a] = ti[0] * Pj[0] + ti[1] * Pj[1] + wi * Lip
     M = M + pm.M_rotor
     return used(ch.defs, list(M)), M
+
+
+def kinematics(pm: PlanarModel, points: dict):
+    """(intermediates, frames, coms, points, cog) from the chain: the pose (x, z, theta) of every body frame,
+    every CoM, the named ``points`` {"body.point": frame vector} and the whole-body CoM."""
+    ch = chain(pm, gravity=False)
+    frames = [e for b in pm.desc.bodies for e in (*ch.frames[b.name].pos, ch.frames[b.name].th)]
+    coms = [e for b in pm.desc.bodies for e in ch.com_pos[b.name]]
+    pts = []
+    for key, a in points.items():
+        body = key.split(".")[0]
+        pts += list(_point(ch, ch.frames[body], a, key.replace(".", "_"))[0])
+    m = pm.m_total
+    cog = [sum(pm.mass[b.name] * ch.com_pos[b.name][k] for b in pm.desc.bodies) / m for k in (0, 1)]
+    return used(ch.defs, frames + coms + pts + cog), frames, coms, pts, cog
+
+
+def energy(pm: PlanarModel):
+    """(intermediates, (T, U)): T = sum (m |c'|^2 + I theta'^2) / 2 + q'^T M_rotor q' / 2 (Kimura (7)),
+    U = sum m g z_c -- planar.py's T and U, from the chain's CoM velocities and rates."""
+    ch = chain(pm, gravity=False)
+    dq = sp.Matrix(pm.dq)
+    T = sum(pm.mass[b.name] * (ch.com_vel[b.name][0] ** 2 + ch.com_vel[b.name][1] ** 2)
+            + pm.inertia[b.name] * ch.frames[b.name].w ** 2 for b in pm.desc.bodies) / 2 \
+        + (dq.T * pm.M_rotor * dq)[0] / 2
+    U = pm.subs_gravity(pm.g) * sum(pm.mass[b.name] * ch.com_pos[b.name][1] for b in pm.desc.bodies)
+    return used(ch.defs, [T, U]), (T, U)
+
+
+def momentum(pm: PlanarModel, xP, zP):
+    """(intermediates, (p_x, p_z, L_P)): sum m c', sum m (c - P) x c' + I theta' (planar.py's; rotors
+    excluded as there), positions relative to P from the root on."""
+    ch = chain(pm, origin=(-xP, -zP), gravity=False)
+    px = sum(pm.mass[b.name] * ch.com_vel[b.name][0] for b in pm.desc.bodies)
+    pz = sum(pm.mass[b.name] * ch.com_vel[b.name][1] for b in pm.desc.bodies)
+    L = sum(pm.mass[b.name] * _cross(ch.com_pos[b.name], ch.com_vel[b.name])
+            + pm.inertia[b.name] * ch.frames[b.name].w for b in pm.desc.bodies)
+    return used(ch.defs, [px, pz, L]), (px, pz, L)

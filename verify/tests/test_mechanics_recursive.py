@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derive.mechanics import description, planar, recursive
+from derive.mechanics import description, planar, recursive, sparse
 from derive.wip import params as wip_params
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -124,3 +124,67 @@ def test_mass_matrix_equals_lagrangian(robot, runtime):
         got = np.array([[_num(e, vals) for e in row] for row in M.tolist()])
         want = np.array([[_num(e, st) for e in row] for row in pm.M.tolist()])
         assert got == pytest.approx(want, rel=1e-11, abs=1e-11)
+
+
+@pytest.mark.parametrize("robot,runtime", [("wip", False), ("dpcart", True), ("biped_full", False),
+                                           ("biped_full", True)])
+def test_kinematics_energy_momentum_equal_expanded(robot, runtime):
+    pm = planar.model(_desc(robot), runtime)
+    xP, zP = sp.symbols("x_P z_P", real=True)
+    kdefs, frames, coms, pts, cog = recursive.kinematics(pm, pm.point_offsets)
+    edefs, TU = recursive.energy(pm)
+    mdefs, mom = recursive.momentum(pm, xP, zP)
+    bodies = [b.name for b in pm.desc.bodies]
+    want_k = ([e for b in bodies for e in pm.frames[b]] + [e for b in bodies for e in pm.coms[b]]
+              + [e for v in pm.points.values() for e in v] + list(pm.com()))
+    want_e = [pm.T, pm.U]
+    want_m = [*pm.linear_momentum(), pm.angular_momentum(xP, zP)]
+    prm = {s: v for s, v, _, _ in pm.params}
+    rng = np.random.default_rng(17)
+    for _ in range(4):
+        st = {**_state(pm, rng), **prm, pm.g: pm.desc.gravity, xP: rng.normal(), zP: rng.normal(0, 0.1)}
+        for defs, got, want in ((kdefs, frames + coms + pts + cog, want_k), (edefs, TU, want_e),
+                                (mdefs, mom, want_m)):
+            vals = _evaluate(defs, st)
+            assert [_num(e, vals) for e in got] == pytest.approx([_num(e, st) for e in want], rel=1e-11, abs=1e-11)
+
+
+@pytest.mark.parametrize("robot", ["wip", "dpcart", "biped_full"])
+def test_tree_factor_solves_mass_matrix(robot):
+    """M = L^T D L with the tree's sparsity (derive/mechanics/sparse.py, the forward dynamics' solver):
+    M x = b solved as numpy does, and the pattern is the tree's (no entry between branches)."""
+    pm = planar.model(_desc(robot))
+    parent = sparse.coordinate_parents(pm.desc)
+    assert all(p < i for i, p in enumerate(parent))
+    n = pm.n
+    Ms = [[sp.Symbol(f"M_{i}_{j}") for j in range(n)] for i in range(n)]
+    fdefs, D, R, L = sparse.factor(parent, Ms)
+    bs = sp.symbols(f"b0:{n}")
+    sdefs, x = sparse.solve(parent, R, L, bs)
+    rng = np.random.default_rng(19)
+    fM = sp.lambdify([pm.q], pm.M, "numpy")
+    for _ in range(3):
+        M = np.array(fM(rng.normal(0, 0.7, n)), dtype=float)
+        for i in range(n):          # only ancestor pairs are non-zero in a tree
+            for j in range(i):
+                if j not in sparse.ancestors(parent, i):
+                    assert M[i, j] == 0.0
+        b = rng.normal(size=n)
+        st = {**{Ms[i][j]: M[i, j] for i in range(n) for j in range(n)}, **dict(zip(bs, b))}
+        vals = _evaluate(fdefs + sdefs, st)
+        assert all(_num(d, vals) > 0 for d in D)
+        assert [_num(e, vals) for e in x] == pytest.approx(list(np.linalg.solve(M, b)), rel=1e-10, abs=1e-12)
+
+
+def test_coordinate_parents_of_the_biped_and_a_misordered_file():
+    pm = planar.model(_desc("biped_full"))
+    assert sparse.coordinate_parents(pm.desc) == [-1, 0, 1, 2, 3, 4, 2, 6, 7]
+    assert sparse.pattern([-1, 0, 0]) == [(1, 0), (2, 0)]
+    # a dense chain stays exact for any order
+    M = np.array([[4.0, 1.0, 0.5], [1.0, 3.0, 0.2], [0.5, 0.2, 2.0]])
+    parent = [-1, 0, 1]
+    Ms = [[sp.Float(v) for v in row] for row in M]
+    fdefs, D, R, L = sparse.factor(parent, Ms)
+    sdefs, x = sparse.solve(parent, R, L, [1.0, 2.0, 3.0])
+    vals = _evaluate(fdefs + sdefs, {})
+    assert [_num(e, vals) for e in x] == pytest.approx(list(np.linalg.solve(M, [1.0, 2.0, 3.0])), rel=1e-12)

@@ -620,141 +620,219 @@ IPC_INLINE void biped_full_inverse_dynamics(const ipc_real_t q[9], const ipc_rea
 
 IPC_INLINE void biped_full_energy(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t TU[2])
 {
-    const ipc_real_t _tmp0 = q[3] + q[2];
-    const ipc_real_t _tmp1 = cos(_tmp0);
-    const ipc_real_t _tmp2 = _tmp0 + q[4];
-    const ipc_real_t _tmp3 = cos(_tmp2);
-    const ipc_real_t _tmp4 = q[6] + q[2];
-    const ipc_real_t _tmp5 = cos(_tmp4);
-    const ipc_real_t _tmp6 = _tmp4 + q[7];
-    const ipc_real_t _tmp7 = cos(_tmp6);
-    const ipc_real_t _tmp8 = sin(_tmp0);
-    const ipc_real_t _tmp9 = sin(_tmp2);
-    const ipc_real_t _tmp10 = sin(_tmp4);
-    const ipc_real_t _tmp11 = sin(_tmp6);
-    const ipc_real_t _tmp12 = dq[3] + dq[2];
-    const ipc_real_t _tmp13 = dq[6] + dq[2];
-    const ipc_real_t _tmp14 = _tmp2 + q[5];
-    const ipc_real_t _tmp15 = sin(_tmp14);
-    const ipc_real_t _tmp16 = cos(_tmp14);
-    const ipc_real_t _tmp17 = 0.03*_tmp15 + 0.04*_tmp16;
-    const ipc_real_t _tmp18 = 0.04*_tmp15 - 0.03*_tmp16;
-    const ipc_real_t _tmp19 = _tmp6 + q[8];
-    const ipc_real_t _tmp20 = sin(_tmp19);
-    const ipc_real_t _tmp21 = cos(_tmp19);
-    const ipc_real_t _tmp22 = 0.03*_tmp20 + 0.04*_tmp21;
-    const ipc_real_t _tmp23 = 0.04*_tmp20 - 0.03*_tmp21;
-    const ipc_real_t _tmp24 = 0.12*_tmp9;
-    const ipc_real_t _tmp25 = 0.12*_tmp3;
-    const ipc_real_t _tmp26 = 0.12*_tmp11;
-    const ipc_real_t _tmp27 = 0.12*_tmp7;
-    const ipc_real_t _tmp28 = sin(q[2]);
-    const ipc_real_t _tmp29 = cos(q[2]);
-    const ipc_real_t _tmp30 = _tmp12 + dq[4];
-    const ipc_real_t _tmp31 = _tmp13 + dq[7];
-    const ipc_real_t _g0 = -_tmp1 - _tmp3;
-    const ipc_real_t _g1 = -_tmp5 - _tmp7;
-    const ipc_real_t _g2 = _tmp8 + _tmp9;
-    const ipc_real_t _g3 = _tmp10 + _tmp11;
-    const ipc_real_t _g4 = -_tmp1*_tmp12;
-    const ipc_real_t _g5 = -_tmp13*_tmp5;
-    const ipc_real_t _g6 = _tmp12*_tmp8;
-    const ipc_real_t _g7 = _tmp10*_tmp13;
-    const ipc_real_t _g8 = ((_tmp12*(0.3*_g0 - _tmp17) - _tmp17*dq[5] + dq[4]*(-_tmp17 - 0.3*_tmp3) + dq[0])*(_tmp12*(0.3*_g0 - _tmp17) - _tmp17*dq[5] + dq[4]*(-_tmp17 - 0.3*_tmp3) + dq[0])) + ((_tmp12*(0.3*_g2 + _tmp18) + _tmp18*dq[5] + dq[4]*(_tmp18 + 0.3*_tmp9) + dq[1])*(_tmp12*(0.3*_g2 + _tmp18) + _tmp18*dq[5] + dq[4]*(_tmp18 + 0.3*_tmp9) + dq[1])) + ((_tmp13*(0.3*_g1 - _tmp22) - _tmp22*dq[8] + dq[7]*(-_tmp22 - 0.3*_tmp7) + dq[0])*(_tmp13*(0.3*_g1 - _tmp22) - _tmp22*dq[8] + dq[7]*(-_tmp22 - 0.3*_tmp7) + dq[0])) + ((_tmp13*(0.3*_g3 + _tmp23) + _tmp23*dq[8] + dq[7]*(0.3*_tmp11 + _tmp23) + dq[1])*(_tmp13*(0.3*_g3 + _tmp23) + _tmp23*dq[8] + dq[7]*(0.3*_tmp11 + _tmp23) + dq[1]));
-    const ipc_real_t _g9 = ((_tmp12*(-0.3*_tmp1 - _tmp25) - _tmp25*dq[4] + dq[0])*(_tmp12*(-0.3*_tmp1 - _tmp25) - _tmp25*dq[4] + dq[0])) + ((_tmp12*(_tmp24 + 0.3*_tmp8) + _tmp24*dq[4] + dq[1])*(_tmp12*(_tmp24 + 0.3*_tmp8) + _tmp24*dq[4] + dq[1])) + ((_tmp13*(0.3*_tmp10 + _tmp26) + _tmp26*dq[7] + dq[1])*(_tmp13*(0.3*_tmp10 + _tmp26) + _tmp26*dq[7] + dq[1])) + ((_tmp13*(-_tmp27 - 0.3*_tmp5) - _tmp27*dq[7] + dq[0])*(_tmp13*(-_tmp27 - 0.3*_tmp5) - _tmp27*dq[7] + dq[0]));
-    const ipc_real_t _g10 = ((0.12*_g4 + dq[0])*(0.12*_g4 + dq[0])) + ((0.12*_g5 + dq[0])*(0.12*_g5 + dq[0])) + ((0.12*_g6 + dq[1])*(0.12*_g6 + dq[1])) + ((0.12*_g7 + dq[1])*(0.12*_g7 + dq[1]));
-    const ipc_real_t _g11 = ((dq[2]*(-0.25*_tmp28 - 0.02*_tmp29) + dq[1])*(dq[2]*(-0.25*_tmp28 - 0.02*_tmp29) + dq[1])) + ((dq[2]*(-0.02*_tmp28 + 0.25*_tmp29) + dq[0])*(dq[2]*(-0.02*_tmp28 + 0.25*_tmp29) + dq[0]));
-    const ipc_real_t _g12 = (_tmp30*_tmp30) + (_tmp31*_tmp31);
-    const ipc_real_t _g13 = ((_tmp30 + dq[5])*(_tmp30 + dq[5])) + ((_tmp31 + dq[8])*(_tmp31 + dq[8]));
-    const ipc_real_t _g14 = (_tmp12*_tmp12) + (_tmp13*_tmp13);
-    const ipc_real_t _g15 = -_tmp15 - _tmp20;
-    const ipc_real_t _g16 = -_tmp1 - _tmp5;
-    const ipc_real_t _g17 = -_tmp16 - _tmp21;
-    const ipc_real_t _g18 = -_tmp3 - _tmp7;
-    TU[0] = 2.25*_g10 + 16.5*_g11 + 0.0125*_g12 + 0.00225*_g13 + 0.02*_g14 + 0.5*_g8 + 1.5*_g9 + 0.625*(dq[2]*dq[2]);
-    TU[1] = 0.2943*_g15 + 17.069399999999998*_g16 + 0.3924*_g17 + 6.4746*_g18 - 6.474600000000001*_tmp28 + 80.9325*_tmp29 + 490.5*q[1];
+    const ipc_real_t _tmp0 = -dq[1];
+    const ipc_real_t _k_c_torso = cos(q[2]);
+    const ipc_real_t _k_s_torso = sin(q[2]);
+    const ipc_real_t _k_th_thigh_0 = q[3] + q[2];
+    const ipc_real_t _k_w_thigh_0 = dq[3] + dq[2];
+    const ipc_real_t _k_c_thigh_0 = cos(_k_th_thigh_0);
+    const ipc_real_t _k_s_thigh_0 = sin(_k_th_thigh_0);
+    const ipc_real_t _k_rx_o_shank_0 = -0.3*_k_s_thigh_0;
+    const ipc_real_t _k_rz_o_shank_0 = -0.3*_k_c_thigh_0;
+    const ipc_real_t _k_z_o_shank_0 = _k_rz_o_shank_0 + q[1];
+    const ipc_real_t _k_vx_o_shank_0 = _k_rz_o_shank_0*_k_w_thigh_0 + dq[0];
+    const ipc_real_t _k_vz_o_shank_0 = -_k_rx_o_shank_0*_k_w_thigh_0 - _tmp0;
+    const ipc_real_t _tmp1 = -_k_vz_o_shank_0;
+    const ipc_real_t _k_th_shank_0 = _k_th_thigh_0 + q[4];
+    const ipc_real_t _k_w_shank_0 = _k_w_thigh_0 + dq[4];
+    const ipc_real_t _k_c_shank_0 = cos(_k_th_shank_0);
+    const ipc_real_t _k_s_shank_0 = sin(_k_th_shank_0);
+    const ipc_real_t _k_rx_o_foot_0 = -0.3*_k_s_shank_0;
+    const ipc_real_t _k_rz_o_foot_0 = -0.3*_k_c_shank_0;
+    const ipc_real_t _k_z_o_foot_0 = _k_rz_o_foot_0 + _k_z_o_shank_0;
+    const ipc_real_t _k_vx_o_foot_0 = _k_rz_o_foot_0*_k_w_shank_0 + _k_vx_o_shank_0;
+    const ipc_real_t _k_vz_o_foot_0 = -_k_rx_o_foot_0*_k_w_shank_0 - _tmp1;
+    const ipc_real_t _k_th_foot_0 = _k_th_shank_0 + q[5];
+    const ipc_real_t _k_w_foot_0 = _k_w_shank_0 + dq[5];
+    const ipc_real_t _k_c_foot_0 = cos(_k_th_foot_0);
+    const ipc_real_t _k_s_foot_0 = sin(_k_th_foot_0);
+    const ipc_real_t _k_th_thigh_1 = q[6] + q[2];
+    const ipc_real_t _k_w_thigh_1 = dq[6] + dq[2];
+    const ipc_real_t _g6 = (_k_w_thigh_0*_k_w_thigh_0) + (_k_w_thigh_1*_k_w_thigh_1);
+    const ipc_real_t _k_c_thigh_1 = cos(_k_th_thigh_1);
+    const ipc_real_t _k_s_thigh_1 = sin(_k_th_thigh_1);
+    const ipc_real_t _k_rx_o_shank_1 = -0.3*_k_s_thigh_1;
+    const ipc_real_t _k_rz_o_shank_1 = -0.3*_k_c_thigh_1;
+    const ipc_real_t _k_z_o_shank_1 = _k_rz_o_shank_1 + q[1];
+    const ipc_real_t _k_vx_o_shank_1 = _k_rz_o_shank_1*_k_w_thigh_1 + dq[0];
+    const ipc_real_t _k_vz_o_shank_1 = -_k_rx_o_shank_1*_k_w_thigh_1 - _tmp0;
+    const ipc_real_t _tmp2 = -_k_vz_o_shank_1;
+    const ipc_real_t _k_th_shank_1 = _k_th_thigh_1 + q[7];
+    const ipc_real_t _k_w_shank_1 = _k_w_thigh_1 + dq[7];
+    const ipc_real_t _g4 = (_k_w_shank_0*_k_w_shank_0) + (_k_w_shank_1*_k_w_shank_1);
+    const ipc_real_t _k_c_shank_1 = cos(_k_th_shank_1);
+    const ipc_real_t _k_s_shank_1 = sin(_k_th_shank_1);
+    const ipc_real_t _k_rx_o_foot_1 = -0.3*_k_s_shank_1;
+    const ipc_real_t _k_rz_o_foot_1 = -0.3*_k_c_shank_1;
+    const ipc_real_t _k_z_o_foot_1 = _k_rz_o_foot_1 + _k_z_o_shank_1;
+    const ipc_real_t _k_vx_o_foot_1 = _k_rz_o_foot_1*_k_w_shank_1 + _k_vx_o_shank_1;
+    const ipc_real_t _k_vz_o_foot_1 = -_k_rx_o_foot_1*_k_w_shank_1 - _tmp2;
+    const ipc_real_t _k_th_foot_1 = _k_th_shank_1 + q[8];
+    const ipc_real_t _k_w_foot_1 = _k_w_shank_1 + dq[8];
+    const ipc_real_t _g5 = (_k_w_foot_0*_k_w_foot_0) + (_k_w_foot_1*_k_w_foot_1);
+    const ipc_real_t _k_c_foot_1 = cos(_k_th_foot_1);
+    const ipc_real_t _k_s_foot_1 = sin(_k_th_foot_1);
+    const ipc_real_t _k_rx_torso = 0.02*_k_c_torso + 0.25*_k_s_torso;
+    const ipc_real_t _k_rz_torso = 0.25*_k_c_torso - 0.02*_k_s_torso;
+    const ipc_real_t _k_z_torso = _k_rz_torso + q[1];
+    const ipc_real_t _k_vx_torso = _k_rz_torso*dq[2] + dq[0];
+    const ipc_real_t _k_vz_torso = -_k_rx_torso*dq[2] - _tmp0;
+    const ipc_real_t _g3 = (_k_vx_torso*_k_vx_torso) + (_k_vz_torso*_k_vz_torso);
+    const ipc_real_t _k_rx_thigh_0 = -0.12*_k_s_thigh_0;
+    const ipc_real_t _k_rz_thigh_0 = -0.12*_k_c_thigh_0;
+    const ipc_real_t _k_z_thigh_0 = _k_rz_thigh_0 + q[1];
+    const ipc_real_t _k_vx_thigh_0 = _k_rz_thigh_0*_k_w_thigh_0 + dq[0];
+    const ipc_real_t _k_vz_thigh_0 = -_k_rx_thigh_0*_k_w_thigh_0 - _tmp0;
+    const ipc_real_t _k_rx_shank_0 = -0.12*_k_s_shank_0;
+    const ipc_real_t _k_rz_shank_0 = -0.12*_k_c_shank_0;
+    const ipc_real_t _k_z_shank_0 = _k_rz_shank_0 + _k_z_o_shank_0;
+    const ipc_real_t _k_vx_shank_0 = _k_rz_shank_0*_k_w_shank_0 + _k_vx_o_shank_0;
+    const ipc_real_t _k_vz_shank_0 = -_k_rx_shank_0*_k_w_shank_0 - _tmp1;
+    const ipc_real_t _k_rx_foot_0 = 0.03*_k_c_foot_0 - 0.04*_k_s_foot_0;
+    const ipc_real_t _k_rz_foot_0 = -0.04*_k_c_foot_0 - 0.03*_k_s_foot_0;
+    const ipc_real_t _k_z_foot_0 = _k_rz_foot_0 + _k_z_o_foot_0;
+    const ipc_real_t _k_vx_foot_0 = _k_rz_foot_0*_k_w_foot_0 + _k_vx_o_foot_0;
+    const ipc_real_t _k_vz_foot_0 = -_k_rx_foot_0*_k_w_foot_0 + _k_vz_o_foot_0;
+    const ipc_real_t _k_rx_thigh_1 = -0.12*_k_s_thigh_1;
+    const ipc_real_t _k_rz_thigh_1 = -0.12*_k_c_thigh_1;
+    const ipc_real_t _k_z_thigh_1 = _k_rz_thigh_1 + q[1];
+    const ipc_real_t _g9 = _k_z_thigh_0 + _k_z_thigh_1;
+    const ipc_real_t _k_vx_thigh_1 = _k_rz_thigh_1*_k_w_thigh_1 + dq[0];
+    const ipc_real_t _k_vz_thigh_1 = -_k_rx_thigh_1*_k_w_thigh_1 - _tmp0;
+    const ipc_real_t _g2 = (_k_vx_thigh_0*_k_vx_thigh_0) + (_k_vx_thigh_1*_k_vx_thigh_1) + (_k_vz_thigh_0*_k_vz_thigh_0) + (_k_vz_thigh_1*_k_vz_thigh_1);
+    const ipc_real_t _k_rx_shank_1 = -0.12*_k_s_shank_1;
+    const ipc_real_t _k_rz_shank_1 = -0.12*_k_c_shank_1;
+    const ipc_real_t _k_z_shank_1 = _k_rz_shank_1 + _k_z_o_shank_1;
+    const ipc_real_t _g7 = _k_z_shank_0 + _k_z_shank_1;
+    const ipc_real_t _k_vx_shank_1 = _k_rz_shank_1*_k_w_shank_1 + _k_vx_o_shank_1;
+    const ipc_real_t _k_vz_shank_1 = -_k_rx_shank_1*_k_w_shank_1 - _tmp2;
+    const ipc_real_t _g1 = (_k_vx_shank_0*_k_vx_shank_0) + (_k_vx_shank_1*_k_vx_shank_1) + (_k_vz_shank_0*_k_vz_shank_0) + (_k_vz_shank_1*_k_vz_shank_1);
+    const ipc_real_t _k_rx_foot_1 = 0.03*_k_c_foot_1 - 0.04*_k_s_foot_1;
+    const ipc_real_t _k_rz_foot_1 = -0.04*_k_c_foot_1 - 0.03*_k_s_foot_1;
+    const ipc_real_t _k_z_foot_1 = _k_rz_foot_1 + _k_z_o_foot_1;
+    const ipc_real_t _g8 = _k_z_foot_0 + _k_z_foot_1;
+    const ipc_real_t _k_vx_foot_1 = _k_rz_foot_1*_k_w_foot_1 + _k_vx_o_foot_1;
+    const ipc_real_t _k_vz_foot_1 = -_k_rx_foot_1*_k_w_foot_1 + _k_vz_o_foot_1;
+    const ipc_real_t _g0 = (_k_vx_foot_0*_k_vx_foot_0) + (_k_vx_foot_1*_k_vx_foot_1) + (_k_vz_foot_0*_k_vz_foot_0) + (_k_vz_foot_1*_k_vz_foot_1);
+    TU[0] = 0.5*_g0 + 1.5*_g1 + 2.25*_g2 + 16.5*_g3 + 0.0125*_g4 + 0.00225*_g5 + 0.02*_g6 + 0.625*(dq[2]*dq[2]);
+    TU[1] = 29.43*_g7 + 9.81*_g8 + 44.145*_g9 + 323.73*_k_z_torso;
 }
 
 IPC_INLINE void biped_full_momentum(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3])
 {
-    const ipc_real_t _tmp0 = q[3] + q[2];
-    const ipc_real_t _tmp1 = cos(_tmp0);
-    const ipc_real_t _tmp2 = _tmp0 + q[4];
-    const ipc_real_t _tmp3 = cos(_tmp2);
-    const ipc_real_t _tmp4 = q[6] + q[2];
-    const ipc_real_t _tmp5 = cos(_tmp4);
-    const ipc_real_t _tmp6 = _tmp4 + q[7];
-    const ipc_real_t _tmp7 = cos(_tmp6);
-    const ipc_real_t _tmp8 = _tmp2 + q[5];
-    const ipc_real_t _tmp9 = sin(_tmp8);
-    const ipc_real_t _tmp10 = cos(_tmp8);
-    const ipc_real_t _tmp11 = 0.04*_tmp10 + 0.03*_tmp9;
-    const ipc_real_t _tmp14 = _tmp6 + q[8];
-    const ipc_real_t _tmp15 = sin(_tmp14);
-    const ipc_real_t _tmp16 = cos(_tmp14);
-    const ipc_real_t _tmp17 = 0.03*_tmp15 + 0.04*_tmp16;
-    const ipc_real_t _tmp20 = -_tmp11*dq[5] + dq[4]*(-_tmp11 - 0.3*_tmp3);
-    const ipc_real_t _tmp21 = -_tmp17*dq[8] + dq[7]*(-_tmp17 - 0.3*_tmp7);
-    const ipc_real_t _tmp22 = 0.12*_tmp3;
-    const ipc_real_t _tmp23 = 0.3*_tmp1 + _tmp22;
-    const ipc_real_t _tmp24 = -_tmp23;
-    const ipc_real_t _tmp25 = 0.12*_tmp7;
-    const ipc_real_t _tmp26 = _tmp25 + 0.3*_tmp5;
-    const ipc_real_t _tmp27 = -_tmp26;
-    const ipc_real_t _tmp28 = sin(_tmp0);
-    const ipc_real_t _tmp29 = sin(_tmp2);
-    const ipc_real_t _tmp30 = sin(_tmp4);
-    const ipc_real_t _tmp31 = sin(_tmp6);
-    const ipc_real_t _tmp32 = -0.03*_tmp10 + 0.04*_tmp9;
-    const ipc_real_t _tmp34 = 0.04*_tmp15 - 0.03*_tmp16;
-    const ipc_real_t _tmp36 = _tmp32*dq[5] + dq[4]*(0.3*_tmp29 + _tmp32);
-    const ipc_real_t _tmp37 = _tmp34*dq[8] + dq[7]*(0.3*_tmp31 + _tmp34);
-    const ipc_real_t _tmp38 = 0.12*_tmp29;
-    const ipc_real_t _tmp39 = 0.3*_tmp28 + _tmp38;
-    const ipc_real_t _tmp40 = 0.12*_tmp31;
-    const ipc_real_t _tmp41 = 0.3*_tmp30 + _tmp40;
-    const ipc_real_t _tmp42 = dq[3] + dq[2];
-    const ipc_real_t _tmp43 = dq[6] + dq[2];
-    const ipc_real_t _tmp44 = z_P - q[1];
-    const ipc_real_t _tmp45 = x_P - q[0];
-    const ipc_real_t _tmp46 = sin(q[2]);
-    const ipc_real_t _tmp47 = cos(q[2]);
-    const ipc_real_t _tmp48 = 0.25*_tmp46 + 0.02*_tmp47;
-    const ipc_real_t _tmp49 = -_tmp48*dq[2];
-    const ipc_real_t _tmp50 = 0.02*_tmp46 - 0.25*_tmp47;
-    const ipc_real_t _tmp51 = -_tmp50*dq[2];
-    const ipc_real_t _g0 = -_tmp1 - _tmp3;
-    const ipc_real_t _tmp12 = -0.3*_g0 + _tmp11;
-    const ipc_real_t _tmp13 = -_tmp12;
-    const ipc_real_t _g1 = -_tmp5 - _tmp7;
-    const ipc_real_t _tmp18 = -0.3*_g1 + _tmp17;
-    const ipc_real_t _tmp19 = -_tmp18;
-    const ipc_real_t _g2 = _tmp13*dq[3] + _tmp19*dq[6] + _tmp20 + _tmp21 + dq[2]*(-_tmp12 - _tmp18);
-    const ipc_real_t _g3 = _tmp24*dq[3] + _tmp27*dq[6] + dq[2]*(-_tmp23 - _tmp26);
-    const ipc_real_t _g4 = -_tmp1*dq[3] - _tmp5*dq[6] + dq[2]*(-_tmp1 - _tmp5);
-    const ipc_real_t _g5 = -_tmp3*dq[4] - _tmp7*dq[7];
-    const ipc_real_t _g6 = _tmp28 + _tmp29;
-    const ipc_real_t _tmp33 = 0.3*_g6 + _tmp32;
-    const ipc_real_t _g7 = _tmp30 + _tmp31;
-    const ipc_real_t _tmp35 = 0.3*_g7 + _tmp34;
-    const ipc_real_t _g8 = _tmp33*dq[3] + _tmp35*dq[6] + _tmp36 + _tmp37 + dq[2]*(_tmp33 + _tmp35);
-    const ipc_real_t _g9 = _tmp39*dq[3] + _tmp41*dq[6] + dq[2]*(_tmp39 + _tmp41);
-    const ipc_real_t _g10 = _tmp28*dq[3] + _tmp30*dq[6] + dq[2]*(_tmp28 + _tmp30);
-    const ipc_real_t _g11 = _tmp29*dq[4] + _tmp31*dq[7];
-    const ipc_real_t _g12 = -_tmp1*_tmp42;
-    const ipc_real_t _g13 = -_tmp43*_tmp5;
-    const ipc_real_t _g14 = _tmp28*_tmp42;
-    const ipc_real_t _g15 = _tmp30*_tmp43;
-    const ipc_real_t _g16 = dq[3] + dq[6];
-    const ipc_real_t _g17 = dq[5] + dq[8];
-    const ipc_real_t _g18 = dq[4] + dq[7];
-    const ipc_real_t _g19 = (-_tmp12 - _tmp44)*(_tmp13*_tmp42 + _tmp20 + dq[0]) + (-_tmp18 - _tmp44)*(_tmp19*_tmp43 + _tmp21 + dq[0]) - (-_tmp33 - _tmp45)*(_tmp33*_tmp42 + _tmp36 + dq[1]) - (-_tmp35 - _tmp45)*(_tmp35*_tmp43 + _tmp37 + dq[1]);
-    const ipc_real_t _g20 = (-_tmp23 - _tmp44)*(-_tmp22*dq[4] + _tmp24*_tmp42 + dq[0]) + (-_tmp26 - _tmp44)*(-_tmp25*dq[7] + _tmp27*_tmp43 + dq[0]) - (-_tmp39 - _tmp45)*(_tmp38*dq[4] + _tmp39*_tmp42 + dq[1]) - (-_tmp41 - _tmp45)*(_tmp40*dq[7] + _tmp41*_tmp43 + dq[1]);
-    const ipc_real_t _g21 = (0.12*_g12 + dq[0])*(-0.12*_tmp1 - _tmp44) + (0.12*_g13 + dq[0])*(-_tmp44 - 0.12*_tmp5) - (0.12*_g14 + dq[1])*(-0.12*_tmp28 - _tmp45) - (0.12*_g15 + dq[1])*(-0.12*_tmp30 - _tmp45);
-    const ipc_real_t _g22 = (-_tmp44 - _tmp50)*(_tmp51 + dq[0]) - (_tmp49 + dq[1])*(_tmp48 - x_P + q[0]);
-    out[0] = 1.0*_g2 + 3.0*_g3 + 0.54*_g4 + 0.36*_g5 + 33.0*_tmp51 + 50.0*dq[0];
-    out[1] = 0.54*_g10 + 0.36*_g11 + 1.0*_g8 + 3.0*_g9 + 33.0*_tmp49 + 50.0*dq[1];
-    out[2] = 0.0695*_g16 + 0.0045*_g17 + 0.029500000000000002*_g18 + 1.0*_g19 + 3.0*_g20 + 4.5*_g21 + 33.0*_g22 + 1.3889999999999998*dq[2];
+    const ipc_real_t _tmp0 = -dq[1];
+    const ipc_real_t _k_x_x_b = -x_P + q[0];
+    const ipc_real_t _k_z_z_b = -z_P + q[1];
+    const ipc_real_t _k_c_torso = cos(q[2]);
+    const ipc_real_t _k_s_torso = sin(q[2]);
+    const ipc_real_t _k_th_thigh_0 = q[3] + q[2];
+    const ipc_real_t _k_w_thigh_0 = dq[3] + dq[2];
+    const ipc_real_t _k_c_thigh_0 = cos(_k_th_thigh_0);
+    const ipc_real_t _k_s_thigh_0 = sin(_k_th_thigh_0);
+    const ipc_real_t _k_rx_o_shank_0 = -0.3*_k_s_thigh_0;
+    const ipc_real_t _k_rz_o_shank_0 = -0.3*_k_c_thigh_0;
+    const ipc_real_t _k_x_o_shank_0 = _k_rx_o_shank_0 + _k_x_x_b;
+    const ipc_real_t _k_z_o_shank_0 = _k_rz_o_shank_0 + _k_z_z_b;
+    const ipc_real_t _k_vx_o_shank_0 = _k_rz_o_shank_0*_k_w_thigh_0 + dq[0];
+    const ipc_real_t _k_vz_o_shank_0 = -_k_rx_o_shank_0*_k_w_thigh_0 - _tmp0;
+    const ipc_real_t _tmp1 = -_k_vz_o_shank_0;
+    const ipc_real_t _k_th_shank_0 = _k_th_thigh_0 + q[4];
+    const ipc_real_t _k_w_shank_0 = _k_w_thigh_0 + dq[4];
+    const ipc_real_t _k_c_shank_0 = cos(_k_th_shank_0);
+    const ipc_real_t _k_s_shank_0 = sin(_k_th_shank_0);
+    const ipc_real_t _k_rx_o_foot_0 = -0.3*_k_s_shank_0;
+    const ipc_real_t _k_rz_o_foot_0 = -0.3*_k_c_shank_0;
+    const ipc_real_t _k_x_o_foot_0 = _k_rx_o_foot_0 + _k_x_o_shank_0;
+    const ipc_real_t _k_z_o_foot_0 = _k_rz_o_foot_0 + _k_z_o_shank_0;
+    const ipc_real_t _k_vx_o_foot_0 = _k_rz_o_foot_0*_k_w_shank_0 + _k_vx_o_shank_0;
+    const ipc_real_t _k_vz_o_foot_0 = -_k_rx_o_foot_0*_k_w_shank_0 - _tmp1;
+    const ipc_real_t _k_th_foot_0 = _k_th_shank_0 + q[5];
+    const ipc_real_t _k_w_foot_0 = _k_w_shank_0 + dq[5];
+    const ipc_real_t _k_c_foot_0 = cos(_k_th_foot_0);
+    const ipc_real_t _k_s_foot_0 = sin(_k_th_foot_0);
+    const ipc_real_t _k_th_thigh_1 = q[6] + q[2];
+    const ipc_real_t _k_w_thigh_1 = dq[6] + dq[2];
+    const ipc_real_t _g8 = _k_w_thigh_0 + _k_w_thigh_1;
+    const ipc_real_t _k_c_thigh_1 = cos(_k_th_thigh_1);
+    const ipc_real_t _k_s_thigh_1 = sin(_k_th_thigh_1);
+    const ipc_real_t _k_rx_o_shank_1 = -0.3*_k_s_thigh_1;
+    const ipc_real_t _k_rz_o_shank_1 = -0.3*_k_c_thigh_1;
+    const ipc_real_t _k_x_o_shank_1 = _k_rx_o_shank_1 + _k_x_x_b;
+    const ipc_real_t _k_z_o_shank_1 = _k_rz_o_shank_1 + _k_z_z_b;
+    const ipc_real_t _k_vx_o_shank_1 = _k_rz_o_shank_1*_k_w_thigh_1 + dq[0];
+    const ipc_real_t _k_vz_o_shank_1 = -_k_rx_o_shank_1*_k_w_thigh_1 - _tmp0;
+    const ipc_real_t _tmp2 = -_k_vz_o_shank_1;
+    const ipc_real_t _k_th_shank_1 = _k_th_thigh_1 + q[7];
+    const ipc_real_t _k_w_shank_1 = _k_w_thigh_1 + dq[7];
+    const ipc_real_t _g6 = _k_w_shank_0 + _k_w_shank_1;
+    const ipc_real_t _k_c_shank_1 = cos(_k_th_shank_1);
+    const ipc_real_t _k_s_shank_1 = sin(_k_th_shank_1);
+    const ipc_real_t _k_rx_o_foot_1 = -0.3*_k_s_shank_1;
+    const ipc_real_t _k_rz_o_foot_1 = -0.3*_k_c_shank_1;
+    const ipc_real_t _k_x_o_foot_1 = _k_rx_o_foot_1 + _k_x_o_shank_1;
+    const ipc_real_t _k_z_o_foot_1 = _k_rz_o_foot_1 + _k_z_o_shank_1;
+    const ipc_real_t _k_vx_o_foot_1 = _k_rz_o_foot_1*_k_w_shank_1 + _k_vx_o_shank_1;
+    const ipc_real_t _k_vz_o_foot_1 = -_k_rx_o_foot_1*_k_w_shank_1 - _tmp2;
+    const ipc_real_t _k_th_foot_1 = _k_th_shank_1 + q[8];
+    const ipc_real_t _k_w_foot_1 = _k_w_shank_1 + dq[8];
+    const ipc_real_t _g7 = _k_w_foot_0 + _k_w_foot_1;
+    const ipc_real_t _k_c_foot_1 = cos(_k_th_foot_1);
+    const ipc_real_t _k_s_foot_1 = sin(_k_th_foot_1);
+    const ipc_real_t _k_rx_torso = 0.02*_k_c_torso + 0.25*_k_s_torso;
+    const ipc_real_t _k_rz_torso = 0.25*_k_c_torso - 0.02*_k_s_torso;
+    const ipc_real_t _k_x_torso = _k_rx_torso + _k_x_x_b;
+    const ipc_real_t _k_z_torso = _k_rz_torso + _k_z_z_b;
+    const ipc_real_t _k_vx_torso = _k_rz_torso*dq[2] + dq[0];
+    const ipc_real_t _k_vz_torso = -_k_rx_torso*dq[2] - _tmp0;
+    const ipc_real_t _g12 = _k_vx_torso*_k_z_torso - _k_vz_torso*_k_x_torso;
+    const ipc_real_t _k_rx_thigh_0 = -0.12*_k_s_thigh_0;
+    const ipc_real_t _k_rz_thigh_0 = -0.12*_k_c_thigh_0;
+    const ipc_real_t _k_x_thigh_0 = _k_rx_thigh_0 + _k_x_x_b;
+    const ipc_real_t _k_z_thigh_0 = _k_rz_thigh_0 + _k_z_z_b;
+    const ipc_real_t _k_vx_thigh_0 = _k_rz_thigh_0*_k_w_thigh_0 + dq[0];
+    const ipc_real_t _k_vz_thigh_0 = -_k_rx_thigh_0*_k_w_thigh_0 - _tmp0;
+    const ipc_real_t _k_rx_shank_0 = -0.12*_k_s_shank_0;
+    const ipc_real_t _k_rz_shank_0 = -0.12*_k_c_shank_0;
+    const ipc_real_t _k_x_shank_0 = _k_rx_shank_0 + _k_x_o_shank_0;
+    const ipc_real_t _k_z_shank_0 = _k_rz_shank_0 + _k_z_o_shank_0;
+    const ipc_real_t _k_vx_shank_0 = _k_rz_shank_0*_k_w_shank_0 + _k_vx_o_shank_0;
+    const ipc_real_t _k_vz_shank_0 = -_k_rx_shank_0*_k_w_shank_0 - _tmp1;
+    const ipc_real_t _k_rx_foot_0 = 0.03*_k_c_foot_0 - 0.04*_k_s_foot_0;
+    const ipc_real_t _k_rz_foot_0 = -0.04*_k_c_foot_0 - 0.03*_k_s_foot_0;
+    const ipc_real_t _k_x_foot_0 = _k_rx_foot_0 + _k_x_o_foot_0;
+    const ipc_real_t _k_z_foot_0 = _k_rz_foot_0 + _k_z_o_foot_0;
+    const ipc_real_t _k_vx_foot_0 = _k_rz_foot_0*_k_w_foot_0 + _k_vx_o_foot_0;
+    const ipc_real_t _k_vz_foot_0 = -_k_rx_foot_0*_k_w_foot_0 + _k_vz_o_foot_0;
+    const ipc_real_t _k_rx_thigh_1 = -0.12*_k_s_thigh_1;
+    const ipc_real_t _k_rz_thigh_1 = -0.12*_k_c_thigh_1;
+    const ipc_real_t _k_x_thigh_1 = _k_rx_thigh_1 + _k_x_x_b;
+    const ipc_real_t _k_z_thigh_1 = _k_rz_thigh_1 + _k_z_z_b;
+    const ipc_real_t _k_vx_thigh_1 = _k_rz_thigh_1*_k_w_thigh_1 + dq[0];
+    const ipc_real_t _g2 = _k_vx_thigh_0 + _k_vx_thigh_1;
+    const ipc_real_t _k_vz_thigh_1 = -_k_rx_thigh_1*_k_w_thigh_1 - _tmp0;
+    const ipc_real_t _g5 = _k_vz_thigh_0 + _k_vz_thigh_1;
+    const ipc_real_t _g11 = _k_vx_thigh_0*_k_z_thigh_0 + _k_vx_thigh_1*_k_z_thigh_1 - _k_vz_thigh_0*_k_x_thigh_0 - _k_vz_thigh_1*_k_x_thigh_1;
+    const ipc_real_t _k_rx_shank_1 = -0.12*_k_s_shank_1;
+    const ipc_real_t _k_rz_shank_1 = -0.12*_k_c_shank_1;
+    const ipc_real_t _k_x_shank_1 = _k_rx_shank_1 + _k_x_o_shank_1;
+    const ipc_real_t _k_z_shank_1 = _k_rz_shank_1 + _k_z_o_shank_1;
+    const ipc_real_t _k_vx_shank_1 = _k_rz_shank_1*_k_w_shank_1 + _k_vx_o_shank_1;
+    const ipc_real_t _g1 = _k_vx_shank_0 + _k_vx_shank_1;
+    const ipc_real_t _k_vz_shank_1 = -_k_rx_shank_1*_k_w_shank_1 - _tmp2;
+    const ipc_real_t _g4 = _k_vz_shank_0 + _k_vz_shank_1;
+    const ipc_real_t _g10 = _k_vx_shank_0*_k_z_shank_0 + _k_vx_shank_1*_k_z_shank_1 - _k_vz_shank_0*_k_x_shank_0 - _k_vz_shank_1*_k_x_shank_1;
+    const ipc_real_t _k_rx_foot_1 = 0.03*_k_c_foot_1 - 0.04*_k_s_foot_1;
+    const ipc_real_t _k_rz_foot_1 = -0.04*_k_c_foot_1 - 0.03*_k_s_foot_1;
+    const ipc_real_t _k_x_foot_1 = _k_rx_foot_1 + _k_x_o_foot_1;
+    const ipc_real_t _k_z_foot_1 = _k_rz_foot_1 + _k_z_o_foot_1;
+    const ipc_real_t _k_vx_foot_1 = _k_rz_foot_1*_k_w_foot_1 + _k_vx_o_foot_1;
+    const ipc_real_t _g0 = _k_vx_foot_0 + _k_vx_foot_1;
+    const ipc_real_t _k_vz_foot_1 = -_k_rx_foot_1*_k_w_foot_1 + _k_vz_o_foot_1;
+    const ipc_real_t _g3 = _k_vz_foot_0 + _k_vz_foot_1;
+    const ipc_real_t _g9 = _k_vx_foot_0*_k_z_foot_0 + _k_vx_foot_1*_k_z_foot_1 - _k_vz_foot_0*_k_x_foot_0 - _k_vz_foot_1*_k_x_foot_1;
+    out[0] = 1.0*_g0 + 3.0*_g1 + 4.5*_g2 + 33.0*_k_vx_torso;
+    out[1] = 1.0*_g3 + 3.0*_g4 + 4.5*_g5 + 33.0*_k_vz_torso;
+    out[2] = 3.0*_g10 + 4.5*_g11 + 33.0*_g12 + 0.025*_g6 + 0.0045*_g7 + 0.04*_g8 + 1.0*_g9 + 1.25*dq[2];
 }
 
 IPC_INLINE void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t ddq[9], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3])
@@ -1418,32 +1496,6 @@ IPC_INLINE void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t 
     Ddq[80] = 0;
 }
 
-/* In-place Cholesky M = L L^T (lower triangle of M overwritten by L).
- * Returns BIPED_FULL_ERR_SINGULAR if a pivot is not > 0 (NaN fails the test). */
-static int32_t biped_full_cholesky(ipc_real_t M[81])
-{
-    int i, j, k;
-    for (j = 0; j < 9; ++j) {
-        ipc_real_t d = M[j * 9 + j];
-        for (k = 0; k < j; ++k) {
-            d -= M[j * 9 + k] * M[j * 9 + k];
-        }
-        if (!(d > 0.0)) {
-            return BIPED_FULL_ERR_SINGULAR;
-        }
-        d = IPC_SQRT(d);
-        M[j * 9 + j] = d;
-        for (i = j + 1; i < 9; ++i) {
-            ipc_real_t s = M[i * 9 + j];
-            for (k = 0; k < j; ++k) {
-                s -= M[i * 9 + k] * M[j * 9 + k];
-            }
-            M[i * 9 + j] = s / d;
-        }
-    }
-    return BIPED_FULL_OK;
-}
-
 /* 1 if every v[i] is finite: v - v is 0 for a finite v and NaN for inf and NaN, and the
  * NaNs survive the sum (one subtraction per value, no libm call; not under -ffast-math). */
 static int biped_full_all_finite(const ipc_real_t *v, int n)
@@ -1456,29 +1508,283 @@ static int biped_full_all_finite(const ipc_real_t *v, int n)
     return s == 0.0;
 }
 
-/* Solve L L^T x = b in place (b becomes x). */
-static void biped_full_cholesky_solve(const ipc_real_t L[81], ipc_real_t b[9])
+/* M = L^T D L, L unit lower triangular with the sparsity of the kinematic tree.
+ * Featherstone's LTDL (from the leaves up: no fill-in between branches).
+ * Returns BIPED_FULL_ERR_SINGULAR (F unwritten) if a pivot is not > 0 (NaN included).
+ */
+static IPC_INLINE int32_t biped_full_mass_factor(const ipc_real_t M[81], ipc_real_t F[36])
 {
-    int i, k;
-    for (i = 0; i < 9; ++i) {
-        ipc_real_t s = b[i];
-        for (k = 0; k < i; ++k) {
-            s -= L[i * 9 + k] * b[k];
-        }
-        b[i] = s / L[i * 9 + i];
+    const ipc_real_t _r8 = 1.0/(M[80]);
+    const ipc_real_t _l8_7 = M[79]*_r8;
+    const ipc_real_t _l8_6 = M[78]*_r8;
+    const ipc_real_t _l8_2 = M[74]*_r8;
+    const ipc_real_t _l8_1 = M[73]*_r8;
+    const ipc_real_t _l8_0 = M[72]*_r8;
+    const ipc_real_t _h8_7_7 = M[70] - M[79]*_l8_7;
+    const ipc_real_t _h8_7_6 = M[69] - M[78]*_l8_7;
+    const ipc_real_t _h8_7_2 = M[65] - M[74]*_l8_7;
+    const ipc_real_t _h8_7_1 = M[64] - M[73]*_l8_7;
+    const ipc_real_t _h8_7_0 = M[63] - M[72]*_l8_7;
+    const ipc_real_t _h8_6_6 = M[60] - M[78]*_l8_6;
+    const ipc_real_t _h8_6_2 = M[56] - M[74]*_l8_6;
+    const ipc_real_t _h8_6_1 = M[55] - M[73]*_l8_6;
+    const ipc_real_t _h8_6_0 = M[54] - M[72]*_l8_6;
+    const ipc_real_t _h8_2_2 = M[20] - M[74]*_l8_2;
+    const ipc_real_t _h8_2_1 = M[19] - M[73]*_l8_2;
+    const ipc_real_t _h8_2_0 = M[18] - M[72]*_l8_2;
+    const ipc_real_t _h8_1_1 = M[10] - M[73]*_l8_1;
+    const ipc_real_t _h8_1_0 = M[9] - M[72]*_l8_1;
+    const ipc_real_t _h8_0_0 = M[0] - M[72]*_l8_0;
+    const ipc_real_t _r7 = 1.0/(_h8_7_7);
+    const ipc_real_t _l7_6 = _h8_7_6*_r7;
+    const ipc_real_t _l7_2 = _h8_7_2*_r7;
+    const ipc_real_t _l7_1 = _h8_7_1*_r7;
+    const ipc_real_t _l7_0 = _h8_7_0*_r7;
+    const ipc_real_t _h7_6_6 = _h8_6_6 - _h8_7_6*_l7_6;
+    const ipc_real_t _h7_6_2 = _h8_6_2 - _h8_7_2*_l7_6;
+    const ipc_real_t _h7_6_1 = _h8_6_1 - _h8_7_1*_l7_6;
+    const ipc_real_t _h7_6_0 = _h8_6_0 - _h8_7_0*_l7_6;
+    const ipc_real_t _h7_2_2 = _h8_2_2 - _h8_7_2*_l7_2;
+    const ipc_real_t _h7_2_1 = _h8_2_1 - _h8_7_1*_l7_2;
+    const ipc_real_t _h7_2_0 = _h8_2_0 - _h8_7_0*_l7_2;
+    const ipc_real_t _h7_1_1 = _h8_1_1 - _h8_7_1*_l7_1;
+    const ipc_real_t _h7_1_0 = _h8_1_0 - _h8_7_0*_l7_1;
+    const ipc_real_t _h7_0_0 = _h8_0_0 - _h8_7_0*_l7_0;
+    const ipc_real_t _r6 = 1.0/(_h7_6_6);
+    const ipc_real_t _l6_2 = _h7_6_2*_r6;
+    const ipc_real_t _l6_1 = _h7_6_1*_r6;
+    const ipc_real_t _l6_0 = _h7_6_0*_r6;
+    const ipc_real_t _h6_2_2 = _h7_2_2 - _h7_6_2*_l6_2;
+    const ipc_real_t _h6_2_1 = _h7_2_1 - _h7_6_1*_l6_2;
+    const ipc_real_t _h6_2_0 = _h7_2_0 - _h7_6_0*_l6_2;
+    const ipc_real_t _h6_1_1 = _h7_1_1 - _h7_6_1*_l6_1;
+    const ipc_real_t _h6_1_0 = _h7_1_0 - _h7_6_0*_l6_1;
+    const ipc_real_t _h6_0_0 = _h7_0_0 - _h7_6_0*_l6_0;
+    const ipc_real_t _r5 = 1.0/(M[50]);
+    const ipc_real_t _l5_4 = M[49]*_r5;
+    const ipc_real_t _l5_3 = M[48]*_r5;
+    const ipc_real_t _l5_2 = M[47]*_r5;
+    const ipc_real_t _l5_1 = M[46]*_r5;
+    const ipc_real_t _l5_0 = M[45]*_r5;
+    const ipc_real_t _h5_4_4 = M[40] - M[49]*_l5_4;
+    const ipc_real_t _h5_4_3 = M[39] - M[48]*_l5_4;
+    const ipc_real_t _h5_4_2 = M[38] - M[47]*_l5_4;
+    const ipc_real_t _h5_4_1 = M[37] - M[46]*_l5_4;
+    const ipc_real_t _h5_4_0 = M[36] - M[45]*_l5_4;
+    const ipc_real_t _h5_3_3 = M[30] - M[48]*_l5_3;
+    const ipc_real_t _h5_3_2 = M[29] - M[47]*_l5_3;
+    const ipc_real_t _h5_3_1 = M[28] - M[46]*_l5_3;
+    const ipc_real_t _h5_3_0 = M[27] - M[45]*_l5_3;
+    const ipc_real_t _h5_2_2 = -M[47]*_l5_2 + _h6_2_2;
+    const ipc_real_t _h5_2_1 = -M[46]*_l5_2 + _h6_2_1;
+    const ipc_real_t _h5_2_0 = -M[45]*_l5_2 + _h6_2_0;
+    const ipc_real_t _h5_1_1 = -M[46]*_l5_1 + _h6_1_1;
+    const ipc_real_t _h5_1_0 = -M[45]*_l5_1 + _h6_1_0;
+    const ipc_real_t _h5_0_0 = -M[45]*_l5_0 + _h6_0_0;
+    const ipc_real_t _r4 = 1.0/(_h5_4_4);
+    const ipc_real_t _l4_3 = _h5_4_3*_r4;
+    const ipc_real_t _l4_2 = _h5_4_2*_r4;
+    const ipc_real_t _l4_1 = _h5_4_1*_r4;
+    const ipc_real_t _l4_0 = _h5_4_0*_r4;
+    const ipc_real_t _h4_3_3 = _h5_3_3 - _h5_4_3*_l4_3;
+    const ipc_real_t _h4_3_2 = _h5_3_2 - _h5_4_2*_l4_3;
+    const ipc_real_t _h4_3_1 = _h5_3_1 - _h5_4_1*_l4_3;
+    const ipc_real_t _h4_3_0 = _h5_3_0 - _h5_4_0*_l4_3;
+    const ipc_real_t _h4_2_2 = _h5_2_2 - _h5_4_2*_l4_2;
+    const ipc_real_t _h4_2_1 = _h5_2_1 - _h5_4_1*_l4_2;
+    const ipc_real_t _h4_2_0 = _h5_2_0 - _h5_4_0*_l4_2;
+    const ipc_real_t _h4_1_1 = _h5_1_1 - _h5_4_1*_l4_1;
+    const ipc_real_t _h4_1_0 = _h5_1_0 - _h5_4_0*_l4_1;
+    const ipc_real_t _h4_0_0 = _h5_0_0 - _h5_4_0*_l4_0;
+    const ipc_real_t _r3 = 1.0/(_h4_3_3);
+    const ipc_real_t _l3_2 = _h4_3_2*_r3;
+    const ipc_real_t _l3_1 = _h4_3_1*_r3;
+    const ipc_real_t _l3_0 = _h4_3_0*_r3;
+    const ipc_real_t _h3_2_2 = _h4_2_2 - _h4_3_2*_l3_2;
+    const ipc_real_t _h3_2_1 = _h4_2_1 - _h4_3_1*_l3_2;
+    const ipc_real_t _h3_2_0 = _h4_2_0 - _h4_3_0*_l3_2;
+    const ipc_real_t _h3_1_1 = _h4_1_1 - _h4_3_1*_l3_1;
+    const ipc_real_t _h3_1_0 = _h4_1_0 - _h4_3_0*_l3_1;
+    const ipc_real_t _h3_0_0 = _h4_0_0 - _h4_3_0*_l3_0;
+    const ipc_real_t _r2 = 1.0/(_h3_2_2);
+    const ipc_real_t _l2_1 = _h3_2_1*_r2;
+    const ipc_real_t _l2_0 = _h3_2_0*_r2;
+    const ipc_real_t _h2_1_1 = _h3_1_1 - _h3_2_1*_l2_1;
+    const ipc_real_t _h2_1_0 = _h3_1_0 - _h3_2_0*_l2_1;
+    const ipc_real_t _h2_0_0 = _h3_0_0 - _h3_2_0*_l2_0;
+    const ipc_real_t _r1 = 1.0/(_h2_1_1);
+    const ipc_real_t _l1_0 = _h2_1_0*_r1;
+    const ipc_real_t _h1_0_0 = _h2_0_0 - _h2_1_0*_l1_0;
+    const ipc_real_t _r0 = 1.0/(_h1_0_0);
+    const ipc_real_t _out0 = _r0;
+    const ipc_real_t _out1 = _r1;
+    const ipc_real_t _out2 = _r2;
+    const ipc_real_t _out3 = _r3;
+    const ipc_real_t _out4 = _r4;
+    const ipc_real_t _out5 = _r5;
+    const ipc_real_t _out6 = _r6;
+    const ipc_real_t _out7 = _r7;
+    const ipc_real_t _out8 = _r8;
+    const ipc_real_t _out9 = _l1_0;
+    const ipc_real_t _out10 = _l2_1;
+    const ipc_real_t _out11 = _l2_0;
+    const ipc_real_t _out12 = _l3_2;
+    const ipc_real_t _out13 = _l3_1;
+    const ipc_real_t _out14 = _l3_0;
+    const ipc_real_t _out15 = _l4_3;
+    const ipc_real_t _out16 = _l4_2;
+    const ipc_real_t _out17 = _l4_1;
+    const ipc_real_t _out18 = _l4_0;
+    const ipc_real_t _out19 = _l5_4;
+    const ipc_real_t _out20 = _l5_3;
+    const ipc_real_t _out21 = _l5_2;
+    const ipc_real_t _out22 = _l5_1;
+    const ipc_real_t _out23 = _l5_0;
+    const ipc_real_t _out24 = _l6_2;
+    const ipc_real_t _out25 = _l6_1;
+    const ipc_real_t _out26 = _l6_0;
+    const ipc_real_t _out27 = _l7_6;
+    const ipc_real_t _out28 = _l7_2;
+    const ipc_real_t _out29 = _l7_1;
+    const ipc_real_t _out30 = _l7_0;
+    const ipc_real_t _out31 = _l8_7;
+    const ipc_real_t _out32 = _l8_6;
+    const ipc_real_t _out33 = _l8_2;
+    const ipc_real_t _out34 = _l8_1;
+    const ipc_real_t _out35 = _l8_0;
+    if (!(_h1_0_0 > 0)) {
+        return BIPED_FULL_ERR_SINGULAR;
     }
-    for (i = 9 - 1; i >= 0; --i) {
-        ipc_real_t s = b[i];
-        for (k = i + 1; k < 9; ++k) {
-            s -= L[k * 9 + i] * b[k];
-        }
-        b[i] = s / L[i * 9 + i];
+    if (!(_h2_1_1 > 0)) {
+        return BIPED_FULL_ERR_SINGULAR;
+    }
+    if (!(_h3_2_2 > 0)) {
+        return BIPED_FULL_ERR_SINGULAR;
+    }
+    if (!(_h4_3_3 > 0)) {
+        return BIPED_FULL_ERR_SINGULAR;
+    }
+    if (!(_h5_4_4 > 0)) {
+        return BIPED_FULL_ERR_SINGULAR;
+    }
+    if (!(M[50] > 0)) {
+        return BIPED_FULL_ERR_SINGULAR;
+    }
+    if (!(_h7_6_6 > 0)) {
+        return BIPED_FULL_ERR_SINGULAR;
+    }
+    if (!(_h8_7_7 > 0)) {
+        return BIPED_FULL_ERR_SINGULAR;
+    }
+    if (!(M[80] > 0)) {
+        return BIPED_FULL_ERR_SINGULAR;
+    }
+    F[0] = _out0;
+    F[1] = _out1;
+    F[2] = _out2;
+    F[3] = _out3;
+    F[4] = _out4;
+    F[5] = _out5;
+    F[6] = _out6;
+    F[7] = _out7;
+    F[8] = _out8;
+    F[9] = _out9;
+    F[10] = _out10;
+    F[11] = _out11;
+    F[12] = _out12;
+    F[13] = _out13;
+    F[14] = _out14;
+    F[15] = _out15;
+    F[16] = _out16;
+    F[17] = _out17;
+    F[18] = _out18;
+    F[19] = _out19;
+    F[20] = _out20;
+    F[21] = _out21;
+    F[22] = _out22;
+    F[23] = _out23;
+    F[24] = _out24;
+    F[25] = _out25;
+    F[26] = _out26;
+    F[27] = _out27;
+    F[28] = _out28;
+    F[29] = _out29;
+    F[30] = _out30;
+    F[31] = _out31;
+    F[32] = _out32;
+    F[33] = _out33;
+    F[34] = _out34;
+    F[35] = _out35;
+    return BIPED_FULL_OK;
+}
+
+/* x = M^-1 b from the factor of biped_full_mass_factor.
+ * L^T y = b, z = D^-1 y, L x = z.
+ */
+static IPC_INLINE void biped_full_mass_solve(const ipc_real_t F[36], const ipc_real_t b[9], ipc_real_t x[9])
+{
+    const ipc_real_t _y8_7 = -F[31]*b[8] + b[7];
+    const ipc_real_t _y8_6 = -F[32]*b[8] + b[6];
+    const ipc_real_t _y8_2 = -F[33]*b[8] + b[2];
+    const ipc_real_t _y8_1 = -F[34]*b[8] + b[1];
+    const ipc_real_t _y8_0 = -F[35]*b[8] + b[0];
+    const ipc_real_t _y7_6 = -F[27]*_y8_7 + _y8_6;
+    const ipc_real_t _y7_2 = -F[28]*_y8_7 + _y8_2;
+    const ipc_real_t _y7_1 = -F[29]*_y8_7 + _y8_1;
+    const ipc_real_t _y7_0 = -F[30]*_y8_7 + _y8_0;
+    const ipc_real_t _y6_2 = -F[24]*_y7_6 + _y7_2;
+    const ipc_real_t _y6_1 = -F[25]*_y7_6 + _y7_1;
+    const ipc_real_t _y6_0 = -F[26]*_y7_6 + _y7_0;
+    const ipc_real_t _y5_4 = -F[19]*b[5] + b[4];
+    const ipc_real_t _y5_3 = -F[20]*b[5] + b[3];
+    const ipc_real_t _y5_2 = -F[21]*b[5] + _y6_2;
+    const ipc_real_t _y5_1 = -F[22]*b[5] + _y6_1;
+    const ipc_real_t _y5_0 = -F[23]*b[5] + _y6_0;
+    const ipc_real_t _y4_3 = -F[15]*_y5_4 + _y5_3;
+    const ipc_real_t _y4_2 = -F[16]*_y5_4 + _y5_2;
+    const ipc_real_t _y4_1 = -F[17]*_y5_4 + _y5_1;
+    const ipc_real_t _y4_0 = -F[18]*_y5_4 + _y5_0;
+    const ipc_real_t _y3_2 = -F[12]*_y4_3 + _y4_2;
+    const ipc_real_t _y3_1 = -F[13]*_y4_3 + _y4_1;
+    const ipc_real_t _y3_0 = -F[14]*_y4_3 + _y4_0;
+    const ipc_real_t _y2_1 = -F[10]*_y3_2 + _y3_1;
+    const ipc_real_t _y2_0 = -F[11]*_y3_2 + _y3_0;
+    const ipc_real_t _y1_0 = -F[9]*_y2_1 + _y2_0;
+    const ipc_real_t _x0 = F[0]*_y1_0;
+    const ipc_real_t _x1 = F[1]*_y2_1 - F[9]*_x0;
+    const ipc_real_t _x2 = -F[10]*_x1 - F[11]*_x0 + F[2]*_y3_2;
+    const ipc_real_t _x3 = -F[12]*_x2 - F[13]*_x1 - F[14]*_x0 + F[3]*_y4_3;
+    const ipc_real_t _x4 = -F[15]*_x3 - F[16]*_x2 - F[17]*_x1 - F[18]*_x0 + F[4]*_y5_4;
+    const ipc_real_t _x5 = -F[19]*_x4 - F[20]*_x3 - F[21]*_x2 - F[22]*_x1 - F[23]*_x0 + F[5]*b[5];
+    const ipc_real_t _x6 = -F[24]*_x2 - F[25]*_x1 - F[26]*_x0 + F[6]*_y7_6;
+    const ipc_real_t _x7 = -F[27]*_x6 - F[28]*_x2 - F[29]*_x1 - F[30]*_x0 + F[7]*_y8_7;
+    const ipc_real_t _x8 = -F[31]*_x7 - F[32]*_x6 - F[33]*_x2 - F[34]*_x1 - F[35]*_x0 + F[8]*b[8];
+    x[0] = _x0;
+    x[1] = _x1;
+    x[2] = _x2;
+    x[3] = _x3;
+    x[4] = _x4;
+    x[5] = _x5;
+    x[6] = _x6;
+    x[7] = _x7;
+    x[8] = _x8;
+}
+
+/* b = M^-1 b in place, M factored by biped_full_mass_factor into F. */
+static void biped_full_solve_in_place(const ipc_real_t F[36], ipc_real_t b[9])
+{
+    ipc_real_t x[9];
+    int i;
+    biped_full_mass_solve(F, b, x);
+    for (i = 0; i < 9; ++i) {
+        b[i] = x[i];
     }
 }
 
 int32_t biped_full_forward_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t u[6], ipc_real_t ddq[9])
 {
     ipc_real_t M[81];
+    ipc_real_t F[36];
     ipc_real_t h[9];
     ipc_real_t x[9];
     ipc_real_t Bu[9];
@@ -1486,7 +1792,7 @@ int32_t biped_full_forward_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9
     biped_full_mass_matrix(q, M);
     biped_full_bias(q, dq, h);
     biped_full_actuation(u, Bu);
-    if (biped_full_cholesky(M) != BIPED_FULL_OK) {
+    if (biped_full_mass_factor(M, F) != BIPED_FULL_OK) {
         for (i = 0; i < 9; ++i) {
             ddq[i] = (ipc_real_t)NAN;
         }
@@ -1495,7 +1801,7 @@ int32_t biped_full_forward_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9
     for (i = 0; i < 9; ++i) {
         x[i] = Bu[i] - h[i];
     }
-    biped_full_cholesky_solve(M, x);
+    biped_full_solve_in_place(F, x);
     if (!biped_full_all_finite(x, 9)) {
         return BIPED_FULL_ERR_NUMERIC;   /* ddq unwritten */
     }
@@ -1507,7 +1813,8 @@ int32_t biped_full_forward_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9
 
 int32_t biped_full_linearize(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t u[6], ipc_real_t A[324], ipc_real_t B[108])
 {
-    ipc_real_t L[81];
+    ipc_real_t M[81];
+    ipc_real_t F[36];
     ipc_real_t ddq[9];
     ipc_real_t Dq[81];
     ipc_real_t Ddq[81];
@@ -1527,8 +1834,8 @@ int32_t biped_full_linearize(const ipc_real_t q[9], const ipc_real_t dq[9], cons
     if (st != BIPED_FULL_OK) {
         return st;   /* ERR_NUMERIC: A, B unwritten */
     }
-    biped_full_mass_matrix(q, L);
-    (void)biped_full_cholesky(L);   /* succeeded inside forward_dynamics on the same M */
+    biped_full_mass_matrix(q, M);
+    (void)biped_full_mass_factor(M, F);   /* succeeded inside forward_dynamics on the same M */
     biped_full_id_jacobians(q, dq, ddq, Dq, Ddq);
     /* the lower blocks -M^-1 Dq, -M^-1 Ddq, column by column, in place */
     for (j = 0; j < 18; ++j) {
@@ -1537,7 +1844,7 @@ int32_t biped_full_linearize(const ipc_real_t q[9], const ipc_real_t dq[9], cons
         for (i = 0; i < 9; ++i) {
             col[i] = -D[i * 9 + c];
         }
-        biped_full_cholesky_solve(L, col);
+        biped_full_solve_in_place(F, col);
         for (i = 0; i < 9; ++i) {
             D[i * 9 + c] = col[i];
         }
@@ -1549,7 +1856,7 @@ int32_t biped_full_linearize(const ipc_real_t q[9], const ipc_real_t dq[9], cons
             e[k] = k == j ? 1.0 : 0.0;
         }
         biped_full_actuation(e, col);
-        biped_full_cholesky_solve(L, col);
+        biped_full_solve_in_place(F, col);
         for (i = 0; i < 9; ++i) {
             Bl[i * 6 + j] = col[i];
         }

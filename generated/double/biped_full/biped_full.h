@@ -114,7 +114,7 @@ void biped_full_inverse_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9], 
  * @param[in]  dq[9] q' [m/s, rad/s]
  * @param[out] TU[2] (T, U); U = sum m g z_com [J]
  *
- * Total ops: 211
+ * Total ops: 204
  */
 void biped_full_energy(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t TU[2]);
 
@@ -128,7 +128,7 @@ void biped_full_energy(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t
  * @param[in]  z_P z of the point P [m]
  * @param[out] out[3] (p_x, p_z, L_P), L pitch-forward positive [kg m/s, kg m/s, kg m^2/s]
  *
- * Total ops: 288
+ * Total ops: 220
  */
 void biped_full_momentum(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3]);
 
@@ -175,14 +175,14 @@ void biped_full_actuation(const ipc_real_t u[6], ipc_real_t Q[9]);
 void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t ddq[9], ipc_real_t Dq[81], ipc_real_t Ddq[81]);
 
 /**
- * Forward dynamics: q'' = M(q)^-1 (B u - h(q, q')) by a Cholesky factorization.
+ * Forward dynamics: q'' = M(q)^-1 (B u - h(q, q')) by M = L^T D L with the sparsity of the kinematic tree (no fill-in between branches).
  * Paper: Euler-Lagrange, solved for q''.
  *
  * @param[in]  q[9] generalized coordinates [m, rad]
  * @param[in]  dq[9] q' [m/s, rad/s]
  * @param[in]  u[6] actuator inputs [N m or N]
  * @param[out] ddq[9] q'' [m/s^2, rad/s^2]
- * @return BIPED_FULL_OK (ddq finite); BIPED_FULL_ERR_SINGULAR if a Cholesky pivot of M(q)
+ * @return BIPED_FULL_OK (ddq finite); BIPED_FULL_ERR_SINGULAR if a pivot of M(q) = L^T D L
  *         is not > 0 (a non-finite q included): ddq is then all NaN;
  *         BIPED_FULL_ERR_NUMERIC if M is regular but q'' is not finite (q' or u
  *         non-finite, or so large that h or the solve overflows): ddq unwritten.

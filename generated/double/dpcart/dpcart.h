@@ -114,7 +114,7 @@ void dpcart_inverse_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], cons
  * @param[in]  dq[3] q' [m/s, rad/s]
  * @param[out] TU[2] (T, U); U = sum m g z_com [J]
  *
- * Total ops: 45
+ * Total ops: 46
  */
 void dpcart_energy(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t TU[2]);
 
@@ -128,7 +128,7 @@ void dpcart_energy(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t TU[
  * @param[in]  z_P z of the point P [m]
  * @param[out] out[3] (p_x, p_z, L_P), L pitch-forward positive [kg m/s, kg m/s, kg m^2/s]
  *
- * Total ops: 61
+ * Total ops: 55
  */
 void dpcart_momentum(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3]);
 
@@ -158,14 +158,14 @@ void dpcart_actuation(const ipc_real_t u[2], ipc_real_t Q[3]);
 void dpcart_id_jacobians(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t ddq[3], ipc_real_t Dq[9], ipc_real_t Ddq[9]);
 
 /**
- * Forward dynamics: q'' = M(q)^-1 (B u - h(q, q')) by a Cholesky factorization.
+ * Forward dynamics: q'' = M(q)^-1 (B u - h(q, q')) by M = L^T D L with the sparsity of the kinematic tree (no fill-in between branches).
  * Paper: Euler-Lagrange, solved for q''.
  *
  * @param[in]  q[3] generalized coordinates [m, rad]
  * @param[in]  dq[3] q' [m/s, rad/s]
  * @param[in]  u[2] actuator inputs [N m or N]
  * @param[out] ddq[3] q'' [m/s^2, rad/s^2]
- * @return DPCART_OK (ddq finite); DPCART_ERR_SINGULAR if a Cholesky pivot of M(q)
+ * @return DPCART_OK (ddq finite); DPCART_ERR_SINGULAR if a pivot of M(q) = L^T D L
  *         is not > 0 (a non-finite q included): ddq is then all NaN;
  *         DPCART_ERR_NUMERIC if M is regular but q'' is not finite (q' or u
  *         non-finite, or so large that h or the solve overflows): ddq unwritten.

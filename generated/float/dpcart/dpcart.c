@@ -163,35 +163,65 @@ IPC_INLINE void dpcart_inverse_dynamics(const ipc_real_t q[3], const ipc_real_t 
 
 IPC_INLINE void dpcart_energy(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t TU[2])
 {
-    const ipc_real_t _tmp0 = q[1] + q[2];
-    const ipc_real_t _tmp1 = 0.2f*sinf(_tmp0);
-    const ipc_real_t _tmp2 = sinf(q[1]);
-    const ipc_real_t _tmp3 = cosf(_tmp0);
-    const ipc_real_t _tmp4 = 0.2f*_tmp3;
-    const ipc_real_t _tmp5 = cosf(q[1]);
-    const ipc_real_t _g0 = ((-_tmp1*dq[2] + dq[1]*(-_tmp1 - 0.5f*_tmp2))*(-_tmp1*dq[2] + dq[1]*(-_tmp1 - 0.5f*_tmp2))) + ((_tmp4*dq[2] + dq[1]*(_tmp4 + 0.5f*_tmp5) + dq[0])*(_tmp4*dq[2] + dq[1]*(_tmp4 + 0.5f*_tmp5) + dq[0]));
-    TU[0] = 0.15f*_g0 + (dq[1]*dq[1])*(0.015625f*(_tmp2*_tmp2) + 0.0062f) + 0.75f*(dq[0]*dq[0]) + 0.002f*((dq[1] + dq[2])*(dq[1] + dq[2])) + 0.25f*((0.25f*_tmp5*dq[1] + dq[0])*(0.25f*_tmp5*dq[1] + dq[0]));
-    TU[1] = 0.5886f*_tmp3 + 2.69775f*_tmp5;
+    const ipc_real_t _k_c_link_1 = cosf(q[1]);
+    const ipc_real_t _k_s_link_1 = sinf(q[1]);
+    const ipc_real_t _k_rx_o_link_2 = 0.5f*_k_s_link_1;
+    const ipc_real_t _k_rz_o_link_2 = 0.5f*_k_c_link_1;
+    const ipc_real_t _k_vx_o_link_2 = _k_rz_o_link_2*dq[1] + dq[0];
+    const ipc_real_t _k_vz_o_link_2 = -_k_rx_o_link_2*dq[1];
+    const ipc_real_t _k_th_link_2 = q[1] + q[2];
+    const ipc_real_t _k_w_link_2 = dq[1] + dq[2];
+    const ipc_real_t _k_c_link_2 = cosf(_k_th_link_2);
+    const ipc_real_t _k_s_link_2 = sinf(_k_th_link_2);
+    const ipc_real_t _k_rx_link_1 = 0.25f*_k_s_link_1;
+    const ipc_real_t _k_rz_link_1 = 0.25f*_k_c_link_1;
+    const ipc_real_t _k_vx_link_1 = _k_rz_link_1*dq[1] + dq[0];
+    const ipc_real_t _k_vz_link_1 = -_k_rx_link_1*dq[1];
+    const ipc_real_t _g0 = (_k_vx_link_1*_k_vx_link_1) + (_k_vz_link_1*_k_vz_link_1);
+    const ipc_real_t _k_rx_link_2 = 0.2f*_k_s_link_2;
+    const ipc_real_t _k_rz_link_2 = 0.2f*_k_c_link_2;
+    const ipc_real_t _k_z_link_2 = _k_rz_link_2 + _k_rz_o_link_2;
+    const ipc_real_t _k_vx_link_2 = _k_rz_link_2*_k_w_link_2 + _k_vx_o_link_2;
+    const ipc_real_t _k_vz_link_2 = -_k_rx_link_2*_k_w_link_2 + _k_vz_o_link_2;
+    const ipc_real_t _g1 = (_k_vx_link_2*_k_vx_link_2) + (_k_vz_link_2*_k_vz_link_2);
+    TU[0] = 0.25f*_g0 + 0.15f*_g1 + 0.002f*(_k_w_link_2*_k_w_link_2) + 0.0062f*(dq[1]*dq[1]) + 0.75f*(dq[0]*dq[0]);
+    TU[1] = 4.905f*_k_rz_link_1 + 2.943f*_k_z_link_2;
 }
 
 IPC_INLINE void dpcart_momentum(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3])
 {
-    const ipc_real_t _tmp0 = sinf(q[1]);
-    const ipc_real_t _tmp1 = q[1] + q[2];
-    const ipc_real_t _tmp2 = sinf(_tmp1);
-    const ipc_real_t _tmp3 = 0.2f*_tmp2;
-    const ipc_real_t _tmp4 = 0.5f*_tmp0 + _tmp3;
-    const ipc_real_t _tmp5 = q[0] - x_P;
-    const ipc_real_t _tmp6 = cosf(q[1]);
-    const ipc_real_t _tmp7 = cosf(_tmp1);
-    const ipc_real_t _tmp8 = 0.2f*_tmp7;
-    const ipc_real_t _tmp9 = 0.5f*_tmp6 + _tmp8;
-    const ipc_real_t _tmp10 = 0.06f*_tmp7;
-    const ipc_real_t _tmp11 = 0.06f*_tmp2;
-    const ipc_real_t _g0 = -(_tmp4 + _tmp5)*(-_tmp3*dq[2] - _tmp4*dq[1]) + (_tmp9 - z_P)*(_tmp8*dq[2] + _tmp9*dq[1] + dq[0]);
-    out[0] = _tmp10*dq[2] + dq[1]*(_tmp10 + 0.275f*_tmp6) + 2.3f*dq[0];
-    out[1] = -_tmp11*dq[2] + dq[1]*(-0.275f*_tmp0 - _tmp11);
-    out[2] = 0.3f*_g0 + dq[1]*(0.125f*_tmp0*(0.25f*_tmp0 + _tmp5) + 0.0144f) + 0.004f*dq[2] - 1.5f*dq[0]*z_P + 0.5f*(0.25f*_tmp6 - z_P)*(0.25f*_tmp6*dq[1] + dq[0]);
+    const ipc_real_t _tmp0 = -z_P;
+    const ipc_real_t _tmp1 = 1.5f*dq[0];
+    const ipc_real_t _k_x_x = q[0] - x_P;
+    const ipc_real_t _k_c_link_1 = cosf(q[1]);
+    const ipc_real_t _k_s_link_1 = sinf(q[1]);
+    const ipc_real_t _k_rx_o_link_2 = 0.5f*_k_s_link_1;
+    const ipc_real_t _k_rz_o_link_2 = 0.5f*_k_c_link_1;
+    const ipc_real_t _k_x_o_link_2 = _k_rx_o_link_2 + _k_x_x;
+    const ipc_real_t _k_z_o_link_2 = _k_rz_o_link_2 + _tmp0;
+    const ipc_real_t _k_vx_o_link_2 = _k_rz_o_link_2*dq[1] + dq[0];
+    const ipc_real_t _k_vz_o_link_2 = -_k_rx_o_link_2*dq[1];
+    const ipc_real_t _k_th_link_2 = q[1] + q[2];
+    const ipc_real_t _k_w_link_2 = dq[1] + dq[2];
+    const ipc_real_t _k_c_link_2 = cosf(_k_th_link_2);
+    const ipc_real_t _k_s_link_2 = sinf(_k_th_link_2);
+    const ipc_real_t _k_rx_link_1 = 0.25f*_k_s_link_1;
+    const ipc_real_t _k_rz_link_1 = 0.25f*_k_c_link_1;
+    const ipc_real_t _k_x_link_1 = _k_rx_link_1 + _k_x_x;
+    const ipc_real_t _k_z_link_1 = _k_rz_link_1 + _tmp0;
+    const ipc_real_t _k_vx_link_1 = _k_rz_link_1*dq[1] + dq[0];
+    const ipc_real_t _k_vz_link_1 = -_k_rx_link_1*dq[1];
+    const ipc_real_t _g0 = _k_vx_link_1*_k_z_link_1 - _k_vz_link_1*_k_x_link_1;
+    const ipc_real_t _k_rx_link_2 = 0.2f*_k_s_link_2;
+    const ipc_real_t _k_rz_link_2 = 0.2f*_k_c_link_2;
+    const ipc_real_t _k_x_link_2 = _k_rx_link_2 + _k_x_o_link_2;
+    const ipc_real_t _k_z_link_2 = _k_rz_link_2 + _k_z_o_link_2;
+    const ipc_real_t _k_vx_link_2 = _k_rz_link_2*_k_w_link_2 + _k_vx_o_link_2;
+    const ipc_real_t _k_vz_link_2 = -_k_rx_link_2*_k_w_link_2 + _k_vz_o_link_2;
+    const ipc_real_t _g1 = _k_vx_link_2*_k_z_link_2 - _k_vz_link_2*_k_x_link_2;
+    out[0] = 0.5f*_k_vx_link_1 + 0.3f*_k_vx_link_2 + _tmp1;
+    out[1] = 0.5f*_k_vz_link_1 + 0.3f*_k_vz_link_2;
+    out[2] = 0.5f*_g0 + 0.3f*_g1 + 0.004f*_k_w_link_2 + _tmp0*_tmp1 + 0.0104f*dq[1];
 }
 
 IPC_INLINE void dpcart_actuation(const ipc_real_t u[2], ipc_real_t Q[3])
@@ -268,32 +298,6 @@ IPC_INLINE void dpcart_id_jacobians(const ipc_real_t q[3], const ipc_real_t dq[3
     Ddq[8] = 0.024f*_g17 + 0.001f;
 }
 
-/* In-place Cholesky M = L L^T (lower triangle of M overwritten by L).
- * Returns DPCART_ERR_SINGULAR if a pivot is not > 0 (NaN fails the test). */
-static int32_t dpcart_cholesky(ipc_real_t M[9])
-{
-    int i, j, k;
-    for (j = 0; j < 3; ++j) {
-        ipc_real_t d = M[j * 3 + j];
-        for (k = 0; k < j; ++k) {
-            d -= M[j * 3 + k] * M[j * 3 + k];
-        }
-        if (!(d > 0.0f)) {
-            return DPCART_ERR_SINGULAR;
-        }
-        d = IPC_SQRT(d);
-        M[j * 3 + j] = d;
-        for (i = j + 1; i < 3; ++i) {
-            ipc_real_t s = M[i * 3 + j];
-            for (k = 0; k < j; ++k) {
-                s -= M[i * 3 + k] * M[j * 3 + k];
-            }
-            M[i * 3 + j] = s / d;
-        }
-    }
-    return DPCART_OK;
-}
-
 /* 1 if every v[i] is finite: v - v is 0 for a finite v and NaN for inf and NaN, and the
  * NaNs survive the sum (one subtraction per value, no libm call; not under -ffast-math). */
 static int dpcart_all_finite(const ipc_real_t *v, int n)
@@ -306,29 +310,77 @@ static int dpcart_all_finite(const ipc_real_t *v, int n)
     return s == 0.0f;
 }
 
-/* Solve L L^T x = b in place (b becomes x). */
-static void dpcart_cholesky_solve(const ipc_real_t L[9], ipc_real_t b[3])
+/* M = L^T D L, L unit lower triangular with the sparsity of the kinematic tree.
+ * Featherstone's LTDL (from the leaves up: no fill-in between branches).
+ * Returns DPCART_ERR_SINGULAR (F unwritten) if a pivot is not > 0 (NaN included).
+ */
+static IPC_INLINE int32_t dpcart_mass_factor(const ipc_real_t M[9], ipc_real_t F[6])
 {
-    int i, k;
-    for (i = 0; i < 3; ++i) {
-        ipc_real_t s = b[i];
-        for (k = 0; k < i; ++k) {
-            s -= L[i * 3 + k] * b[k];
-        }
-        b[i] = s / L[i * 3 + i];
+    const ipc_real_t _r2 = 1.0f/(M[8]);
+    const ipc_real_t _l2_1 = M[7]*_r2;
+    const ipc_real_t _l2_0 = M[6]*_r2;
+    const ipc_real_t _h2_1_1 = M[4] - M[7]*_l2_1;
+    const ipc_real_t _h2_1_0 = M[3] - M[6]*_l2_1;
+    const ipc_real_t _h2_0_0 = M[0] - M[6]*_l2_0;
+    const ipc_real_t _r1 = 1.0f/(_h2_1_1);
+    const ipc_real_t _l1_0 = _h2_1_0*_r1;
+    const ipc_real_t _h1_0_0 = _h2_0_0 - _h2_1_0*_l1_0;
+    const ipc_real_t _r0 = 1.0f/(_h1_0_0);
+    const ipc_real_t _out0 = _r0;
+    const ipc_real_t _out1 = _r1;
+    const ipc_real_t _out2 = _r2;
+    const ipc_real_t _out3 = _l1_0;
+    const ipc_real_t _out4 = _l2_1;
+    const ipc_real_t _out5 = _l2_0;
+    if (!(_h1_0_0 > 0)) {
+        return DPCART_ERR_SINGULAR;
     }
-    for (i = 3 - 1; i >= 0; --i) {
-        ipc_real_t s = b[i];
-        for (k = i + 1; k < 3; ++k) {
-            s -= L[k * 3 + i] * b[k];
-        }
-        b[i] = s / L[i * 3 + i];
+    if (!(_h2_1_1 > 0)) {
+        return DPCART_ERR_SINGULAR;
+    }
+    if (!(M[8] > 0)) {
+        return DPCART_ERR_SINGULAR;
+    }
+    F[0] = _out0;
+    F[1] = _out1;
+    F[2] = _out2;
+    F[3] = _out3;
+    F[4] = _out4;
+    F[5] = _out5;
+    return DPCART_OK;
+}
+
+/* x = M^-1 b from the factor of dpcart_mass_factor.
+ * L^T y = b, z = D^-1 y, L x = z.
+ */
+static IPC_INLINE void dpcart_mass_solve(const ipc_real_t F[6], const ipc_real_t b[3], ipc_real_t x[3])
+{
+    const ipc_real_t _y2_1 = -F[4]*b[2] + b[1];
+    const ipc_real_t _y2_0 = -F[5]*b[2] + b[0];
+    const ipc_real_t _y1_0 = -F[3]*_y2_1 + _y2_0;
+    const ipc_real_t _x0 = F[0]*_y1_0;
+    const ipc_real_t _x1 = F[1]*_y2_1 - F[3]*_x0;
+    const ipc_real_t _x2 = F[2]*b[2] - F[4]*_x1 - F[5]*_x0;
+    x[0] = _x0;
+    x[1] = _x1;
+    x[2] = _x2;
+}
+
+/* b = M^-1 b in place, M factored by dpcart_mass_factor into F. */
+static void dpcart_solve_in_place(const ipc_real_t F[6], ipc_real_t b[3])
+{
+    ipc_real_t x[3];
+    int i;
+    dpcart_mass_solve(F, b, x);
+    for (i = 0; i < 3; ++i) {
+        b[i] = x[i];
     }
 }
 
 int32_t dpcart_forward_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t u[2], ipc_real_t ddq[3])
 {
     ipc_real_t M[9];
+    ipc_real_t F[6];
     ipc_real_t h[3];
     ipc_real_t x[3];
     ipc_real_t Bu[3];
@@ -336,7 +388,7 @@ int32_t dpcart_forward_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], c
     dpcart_mass_matrix(q, M);
     dpcart_bias(q, dq, h);
     dpcart_actuation(u, Bu);
-    if (dpcart_cholesky(M) != DPCART_OK) {
+    if (dpcart_mass_factor(M, F) != DPCART_OK) {
         for (i = 0; i < 3; ++i) {
             ddq[i] = (ipc_real_t)NAN;
         }
@@ -345,7 +397,7 @@ int32_t dpcart_forward_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], c
     for (i = 0; i < 3; ++i) {
         x[i] = Bu[i] - h[i];
     }
-    dpcart_cholesky_solve(M, x);
+    dpcart_solve_in_place(F, x);
     if (!dpcart_all_finite(x, 3)) {
         return DPCART_ERR_NUMERIC;   /* ddq unwritten */
     }
@@ -357,7 +409,8 @@ int32_t dpcart_forward_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], c
 
 int32_t dpcart_linearize(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t u[2], ipc_real_t A[36], ipc_real_t B[12])
 {
-    ipc_real_t L[9];
+    ipc_real_t M[9];
+    ipc_real_t F[6];
     ipc_real_t ddq[3];
     ipc_real_t Dq[9];
     ipc_real_t Ddq[9];
@@ -377,8 +430,8 @@ int32_t dpcart_linearize(const ipc_real_t q[3], const ipc_real_t dq[3], const ip
     if (st != DPCART_OK) {
         return st;   /* ERR_NUMERIC: A, B unwritten */
     }
-    dpcart_mass_matrix(q, L);
-    (void)dpcart_cholesky(L);   /* succeeded inside forward_dynamics on the same M */
+    dpcart_mass_matrix(q, M);
+    (void)dpcart_mass_factor(M, F);   /* succeeded inside forward_dynamics on the same M */
     dpcart_id_jacobians(q, dq, ddq, Dq, Ddq);
     /* the lower blocks -M^-1 Dq, -M^-1 Ddq, column by column, in place */
     for (j = 0; j < 6; ++j) {
@@ -387,7 +440,7 @@ int32_t dpcart_linearize(const ipc_real_t q[3], const ipc_real_t dq[3], const ip
         for (i = 0; i < 3; ++i) {
             col[i] = -D[i * 3 + c];
         }
-        dpcart_cholesky_solve(L, col);
+        dpcart_solve_in_place(F, col);
         for (i = 0; i < 3; ++i) {
             D[i * 3 + c] = col[i];
         }
@@ -399,7 +452,7 @@ int32_t dpcart_linearize(const ipc_real_t q[3], const ipc_real_t dq[3], const ip
             e[k] = k == j ? 1.0f : 0.0f;
         }
         dpcart_actuation(e, col);
-        dpcart_cholesky_solve(L, col);
+        dpcart_solve_in_place(F, col);
         for (i = 0; i < 3; ++i) {
             Bl[i * 2 + j] = col[i];
         }

@@ -4,7 +4,7 @@
 #   build/runs/<p>/<run>_loop.csv        the two-stage loop with the one-sample look-ahead (K_M of the gait);
 #   build/runs/double/<run>_loop_paper*.csv  the paper's loop; double also K_M sweeps of both
 #   build/report/biped_running_summary.md, biped_running_*.png   verify/report/biped_running.py
-GAIT_RUNS := run6 run9 run6_centroidal run9_centroidal
+GAIT_RUNS := run6 run9 run6_centroidal run9_centroidal run6_pseudo run9_pseudo
 GAIT_FILES := $(foreach r,$(GAIT_RUNS),$(BUILD)/gait/$(r).csv)
 BIPED_RUN_SRC := runtime_c/biped/biped_comp.c runtime_c/biped/sim_biped_run.c
 biped_run_gen = generated/$(1)/biped/biped_kernels.c generated/$(1)/biped_full/biped_full.c generated/$(1)/biped_full/biped_full_model.c

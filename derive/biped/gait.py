@@ -39,7 +39,8 @@ What a run is (Takenaka Sec. 2.1, Fig. 1 (a)):
   map_alpha0_am; run6_centroidal, run9_centroidal): the full model's discrete
   angular momentum about its CoG equals the simple model's plus a constant, periodic over the step, (23)
   on average -- then alpha_0's full-model reaction by central differences is
-  the simple model's (docs/biped_gait.md).
+  the simple model's (docs/biped_gait.md).  "pseudo" runs (run6_pseudo, run9_pseudo: the paper-pure
+  chain) have their own gait values: a [[run]] may override RUN_GAIT_KEYS of [gait] (run_params).
 
 The robot is issue 7's full model (derive/biped/gait_kinematics.py evaluates
 derive/biped/full_model.py's expressions on arrays); the simple-model constants
@@ -50,13 +51,13 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from ..params import Key, ParamError, check_table, nonnegative, positive, read_toml
+from ..params import Key, ParamError, check_table, check_value, nonnegative, positive, read_toml
 from .gait_kinematics import ROBOT_KEYS, GaitModel, gait_model, point_mass_am, robot_constants
 GAIT_SCHEMA = {
     "z_hip_mean": positive("m", "mean hip height target (sets the mean whole-CoG height)"),
@@ -75,6 +76,8 @@ GAIT_SCHEMA = {
                        "angular momentum about the CoG = the simple model's)", kind="str"),
 }
 CONSTRAINT3 = ("approximate", "pseudo", "centroidal")
+# gait keys a [[run]] may override (the body height and the swing differ per speed)
+RUN_GAIT_KEYS = ("z_hip_mean", "swing_height", "swing_pitch", "swing_warp", "zmp_start", "zmp_end")
 RUN_SCHEMA = {
     "name": Key("", "run name (file name)", kind="str"),
     "speed_kmh": positive("km/h", "running speed", maximum=40.0),
@@ -92,6 +95,7 @@ class Run:
     T_flight: float
     steps: int
     constraint3: str = ""       # this run's constraint 3 ("": gait.constraint3)
+    gait: tuple = ()            # this run's overrides of RUN_GAIT_KEYS, ((key, value), ...)
 
 
 @dataclass(frozen=True)
@@ -139,6 +143,11 @@ def load(path: str | Path = "params/biped_gait.toml", biped: str | Path = "param
         if c3 != "" and c3 not in CONSTRAINT3:
             raise ParamError(f"{path}: key 'run[{i}].constraint3': value {c3!r} is not allowed; "
                              f"allowed: {', '.join(map(repr, CONSTRAINT3))} (optional; default gait.constraint3)")
+        over = {}
+        if isinstance(r, dict):
+            for key in RUN_GAIT_KEYS:
+                if key in r:
+                    over[key] = check_value(path, f"run[{i}].{key}", GAIT_SCHEMA[key], r.pop(key))
         c = check_table(path, f"run[{i}]", r, RUN_SCHEMA)
         for key in ("T_step", "T_flight"):
             ratio = c[key] / dt
@@ -152,11 +161,17 @@ def load(path: str | Path = "params/biped_gait.toml", biped: str | Path = "param
             raise ParamError(f"{path}: key 'run[{i}].name': value {c['name']!r} is not allowed; "
                              "allowed: a unique identifier")
         names.add(c["name"])
-        runs.append(Run(**c, constraint3=c3))
-    if not gait["zmp_start"] < gait["zmp_end"] or gait["zmp_start"] < robot["heel"] or gait["zmp_end"] > robot["toe"]:
-        raise ParamError(f"{path}: key 'gait.zmp_end': value {gait['zmp_end']!r} is out of range; "
-                         f"allowed: zmp_start < zmp_end, both within [robot.heel, robot.toe] [m]")
+        runs.append(Run(**c, constraint3=c3, gait=tuple(over.items())))
+    for prefix, gt in [("gait", gait)] + [(f"run[{i}]", {**gait, **dict(r.gait)}) for i, r in enumerate(runs)]:
+        if not gt["zmp_start"] < gt["zmp_end"] or gt["zmp_start"] < robot["heel"] or gt["zmp_end"] > robot["toe"]:
+            raise ParamError(f"{path}: key '{prefix}.zmp_end': value {gt['zmp_end']!r} is out of range; "
+                             f"allowed: zmp_start < zmp_end, both within [robot.heel, robot.toe] [m]")
     return GaitParams(path, Path(full), robot, gait, tuple(runs), dt, g)
+
+
+def run_params(p: GaitParams, run: Run) -> GaitParams:
+    """The gait parameters of one run: [gait] with the run's overrides (RUN_GAIT_KEYS)."""
+    return replace(p, gait={**p.gait, **dict(run.gait)}) if run.gait else p
 
 
 def model(p: GaitParams) -> GaitModel:
@@ -238,6 +253,7 @@ def cog_height(p: GaitParams, tm: Timing, z_mean: float, t):
 # --- the steady step of the simple model ----------------------------------------------------------
 def simple_step(p: GaitParams, run: Run, consts: dict) -> dict:
     """One steady step of the simple model (Fig. 2), samples k = 0..N-1 at t = k dt (support ankle at x = 0)."""
+    p = run_params(p, run)
     tm = timing(p, run)
     N, dt, g = tm.N, tm.dt, p.g
     m_t, m_p, m_f, I_w = consts["m_total"], consts["m_pend"], consts["m_foot"], consts["I_wheel"]
@@ -389,6 +405,7 @@ def build_run(p: GaitParams, run: Run, consts: dict | None = None) -> dict:
     simple model's step is periodic, and so is the mapping's solution (constraint 3 of ours by its
     periodic boundary condition, the others sample by sample)."""
     consts = consts or constants(p)
+    p = run_params(p, run)
     M = model(p)
     one = simple_step(p, run, consts)
     tm = one["timing"]
@@ -423,11 +440,14 @@ def build_run(p: GaitParams, run: Run, consts: dict | None = None) -> dict:
     pam1 = np.append(pam_target[:N], pam_target[0] + 0.0)
     try:
         # alpha_0 with constraint 3 = (23): the paper's mapping, kept as p0_* in the gait file
-        plain, it_p, res_p, _ = map_alpha0(p, consts, run, b0[:, :1], feet1, z_cog1, x_cog1, pam1)
+        plain, it_p, res_p, parts = map_alpha0(p, consts, run, b0[:, :1], feet1, z_cog1, x_cog1, pam1)
         info = dict(newton_iterations_plain=int(it_p.max()), newton_residual_plain=float(res_p.max()))
         mode = run.constraint3 or p.gait["constraint3"]
         if mode == "pseudo":
-            a1, iters, resid = plain, it_p, res_p
+            # the paper's mapping: alpha_0 = the (23) motion; the file's newton_residual column holds
+            # constraints 1, 2 [m], the header's newton_residual_am_max (23)'s [kg m^2]
+            a1, iters, resid = plain, it_p, parts["residual_cog"]
+            info.update(newton_residual_am=float(parts["residual_pam"][:N].max()))
         elif mode == "approximate":
             # (23) plus D(t), the periodic double integral of the angular-momentum rate about the CoG that
             # (23) leaves out (the full model's on the (23) alpha_0 minus the simple model's), one pass:
@@ -507,12 +527,14 @@ class MappingError(ValueError):
 def map_alpha0(p: GaitParams, consts: dict, run: Run, start, feet, z_cog, x_cog, pam_target):
     """Constraints 1-3 with constraint 3 = Takenaka (23), per sample by Newton's method (central-difference
     Jacobian), warm-started from the previous sample's solution (the first from start[:, 0]); returns
-    (alpha_0 (3, n), iterations, max |residual|, least knee angle)."""
+    (alpha_0 (3, n), iterations, max |residual| of the three, info: least knee angle, the residuals of
+    constraints 1, 2 [m] and of (23) [kg m^2] per sample)."""
     M = model(p)
     n = len(z_cog)
     a0 = np.empty((3, n))
     iters = np.zeros(n, int)
     resid = np.zeros(n)
+    r_cog, r_pam = np.zeros(n), np.zeros(n)
     knee_min = np.inf
     guess = np.array(start[:, 0], float)
     for k in range(n):
@@ -528,9 +550,10 @@ def map_alpha0(p: GaitParams, consts: dict, run: Run, start, feet, z_cog, x_cog,
         a0[:, k] = q
         iters[k] = it
         resid[k] = float(np.max(np.abs(r)))
+        r_cog[k], r_pam[k] = max(abs(r[0]), abs(r[1])), abs(r[2])
         guess = q
         knee_min = min(knee_min, float(np.min(ln.knees[:, 0])))
-    return a0, iters, resid, float(knee_min)
+    return a0, iters, resid, dict(knee_min=float(knee_min), residual_cog=r_cog, residual_pam=r_pam)
 
 
 def simple_am(consts: dict, x_pend, z_pend, feet, x_cog, z_cog, theta_wheel, dt: float):

@@ -177,3 +177,135 @@ def test_approximate_mapping_runs_leave_the_stages_work():
         m = {k: RR.rms(RR.motion_reaction(h, g, g[f"{k}_x_body"], g[f"{k}_z_body"], g[f"{k}_theta_body"],
                                           central=True)[2][:n]) for k in ("a0", "p0")}
         assert 1.0 < m["a0"] < 10.0 and m["p0"] > 3.0 * m["a0"], (r, m)
+
+
+# --- the paper's own mapping, (23) alone (constraint3 = "pseudo"): run6_pseudo, run9_pseudo ----------
+PSEUDO_RUNS = ("run6_pseudo", "run9_pseudo")
+
+
+def _pseudo_am_23(rb, h, g, body):
+    """Both sides of Takenaka (23) per sample, from the file alone (reference kinematics): the full side
+    sum_j C_j m_j (x_j - x_cog) + I_j theta_j of the motion ``body``, the simple side sum_i C_i m_i (x_i -
+    x_cog) + I_wheel theta_wheel + C_st of the simple model's columns; C_j, C_i the heights above the CoG in
+    the upright posture (body at robot.z_stand over both ankles, flat soles), C_st both sides equal there."""
+    m, I = rb.masses, rb.inertias
+    m_p, m_t = h["m_pend"], h["m_total"]
+    m_f = 0.5 * (m_t - m_p)
+    one = np.array([0.0])
+    Xu, Zu, Tu = RR.links(rb, (one, one + h["robot.z_stand"], one), (one, one + rb.sole, one), (one, one + rb.sole, one))
+    xcu, zcu = RR.cog(rb, Xu, Zu)
+    C = Zu[:, 0] - zcu[0]
+    x_pu, z_pu = m_t * xcu[0] / m_p, (m_t * zcu[0] - 2 * m_f * rb.sole) / m_p
+    C_p, C_f = z_pu - zcu[0], rb.sole - zcu[0]
+    C_st = float((C * m * (Xu[:, 0] - xcu[0]) + I * Tu[:, 0]).sum()) - (C_p * m_p * (x_pu - xcu[0]) - 2 * C_f * m_f * xcu[0])
+    f0, f1 = RR.feet(g)
+    X, Z, T = RR.links(rb, body, f0, f1)
+    xc, _ = RR.cog(rb, X, Z)
+    full = (C[:, None] * m[:, None] * (X - xc) + I[:, None] * T).sum(0)
+    xs = g["x_cog"]
+    simple = (C_p * m_p * (g["x_pend_smpl"] - xs) + C_f * m_f * (f0[0] - xs + f1[0] - xs)
+              + h["I_wheel"] * g["theta_wheel_smpl"] + C_st)
+    return full, simple
+
+
+@pytest.fixture(scope="module")
+def pseudo_gaits():
+    return {r: RR.read_gait(build_target(f"build/gait/{r}.csv")) for r in PSEUDO_RUNS}
+
+
+def test_pseudo_mapping_constraints_1_to_3_every_sample(pseudo_gaits):
+    """constraint3 = "pseudo" (the paper's mapping, Takenaka Sec. 2.1 and App. A (23), no correction): alpha_0's
+    whole-body CoG is the simple model's (constraints 1, 2) and (23) holds, every sample of the run, recomputed
+    from the file's poses by the reference kinematics; alpha_0 is the file's (23) motion p0_*; Newton's
+    iterations and residuals per sample (header) are small.  The same (23) check fails on the "approximate"
+    alpha_0 of run6 (a real test) and holds on its p0_* motion."""
+    for r, (h, g) in pseudo_gaits.items():
+        assert h["constraint3_am"] == 0.0 and h["constraint3_approx"] == 0.0, r
+        for c in ("x_body", "z_body", "theta_body"):
+            assert np.array_equal(g[f"a0_{c}"], g[f"p0_{c}"]), (r, c)
+        rb = RR.Robot.from_header(h)
+        f0, f1 = RR.feet(g)
+        body = (g["a0_x_body"], g["a0_z_body"], g["a0_theta_body"])
+        X, Z, _ = RR.links(rb, body, f0, f1)
+        xc, zc = RR.cog(rb, X, Z)
+        assert np.max(np.abs(zc - g["z_cog"])) < 1e-10 and np.max(np.abs(xc - g["x_cog"])) < 1e-10, r
+        full, simple = _pseudo_am_23(rb, h, g, body)
+        assert np.max(np.abs(full - simple)) < 1e-9, (r, np.max(np.abs(full - simple)))
+        assert np.ptp(full) > 0.05, r                          # (23)'s sides move: not a trivial 0 = 0
+        assert h["newton_iterations_max"] <= 6 and h["newton_residual_cog_max"] < 1e-12, r
+        assert h["newton_residual_am_max"] < 1e-10 and np.max(g["newton_residual"]) < 1e-12, r
+    h, g = RR.read_gait(build_target("build/gait/run6.csv"))
+    rb = RR.Robot.from_header(h)
+    full, simple = _pseudo_am_23(rb, h, g, (g["a0_x_body"], g["a0_z_body"], g["a0_theta_body"]))
+    assert np.max(np.abs(full - simple)) > 1e-3
+    full, simple = _pseudo_am_23(rb, h, g, (g["p0_x_body"], g["p0_z_body"], g["p0_theta_body"]))
+    assert np.max(np.abs(full - simple)) < 1e-9
+
+
+def _knees(rb, body, g):
+    """Both legs' knee bend [rad] per sample (reference geometry: pi minus the knee's inner angle); inf
+    where an ankle is out of reach is impossible: the distance is checked first."""
+    out = []
+    for f in RR.feet(g):
+        D = np.hypot(f[0] - body[0], f[1] - body[1])
+        assert np.all(D < rb.l_thigh + rb.l_shank)
+        c = (rb.l_thigh ** 2 + rb.l_shank ** 2 - D ** 2) / (2 * rb.l_thigh * rb.l_shank)
+        out.append(np.pi - np.arccos(np.clip(c, -1.0, 1.0)))
+    return np.array(out)
+
+
+def test_pseudo_runs_legs_reach_with_bent_knees_in_both_loops(pseudo_gaits):
+    """The paper's chain on (23) alone: beta_0, alpha_0 (gait) and alpha_1, alpha_2 of both compiled loops
+    (make's build/runs/double/<run>_loop.csv, look-ahead, and _loop_paper.csv) keep both ankles in reach with
+    the knee bent at least gait.knee_min, every sample; the loops ran the whole run (no IK failure)."""
+    knee_min = 0.15                                             # params/biped_gait.toml gait.knee_min
+    assert "knee_min    = 0.15" in (ROOT / "params/biped_gait.toml").read_text()
+    for r, (h, g) in pseudo_gaits.items():
+        rb = RR.Robot.from_header(h)
+        least = {}
+        for m in ("b0", "a0"):
+            least[m] = float(_knees(rb, (g[f"{m}_x_body"], g[f"{m}_z_body"]), g).min())
+        for loop in ("", "_paper"):
+            hr, run = RR.read_gait(build_target(f"build/runs/double/{r}_loop{loop}.csv"))
+            assert int(hr["samples"]) == len(g["t"]) == len(run["t"]), (r, loop)
+            for m in ("a1", "a2"):
+                least[f"{m}{loop}"] = float(_knees(rb, (run[f"{m}_x_body"], run[f"{m}_z_body"]), run).min())
+        assert min(least.values()) >= knee_min, (r, least)
+
+
+def test_pseudo_runs_are_steady_from_start_to_end(pseudo_gaits):
+    """At least 10 steps, every step the same steady step moved by one step length (the run starts and
+    ends in the periodic gait); the run's own gait values (params/biped_gait.toml [[run]] overrides) are
+    the ones used: swing lift 0.06 m, a symmetric swing."""
+    for r, (h, g) in pseudo_gaits.items():
+        N, S = int(h["n_step"]), int(h["steps"])
+        L = h["speed"] * h["T_step"]
+        assert S >= 10 and len(g["t"]) == N * S, r
+        for c in ("a0_x_body", "b0_x_body", "x_cog", "x_zmp", "x_pend_smpl"):
+            d = g[c][N:] - g[c][:-N]
+            assert np.max(np.abs(d - L)) < 1e-9, (r, c)
+        for c in ("a0_z_body", "a0_theta_body", "theta_wheel_smpl", "F_z"):
+            assert np.max(np.abs(g[c][N:] - g[c][:-N])) < 1e-9, (r, c)
+        assert np.max(g["foot0_z"]) - h["robot.sole"] == pytest.approx(0.06, abs=1e-3), r
+
+
+def test_run_gait_override_is_checked(tmp_path):
+    """A [[run]]'s override of a gait key is checked like the [gait] key: out of range -> exit 2, one line
+    naming the file and run[i].key, nothing written; the override changes only its run."""
+    import subprocess
+    import sys
+    from derive.biped import gait as G
+    text = (ROOT / "params/biped_gait.toml").read_text()
+    old = 'swing_warp   = 0.0'
+    assert old in text
+    p = tmp_path / "g.toml"
+    p.write_text(text.replace(old, 'swing_warp   = 1.5', 1))
+    r = subprocess.run([sys.executable, "-m", "derive.biped.gait", "--params", str(p), "--out", str(tmp_path / "o")],
+                       capture_output=True, text=True, cwd=ROOT)
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1 and str(p) in err[0] and ".swing_warp" in err[0] and "run[" in err[0], r.stderr
+    assert not (tmp_path / "o").exists()
+    gp = G.load(ROOT / "params/biped_gait.toml", ROOT / "params/biped.toml", ROOT / "params/biped_full.toml")
+    runs = {r.name: r for r in gp.runs}
+    assert G.run_params(gp, runs["run6"]).gait == gp.gait
+    assert G.run_params(gp, runs["run6_pseudo"]).gait["swing_warp"] == 0.0 != gp.gait["swing_warp"]

@@ -19,6 +19,10 @@ $(BUILD)/$(1)/sim_biped: generated/$(1)/biped/biped_kernels.c $(BIPED_RUNTIME) r
 $(BUILD)/runs/$(1)/biped_scenario.csv: $(BUILD)/$(1)/sim_biped
 	@mkdir -p $$(@D)
 	@$(BUILD)/$(1)/sim_biped --out $$@
+# the look-ahead loop's paths (FF: this cycle's force bias, LQR; FB: internal model), for make firmware-run
+$(BUILD)/runs/$(1)/biped_scenario_lookahead.csv: $(BUILD)/$(1)/sim_biped
+	@mkdir -p $$(@D)
+	@$(BUILD)/$(1)/sim_biped --lookahead --out $$@
 endef
 $(foreach p,$(PRECISIONS),$(eval $(call BIPED_BUILD,$(p))))
 

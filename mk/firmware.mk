@@ -99,6 +99,12 @@ $(FW)/m4f/$(1)/obj/biped_main.o: firmware/qemu/biped_main.c $(FW_QEMU_HDR) $(BIP
 $(FW)/m4f/$(1)/biped.elf: $(FW)/m4f/$(1)/obj/biped_main.o $(FW)/m4f/$(1)/obj/sim_biped.o $(foreach s,$(FW_BIPED_SRC),$(call fw_obj,m4f,$(1),$(s))) $(FW)/m4f/$(1)/obj/startup.o $(FW)/m4f/$(1)/obj/fw_markers.o $(FW_LD_m4f) firmware/qemu/common.ld
 	$$(FW_CC) $(FW_ARCH_m4f) --specs=rdimon.specs -nostartfiles -Lfirmware/qemu -T$(FW_LD_m4f) \
 	  -Wl,--gc-sections -Wl,--wrap=biped_comp_step -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -lm -o $$@
+# the same program with the look-ahead loop's paths (sim_biped --lookahead)
+$(FW)/m4f/$(1)/obj/biped_main_la.o: firmware/qemu/biped_main.c $(FW_QEMU_HDR) $(BIPED_GEN) $(COMMON_GEN) $(BIPED_HEADERS) | $(FW)/m4f/$(1)/obj/.dir
+	$$(FW_CC) $(FW_ARCH_m4f) $(FW_CFLAGS) -DFW_BIPED_LOOKAHEAD '-DFW_BIPED_OUT="$(FW)/biped/m4f_la_$(1).csv"' $(call biped_inc,$(1)) -Ifirmware/qemu -c $$< -o $$@
+$(FW)/m4f/$(1)/biped_la.elf: $(FW)/m4f/$(1)/obj/biped_main_la.o $(FW)/m4f/$(1)/obj/sim_biped.o $(foreach s,$(FW_BIPED_SRC),$(call fw_obj,m4f,$(1),$(s))) $(FW)/m4f/$(1)/obj/startup.o $(FW)/m4f/$(1)/obj/fw_markers.o $(FW_LD_m4f) firmware/qemu/common.ld
+	$$(FW_CC) $(FW_ARCH_m4f) --specs=rdimon.specs -nostartfiles -Lfirmware/qemu -T$(FW_LD_m4f) \
+	  -Wl,--gc-sections -Wl,--wrap=biped_comp_step -Wl,--wrap=biped_comp_pose_next -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -lm -o $$@
 endef
 $(foreach p,$(PRECISIONS),$(eval $(call FW_BIPED_PROG,$(p))))
 FW_ELFS :=
@@ -249,19 +255,20 @@ EXTRA_BENCH_DEPS += $(foreach p,$(PRECISIONS),$(BUILD)/$(p)/host_bench)
 # sim_biped itself on the target (CSV over semihosting), with the per-step
 # instruction counts of biped_comp_step (FF and FB stages) from the plugin.
 define FW_BIPED_RUN
-$(FW)/biped/m4f_$(1).counts: $(FW)/m4f/$(1)/biped.elf $(FW)/insn_count.so
+$(FW)/biped/m4f$(2)_$(1).counts: $(FW)/m4f/$(1)/biped$(2).elf $(FW)/insn_count.so
 	@mkdir -p $$(@D)
-	@rm -f $(FW)/biped/m4f_$(1).csv
+	@rm -f $(FW)/biped/m4f$(2)_$(1).csv
 	@b=$$$$($(FW_NM) $$< | awk '$$$$3=="fw_marker_begin"{print "0x"$$$$1}'); \
 	 e=$$$$($(FW_NM) $$< | awk '$$$$3=="fw_marker_end"{print "0x"$$$$1}'); \
 	 timeout $(FW_TIMEOUT) $(QEMU_ARM) -M $(FW_BOARD_m4f) $(QEMU_FLAGS) \
 	   -plugin $(FW)/insn_count.so,begin=$$$$b,end=$$$$e,out=$$@.tmp -kernel $$<; rc=$$$$?; \
-	  if [ $$$$rc -ne 0 ] || [ ! -s $(FW)/biped/m4f_$(1).csv ]; then echo "firmware-run: BIPED m4f $(1) failed (exit $$$$rc)"; exit 1; fi; \
+	  if [ $$$$rc -ne 0 ] || [ ! -s $(FW)/biped/m4f$(2)_$(1).csv ]; then echo "firmware-run: BIPED m4f$(2) $(1) failed (exit $$$$rc)"; exit 1; fi; \
 	  mv $$@.tmp $$@
-FW_BIPED_OUT += $(FW)/biped/m4f_$(1).counts
+FW_BIPED_OUT += $(FW)/biped/m4f$(2)_$(1).counts
 endef
 FW_BIPED_OUT :=
-$(foreach p,$(PRECISIONS),$(eval $(call FW_BIPED_RUN,$(p))))
+# "": the paper's paths (sim_biped); _la: the look-ahead loop's (sim_biped --lookahead)
+$(foreach p,$(PRECISIONS),$(eval $(call FW_BIPED_RUN,$(p),)) $(eval $(call FW_BIPED_RUN,$(p),_la)))
 
-$(FW)/biped.md: $(FW_BIPED_OUT) $(foreach p,$(PRECISIONS),$(BUILD)/runs/$(p)/biped_scenario.csv) verify/firmware/biped.py | $(VENV_STAMP)
+$(FW)/biped.md: $(FW_BIPED_OUT) $(foreach p,$(PRECISIONS),$(BUILD)/runs/$(p)/biped_scenario.csv $(BUILD)/runs/$(p)/biped_scenario_lookahead.csv) verify/firmware/biped.py | $(VENV_STAMP)
 	@$(PY) -m verify.firmware.biped --fw $(FW)/biped --host $(BUILD)/runs --out $@ || { rm -f $@; exit 1; }

@@ -42,6 +42,19 @@ def constants(p: BipedParams) -> dict[str, float]:
     }
 
 
+_LQR_CACHE: dict = {}
+LQR_STATES = ("(x_pend - x_target) [N m/m]", "x_pend' [N m s/m]", "theta_wheel [N m/rad]", "theta_wheel' [N m s/rad]")
+
+
+def lqr_gains(p: BipedParams):
+    """The FF stage's LQR gains of [lqr] on [model]'s constants (takenaka.lqr_ff_gains): K (2 x 4)."""
+    key = (tuple(sorted(p.model.items())), p.control["dt"], tuple(sorted(p.lqr.items())))
+    if key not in _LQR_CACHE:
+        K, _ = m.lqr_ff_gains(dict(p.model, dt=p.control["dt"]), p.lqr)
+        _LQR_CACHE[key] = [[float(v) for v in row] for row in K]
+    return _LQR_CACHE[key]
+
+
 # Contracts of the void kernels for every input (issue 9): they return no
 # status, so each header states its domain, what comes out outside it, and who
 # checks.  Outside the domain a kernel still writes only its outputs and never
@@ -259,6 +272,13 @@ def params_defines(p: BipedParams, precision: Precision) -> list:
         ("BIPED_X_PEND_MAX", L(li["x_pend_max"]), "limits.x_pend_max [m], bound of |x_pend|"),
         ("BIPED_THETA_WHEEL_MAX", L(li["theta_wheel_max"]), "limits.theta_wheel_max [rad], bound of |theta_wheel|"),
         ("BIPED_Z_SERIES", L(m.Z_SERIES), "|w2 dt^2| up to which (24) uses the series"),
+        ("BIPED_LQR_FF_LOOKAHEAD", f"{p.lqr['ff_lookahead']}",
+         "lqr.ff_lookahead: 1 if the look-ahead loop's FF stage uses the LQR gains (sim_biped_run)"),
+        *[(f"BIPED_LQR_K{i}{j}", L(K[i][j]),
+           f"FF-stage LQR gain, {('M_pend_stab', 'M_wheel_stab')[i]} per "
+           f"{LQR_STATES[j]} "
+           "(derive/biped/takenaka.py lqr_ff_gains, [lqr] weights)")
+          for K in [lqr_gains(p)] for i in range(2) for j in range(4)],
     ]
 
 

@@ -32,6 +32,15 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "theta_wheel_max": positive("rad", "bound of |theta_wheel|: beyond it the loop latches BIPED_ERR_DIVERGED",
                                     maximum=3.2),
     },
+    "lqr": {
+        "ff_lookahead": Key("-", "1: the look-ahead loop's FF stage uses the LQR gains; 0: the paper's (44) + PD",
+                            kind="int", minimum=0, maximum=1),
+        "w_M": positive("1/(N m)^2", "LQR weight of the total stabilization moment about the target ZMP"),
+        "w_F": nonnegative("1/N^2", "LQR weight of the stabilization's horizontal force"),
+        "q_x": nonnegative("1/m^2", "LQR weight of x_pend - x_target"),
+        "q_theta": nonnegative("1/rad^2", "LQR weight of theta_wheel"),
+        "r": positive("1/(N m)^2", "LQR weight of each stabilization moment"),
+    },
     "scenario": {
         "T_stance": positive("s", "stance phase of a running step"),
         "T_flight": nonnegative("s", "flight phase of a running step"),
@@ -56,6 +65,7 @@ class BipedParams:
     model: dict[str, float]
     control: dict[str, Any]
     limits: dict[str, float]
+    lqr: dict[str, Any]
     scenario: dict[str, Any]
 
 

@@ -258,3 +258,67 @@ def allowed_ranges(F_z, x_zmp, s_min, s_max, w_mu, margin):
     lo = sp.Min(s_min + margin, mid)
     hi = sp.Max(s_max - margin, mid)
     return -w_mu * Fz, w_mu * Fz, Fz * (x_zmp - hi), Fz * (x_zmp - lo)
+
+
+# --- FF-stage stabilizer by discrete LQR (not in the paper; docs/biped_running.md) -------------------
+M_ps, M_ws = sp.symbols("M_pend_stab M_wheel_stab", real=True)
+
+
+def lqr_outputs():
+    """The weighted outputs of the combined perturbation model as y = C s + D u, s = (x_pend - x_target,
+    x_pend', theta_wheel, theta_wheel'), u = (M_pend_stab, M_wheel_stab):
+    the total stabilization moment about the target ZMP, M_pend_stab + M_wheel_stab ((11), (19): the
+    pendulum's moment about the ZMP is its M_pend (3), the flywheel's I_wheel theta'' = M_wheel (6)),
+    the stabilization's horizontal force m_pend w2 x_pend + M_pend_stab / h ((5) with w2 = (g + z'')/h),
+    and the four states.  Returns (names, C, D) with C, D SymPy matrices in w2, m_pend, h."""
+    s = sp.Matrix([x_pend, v_pend, theta_w, omega_w])
+    u = sp.Matrix([M_ps, M_ws])
+    F = pendulum_force().subs({M_pend: M_ps}).subs(g + ddz_pend, w2 * h)
+    y = sp.Matrix([M_ps + M_ws, sp.expand(F), x_pend, v_pend, theta_w, omega_w])
+    assert sp.simplify(F - (m_pend * w2 * x_pend + M_ps / h)) == 0
+    return ["M_total", "F_stab", "x", "v", "theta", "omega"], y.jacobian(s), y.jacobian(u)
+
+
+def lqr_ff_model(values: dict):
+    """(A, B) of the combined perturbation model for one sample at w2 = g/h: the pendulum (24)
+    (zoh_pendulum_exprs, input M_pend_stab with gain 1/(h m_pend)) and the flywheel (6) (wheel_zoh),
+    as floats from values = {m_pend, h, g, I_wheel, dt}."""
+    import numpy as np
+    sub = {m_pend: values["m_pend"], h: values["h"], g: values["g"], I_wheel: values["I_wheel"], dt: values["dt"]}
+    sub[w2] = values["g"] / values["h"]
+    Ap, Bp = zoh_pendulum_exprs("hyperbolic")
+    A = np.zeros((4, 4))
+    B = np.zeros((4, 2))
+    A[:2, :2] = np.array([float(sp.N(e.subs(sub), 30)) for e in Ap]).reshape(2, 2)
+    B[:2, 0] = [float(sp.N(e.subs(sub), 30)) for e in Bp]
+    wn = wheel_zoh()
+    for i, e in enumerate(wn):
+        A[2 + i, 2] = float(sp.N(sp.diff(e, theta_w).subs(sub), 30))
+        A[2 + i, 3] = float(sp.N(sp.diff(e, omega_w).subs(sub), 30))
+        B[2 + i, 1] = float(sp.N(sp.diff(e, M_wheel).subs(sub), 30))
+    return A, B
+
+
+def lqr_ff_gains(values: dict, weights: dict):
+    """Discrete LQR gains K (2 x 4) of the FF stage's stabilizer: u = -K s with s, u of lqr_outputs,
+    minimizing sum_k y' W y + r |u|^2 with W = diag(w_M, w_F, q_x, 0, q_theta, 0) on the model of
+    lqr_ff_model (scipy.linalg.solve_discrete_are with the cross term).  The periodic gait's w2 varies
+    (0 in flight, up to ~3 g/h in stance); its mean is g/h because z_pend'' has mean 0 over a period.
+    Returns (K, closed-loop eigenvalues)."""
+    import numpy as np
+    from scipy.linalg import solve_discrete_are
+    A, B = lqr_ff_model(values)
+    _, C, D = lqr_outputs()
+    sub = {m_pend: values["m_pend"], h: values["h"], w2: values["g"] / values["h"]}
+    Cn = np.array(C.subs(sub).evalf(30), dtype=float)
+    Dn = np.array(D.subs(sub).evalf(30), dtype=float)
+    W = np.diag([weights["w_M"], weights["w_F"], weights["q_x"], 0.0, weights["q_theta"], 0.0])
+    Q = Cn.T @ W @ Cn
+    R = Dn.T @ W @ Dn + weights["r"] * np.eye(2)
+    N = Cn.T @ W @ Dn
+    P = solve_discrete_are(A, B, Q, R, s=N)
+    K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A + N.T)
+    eig = np.linalg.eigvals(A - B @ K)
+    if not np.all(np.abs(eig) < 1.0):
+        raise ValueError(f"LQR closed loop not stable: |eig| = {np.abs(eig)}")
+    return K, eig

@@ -8,7 +8,8 @@
  * Linked with -Wl,--wrap=biped_comp_step: every call of the compensation
  * step from sim_biped goes through __wrap_biped_comp_step below, which
  * brackets it with the instruction-count markers (FF stage, then FB stage,
- * every cycle).
+ * every cycle).  Built with -DFW_BIPED_LOOKAHEAD: sim_biped --lookahead (the
+ * look-ahead loop's paths), biped_comp_pose_next counted as well.
  */
 #include "biped_comp.h"
 #include "fw_markers.h"
@@ -29,6 +30,23 @@ int __wrap_biped_comp_step(biped_comp_t *st, const biped_comp_input_t *in, biped
     return r;
 }
 
+#ifdef FW_BIPED_LOOKAHEAD
+/* The look-ahead loop's FB stage also predicts its next pose each cycle (-Wl,--wrap=biped_comp_pose_next):
+ * counted too, so that a cycle is FF step, pose_next, FB step. */
+void __real_biped_comp_pose_next(const biped_comp_t *st, ipc_real_t ddz_pend, ipc_real_t x_body_next,
+                                 ipc_real_t theta_body_next, ipc_real_t *x_body_mdfd_next, ipc_real_t *theta_body_mdfd_next);
+void __wrap_biped_comp_pose_next(const biped_comp_t *st, ipc_real_t ddz_pend, ipc_real_t x_body_next,
+                                 ipc_real_t theta_body_next, ipc_real_t *x_body_mdfd_next, ipc_real_t *theta_body_mdfd_next);
+
+void __wrap_biped_comp_pose_next(const biped_comp_t *st, ipc_real_t ddz_pend, ipc_real_t x_body_next,
+                                 ipc_real_t theta_body_next, ipc_real_t *x_body_mdfd_next, ipc_real_t *theta_body_mdfd_next)
+{
+    fw_marker_begin();
+    __real_biped_comp_pose_next(st, ddz_pend, x_body_next, theta_body_next, x_body_mdfd_next, theta_body_mdfd_next);
+    fw_marker_end();
+}
+#endif
+
 /* newlib's rename() is link() + unlink(), which semihosting lacks; librdimon
  * has _rename (SYS_RENAME): retarget rename() to it, as board support does. */
 int _rename(const char *from, const char *to);
@@ -38,7 +56,14 @@ int rename(const char *from, const char *to) { return _rename(from, to); }
 int main(void)
 {
     static char arg0[] = "sim_biped", arg1[] = "--out", arg2[] = FW_BIPED_OUT;
+#ifdef FW_BIPED_LOOKAHEAD
+    static char arg3[] = "--lookahead";
+    char *argv[] = {arg0, arg1, arg2, arg3, 0};
+    fw_marker_calibrate();
+    return sim_biped_main(4, argv);
+#else
     char *argv[] = {arg0, arg1, arg2, 0};
     fw_marker_calibrate();
     return sim_biped_main(3, argv);
+#endif
 }

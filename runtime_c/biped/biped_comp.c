@@ -10,7 +10,9 @@
  *   3. x_pend^target = LPF(M_full)/(m_pend g) (Fig. 18), the low-pass being
  *      updated with this cycle's M_full first
  *   4. M_pend_stab = -K_x (x_pend - x_target) - K_v x_pend' with K_x, K_v, of
- *      (44) from the plan tables (App. B); M_wheel_stab: PD (Sec. 4.3)
+ *      (44) from the plan tables (App. B); M_wheel_stab: PD (Sec. 4.3).
+ *      cfg.stab_lqr = 1 (not in the paper): both from -K_lqr (x_pend - x_target,
+ *      x_pend', theta_wheel, theta_wheel'), the LQR of derive/biped/takenaka.py
  *   5. limiter-distributor (Fig. 8): F_unltd = M_pend_stab/h + z^-1 F_bias (14)
  *      (cfg.F_bias_current = 1, FF only: this cycle's F_bias instead, exact),
  *      M_unltd = M_pend_stab + M_wheel_stab (19); the 2-D limiter (Sec. 4.4)
@@ -150,6 +152,15 @@ void biped_comp_default_config(biped_comp_config_t *cfg)
     cfg->theta_wheel_max = BIPED_THETA_WHEEL_MAX;
     cfg->F_bias_current = 0;
     cfg->fb_model = 0;
+    cfg->stab_lqr = 0;
+    cfg->K_lqr[0] = BIPED_LQR_K00;
+    cfg->K_lqr[1] = BIPED_LQR_K01;
+    cfg->K_lqr[2] = BIPED_LQR_K02;
+    cfg->K_lqr[3] = BIPED_LQR_K03;
+    cfg->K_lqr[4] = BIPED_LQR_K10;
+    cfg->K_lqr[5] = BIPED_LQR_K11;
+    cfg->K_lqr[6] = BIPED_LQR_K12;
+    cfg->K_lqr[7] = BIPED_LQR_K13;
 }
 
 static int config_ok(int32_t mode, const biped_comp_config_t *cfg)
@@ -161,7 +172,8 @@ static int config_ok(int32_t mode, const biped_comp_config_t *cfg)
     const int32_t n_nonneg = (int32_t)(sizeof nonneg / sizeof nonneg[0]);
     if ((mode != BIPED_MODE_FF && mode != BIPED_MODE_FB) || !finite_all(pos, n_pos)
         || !finite_all(nonneg, n_nonneg) || !isfinite(cfg->C_wheel)
-        || (cfg->F_bias_current != 0 && cfg->F_bias_current != 1) || (cfg->fb_model != 0 && cfg->fb_model != 1)) {
+        || (cfg->F_bias_current != 0 && cfg->F_bias_current != 1) || (cfg->fb_model != 0 && cfg->fb_model != 1)
+        || (cfg->stab_lqr != 0 && cfg->stab_lqr != 1) || !finite_all(cfg->K_lqr, 8)) {
         return 0;
     }
     for (int32_t i = 0; i < n_pos; ++i) {
@@ -418,10 +430,18 @@ static int32_t cycle(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_
     o->K_x = plan->K_x[k];
     o->K_v = plan->K_v[k];
     o->alpha_still = plan->alpha_still[k];
-    M_pend_stab = -o->K_x * (st->x_pend - o->x_target) - o->K_v * st->v_pend;
     wheel[0] = st->theta_wheel;
     wheel[1] = st->omega_wheel;
-    biped_wheel_stab(wheel, c->kp_wheel, c->kd_wheel, &M_wheel_stab);
+    if (c->stab_lqr) {
+        /* cfg.stab_lqr = 1: one LQR state feedback for both (docs/biped_running.md) */
+        const ipc_real_t e = st->x_pend - o->x_target;
+        const ipc_real_t *K = c->K_lqr;
+        M_pend_stab = -(K[0] * e + K[1] * st->v_pend + K[2] * st->theta_wheel + K[3] * st->omega_wheel);
+        M_wheel_stab = -(K[4] * e + K[5] * st->v_pend + K[6] * st->theta_wheel + K[7] * st->omega_wheel);
+    } else {
+        M_pend_stab = -o->K_x * (st->x_pend - o->x_target) - o->K_v * st->v_pend;
+        biped_wheel_stab(wheel, c->kp_wheel, c->kd_wheel, &M_wheel_stab);
+    }
 
     /* 5. limiter-distributor, Fig. 8, (14), (19), Sec. 4.4.  input_ok() has
      * checked the ranges: biped_limiter_2d cannot (it takes NaN for "none"). */

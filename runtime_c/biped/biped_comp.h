@@ -97,6 +97,15 @@ typedef struct {
                                 rest: I += K_M dt (M_full - M_pert - I), stable for 0 < K_M dt < 2 with an exact
                                 model (K_M dt = 1: I = M_full - M_pert); F_mdfd = F_full - F_pert + F_pend and the
                                 limiter uses this cycle's non-feedthrough part (as F_bias_current = 1) */
+    int32_t stab_lqr;      /**< 0 (default, the paper's): M_pend_stab by (43)-(44), M_wheel_stab by the PD of Sec. 4.3;
+                                1 (not in the paper; the look-ahead loop's FF stage, docs/biped_running.md): both from
+                                one state feedback, (M_pend_stab, M_wheel_stab) = -K_lqr (x_pend - x_target, x_pend',
+                                theta_wheel, theta_wheel'), a discrete LQR of the combined pendulum + flywheel model that
+                                weights their sum (the moment about the target ZMP) and the horizontal force heavily:
+                                the flywheel's angular momentum goes back in stance through the pendulum.  The limiter,
+                                (8)/(16) and the rest of the cycle are unchanged */
+    ipc_real_t K_lqr[8];   /**< row-major 2 x 4 gains of stab_lqr = 1: rows M_pend_stab, M_wheel_stab [N m]; columns per
+                                m, m/s, rad, rad/s; default BIPED_LQR_K00..K13 (params/biped.toml [lqr]); any finite */
 } biped_comp_config_t;
 
 /** Gain tables of one gait, filled by biped_comp_plan (Appendix B). */
@@ -179,7 +188,7 @@ typedef struct {
     ipc_real_t x_target;          /**< x_pend^target, m (Fig. 18) */
     ipc_real_t x_pend, v_pend;    /**< pendulum state at this cycle */
     ipc_real_t theta_wheel, omega_wheel; /**< flywheel state at this cycle */
-    ipc_real_t K_x, K_v, alpha_still; /**< gains used, (41), (44) */
+    ipc_real_t K_x, K_v, alpha_still; /**< the plan's gains of this sample, (41), (44) (used unless cfg.stab_lqr) */
     ipc_real_t q_E;               /**< divergent-component prediction q_k^E (37) of this cycle's state */
     ipc_real_t q_E_next;          /**< q_{k+1}^E of the next state with the same gait's r(k+1) (38) */
     ipc_real_t M_err;             /**< FB: M_full - M_mdfd (20); FF: 0 */
@@ -202,7 +211,8 @@ void biped_comp_default_config(biped_comp_config_t *cfg);
  * @param cfg model and gains; m_pend, h, g, I_wheel, dt, T_conv, T_target,
  *            x_pend_max, theta_wheel_max > 0, kp_wheel, kd_wheel, K_M >= 0,
  *            C_wheel any, all finite, with 1/(h m_pend), g/h, x_pend_max/dt,
- *            theta_wheel_max/dt finite; F_bias_current 0 or 1; fb_model 0 or 1
+ *            theta_wheel_max/dt finite; F_bias_current 0 or 1; fb_model 0 or 1; stab_lqr 0 or 1,
+ *            K_lqr finite
  * @return BIPED_OK, or BIPED_ERR_ARGUMENT (bad mode, NULL cfg, a field outside
  *         its domain): then *st (st != NULL) is reset to a defined state (all
  *         fields 0) with st->fault = BIPED_ERR_ARGUMENT latched, so that

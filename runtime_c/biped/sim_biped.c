@@ -2,7 +2,15 @@
  * sim_biped: the synthetic running scenario through the compiled compensation
  * loop, two stages in series (FF then FB, as the paper ran it, Sec. 4.5).
  *
- *   sim_biped [--out FILE.csv]
+ *   sim_biped [--out FILE.csv] [--lookahead]
+ *
+ * --lookahead: the compensation paths of the look-ahead loop (sim_biped_run --lookahead 1,
+ * docs/biped_running.md), for the instruction counts on the emulated MCU: FF stage with this
+ * cycle's force bias (cfg.F_bias_current = 1) and the LQR stabilizer (cfg.stab_lqr =
+ * BIPED_LQR_FF_LOOKAHEAD), FB stage with the internal model (cfg.fb_model = 1, biped_comp_pose_next
+ * each cycle); its synthetic full model is then the central-difference one of the look-ahead loop:
+ * the error M_full, the FF stage's held moments of this cycle, the FB stage's own perturbation
+ * models on its poses k-1, k and k+1 (5 % off) and the nonlinear term.
  *
  * The scenario (generated biped_scenario.h, from params/biped.toml [scenario])
  * is the one of verify/reference/biped.py run_two_stage(): running steps of
@@ -67,13 +75,17 @@ int main(int argc, char **argv)
     ipc_real_t ddz[N_STEP];
     biped_comp_t ff, fb;
     ipc_real_t prev_M = IPC_REAL(0.0), prev_F = IPC_REAL(0.0);
+    ipc_real_t x_fb_prev = IPC_REAL(0.0), th_fb_prev = IPC_REAL(0.0);
+    int lookahead = 0;
     const int n_pulse = (int)(0.03 / (double)BIPED_DT + 0.5);
     FILE *f;
     for (int a = 1; a < argc; ++a) {
         if (strcmp(argv[a], "--out") == 0 && a + 1 < argc) {
             path = argv[++a];
+        } else if (strcmp(argv[a], "--lookahead") == 0) {
+            lookahead = 1;
         } else {
-            fprintf(stderr, "usage: sim_biped [--out FILE.csv]\n");
+            fprintf(stderr, "usage: sim_biped [--out FILE.csv] [--lookahead]\n");
             return 2;
         }
     }
@@ -90,9 +102,15 @@ int main(int argc, char **argv)
         ddz[i] = prof[i].ddz;
     }
     {
-        biped_comp_config_t cfg;
+        biped_comp_config_t cfg, cfg_ff;
         biped_comp_default_config(&cfg);
-        if (biped_comp_init(&ff, BIPED_MODE_FF, &cfg) != BIPED_OK || biped_comp_init(&fb, BIPED_MODE_FB, &cfg) != BIPED_OK) {
+        cfg_ff = cfg;
+        if (lookahead) {
+            cfg_ff.F_bias_current = 1;
+            cfg_ff.stab_lqr = BIPED_LQR_FF_LOOKAHEAD;
+            cfg.fb_model = 1;
+        }
+        if (biped_comp_init(&ff, BIPED_MODE_FF, &cfg_ff) != BIPED_OK || biped_comp_init(&fb, BIPED_MODE_FB, &cfg) != BIPED_OK) {
             fprintf(stderr, "sim_biped: bad configuration\n");
             fclose(f);
             remove(tmp);
@@ -148,6 +166,24 @@ int main(int argc, char **argv)
                 in.theta_body = o1.theta_body_mdfd;
                 in.M_full = M + prev_M + BIPED_SCN_NONLINEAR * BIPED_M_PEND * BIPED_G * dx * dx;
                 in.F_full = F + prev_F;
+                if (lookahead) {
+                    /* the look-ahead loop's full model: central differences on the FB stage's poses k-1, k
+                     * and the predicted k+1 (its own models 5 % off), the FF stage's moments of this cycle */
+                    ipc_real_t xn, thn, ddx, ddth;
+                    const ipc_real_t x_c = fb.x_pend, th_c = fb.theta_wheel;
+                    const ipc_real_t inv_dt2 = IPC_REAL(1.0) / (BIPED_DT * BIPED_DT);
+                    biped_comp_pose_next(&fb, s->ddz, in.x_body, in.theta_body, &xn, &thn);
+                    thn -= in.theta_body;
+                    xn -= in.x_body + BIPED_C_WHEEL * thn;
+                    ddx = (xn - IPC_REAL(2.0) * x_c + x_fb_prev) * inv_dt2;
+                    ddth = (thn - IPC_REAL(2.0) * th_c + th_fb_prev) * inv_dt2;
+                    x_fb_prev = x_c;
+                    th_fb_prev = th_c;
+                    in.M_full = M + o1.M_pend + o1.M_wheel + BIPED_SCN_NONLINEAR * BIPED_M_PEND * BIPED_G * dx * dx
+                                + IPC_REAL(1.05) * (BIPED_M_PEND * BIPED_H * ddx - BIPED_M_PEND * (BIPED_G + s->ddz) * x_c
+                                                    + BIPED_I_WHEEL * ddth);
+                    in.F_full = F + o1.F_pend + IPC_REAL(1.05) * BIPED_M_PEND * ddx;
+                }
                 if (biped_comp_step(&fb, &in, &o2) != BIPED_OK) {
                     fprintf(stderr, "sim_biped: FB step failed\n");
                     fclose(f);

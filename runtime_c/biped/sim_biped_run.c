@@ -1,7 +1,11 @@
 /*
  * sim_biped_run: the BIPED running loop on the full model (Takenaka Fig. 1 (b), Sec. 4.5, 5).
  *
- *   sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M v] [--samples n] [--lookahead 0|1]
+ *   sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M v] [--samples n] [--lookahead 0|1] [--ff-stab paper|lqr]
+ *
+ * --ff-stab: the FF stage's stabilization moments: "paper" ((43)-(44) and the flywheel PD) or "lqr"
+ * (cfg.stab_lqr = 1, the LQR gains of params/biped.toml [lqr]); default "lqr" for --lookahead 1 when
+ * lqr.ff_lookahead = 1 (BIPED_LQR_FF_LOOKAHEAD), else "paper".  The FB stage keeps the paper's.
  *
  * --lookahead 1 (docs/biped_running.md): the gait's next sample is known, so the FF stage runs one
  * cycle ahead on alpha_0's reaction by central differences and the FB stage uses its internal model
@@ -477,10 +481,10 @@ static int run_lookahead(const gait_t *g, const char *gait_path, FILE *f, biped_
     return 0;
 }
 
-static int run_gait(const char *gait_path, const char *path, double K_M, int n_samples, int lookahead)
+static int run_gait(const char *gait_path, const char *path, double K_M, int n_samples, int lookahead, int ff_lqr)
 {
     gait_t g;
-    biped_comp_config_t cfg;
+    biped_comp_config_t cfg, cfg_ff;
     biped_comp_t ff, fb;
     ipc_real_t a0[3][9], a2[3][9];       /* q of [0] now, [1] one sample earlier, [2] two earlier */
     ipc_real_t ddz[BIPED_MAX_STEPS];
@@ -512,7 +516,9 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
     cfg.K_M = (ipc_real_t)(K_M >= 0.0 ? K_M : g.key[K_KM]);
     cfg.F_bias_current = lookahead ? 1 : (int32_t)g.key[K_FBIAS];
     cfg.fb_model = lookahead ? 1 : 0;
-    if (biped_comp_init(&ff, BIPED_MODE_FF, &cfg) != BIPED_OK || biped_comp_init(&fb, BIPED_MODE_FB, &cfg) != BIPED_OK) {
+    cfg_ff = cfg;
+    cfg_ff.stab_lqr = ff_lqr;
+    if (biped_comp_init(&ff, BIPED_MODE_FF, &cfg_ff) != BIPED_OK || biped_comp_init(&fb, BIPED_MODE_FB, &cfg) != BIPED_OK) {
         fprintf(stderr, "error: %s: the header's constants and gains are not a valid configuration\n", gait_path);
         free(g.v);
         return 2;
@@ -531,8 +537,8 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
     for (int i = 0; i < g.n_header; ++i) {
         fprintf(f, "%s\n", g.header[i]);
     }
-    fprintf(f, "# K_M_used = %.17g\n# lookahead = %d\n# samples = %d\n%s\n", (double)cfg.K_M, lookahead, n_samples,
-            RUN_COLUMNS);
+    fprintf(f, "# K_M_used = %.17g\n# lookahead = %d\n# ff_stab = %s\n# samples = %d\n%s\n", (double)cfg.K_M, lookahead,
+            ff_lqr ? "lqr" : "paper", n_samples, RUN_COLUMNS);
     rc = 0;
     if (lookahead) {
         rc = run_lookahead(&g, gait_path, f, &ff, &fb, n_samples);
@@ -603,7 +609,7 @@ int main(int argc, char **argv)
 {
     const char *path = NULL, *gait = NULL;
     double K_M = -1.0;
-    int n_samples = 0, lookahead = 0;
+    int n_samples = 0, lookahead = 0, ff_stab = -1;
     for (int a = 1; a < argc; ++a) {
         if (strcmp(argv[a], "--out") == 0 && a + 1 < argc) {
             path = argv[++a];
@@ -623,6 +629,14 @@ int main(int argc, char **argv)
                 return 2;
             }
             lookahead = v[0] == '1';
+        } else if (strcmp(argv[a], "--ff-stab") == 0 && a + 1 < argc) {
+            const char *v = argv[++a];
+            if (strcmp(v, "paper") != 0 && strcmp(v, "lqr") != 0) {
+                fprintf(stderr, "error: --ff-stab: value '%s' is not allowed; allowed: paper ((43)-(44) and the flywheel PD) "
+                                "or lqr (params/biped.toml [lqr])\n", v);
+                return 2;
+            }
+            ff_stab = v[0] == 'l';
         } else if (strcmp(argv[a], "--samples") == 0 && a + 1 < argc) {
             char *end;
             long v = strtol(argv[++a], &end, 10);
@@ -637,8 +651,12 @@ int main(int argc, char **argv)
         }
     }
     if (gait == NULL || path == NULL) {
-        fprintf(stderr, "usage: sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M v] [--samples n] [--lookahead 0|1]\n");
+        fprintf(stderr, "usage: sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M v] [--samples n] [--lookahead 0|1] "
+                        "[--ff-stab paper|lqr]\n");
         return 2;
     }
-    return run_gait(gait, path, K_M, n_samples, lookahead);
+    if (ff_stab < 0) {
+        ff_stab = lookahead && BIPED_LQR_FF_LOOKAHEAD;
+    }
+    return run_gait(gait, path, K_M, n_samples, lookahead, ff_stab);
 }

@@ -31,6 +31,8 @@ typedef struct {{
     ipc_real_t {config};
     int32_t F_bias_current;
     int32_t fb_model;
+    int32_t stab_lqr;
+    ipc_real_t K_lqr[8];
 }} biped_comp_config_t;
 typedef struct {{
     int32_t n;
@@ -134,7 +136,11 @@ class CStage:
         self.cfg = self.ffi.new("biped_comp_config_t *")
         self.lib.biped_comp_default_config(self.cfg)
         for name, value in config.items():
-            setattr(self.cfg, name, value)
+            if name == "K_lqr":
+                for i, v in enumerate(value):
+                    self.cfg.K_lqr[i] = v
+            else:
+                setattr(self.cfg, name, value)
         if self.lib.biped_comp_init(self.st, mode, self.cfg) != 0:
             raise ValueError(f"biped_comp_init rejected the configuration {config}")
 
@@ -170,7 +176,9 @@ def default_config(precision: str = "double") -> dict:
     ffi, lib = load(precision)
     cfg = ffi.new("biped_comp_config_t *")
     lib.biped_comp_default_config(cfg)
-    return {name: getattr(cfg, name) for name in CONFIG_FIELDS + ["F_bias_current", "fb_model"]}
+    out = {name: getattr(cfg, name) for name in CONFIG_FIELDS + ["F_bias_current", "fb_model", "stab_lqr"]}
+    out["K_lqr"] = [cfg.K_lqr[i] for i in range(8)]
+    return out
 
 
 def zoh(precision: str, w2: float, dt: float, inv_hm: float | None = None):

@@ -309,8 +309,13 @@ static int config_valid(int32_t mode, const biped_comp_config_t *c)
         }
     }
     if (!isfinite(c->C_wheel) || (c->F_bias_current != 0 && c->F_bias_current != 1)
-        || (c->fb_model != 0 && c->fb_model != 1)) {
+        || (c->fb_model != 0 && c->fb_model != 1) || (c->stab_lqr != 0 && c->stab_lqr != 1)) {
         return 0;
+    }
+    for (int i = 0; i < 8; ++i) {
+        if (!isfinite(c->K_lqr[i])) {
+            return 0;
+        }
     }
     {
         const ipc_real_t inv_hm = IPC_REAL(1.0) / (c->h * c->m_pend);
@@ -374,6 +379,11 @@ static void random_config(fz_t *f, biped_comp_config_t *c, int32_t *mode)
         c->F_bias_current = (int32_t)fz_int(f, -1, 2);
     }
     c->fb_model = fz_int(f, 0, 15) == 0 ? (int32_t)fz_int(f, -1, 2) : (int32_t)fz_int(f, 0, 1);
+    c->stab_lqr = fz_int(f, 0, 15) == 0 ? (int32_t)fz_int(f, -1, 2) : (int32_t)fz_int(f, 0, 1);
+    if (fz_int(f, 0, 31) == 0) {
+        const ipc_real_t edges[] = {IPC_REAL(0.0), (ipc_real_t)HUGE_VAL, (ipc_real_t)NAN};
+        c->K_lqr[fz_int(f, 0, 7)] = fz_real(f, IPC_REAL(-1e4), IPC_REAL(1e4), edges, 3);
+    }
 }
 
 static void random_input(fz_t *f, biped_comp_input_t *in, ipc_real_t ddz, int hostile)
@@ -428,7 +438,7 @@ static int state_equal(const biped_comp_t *s, const biped_comp_t *t)
            && FZ_SAME(c->T_target, d->T_target) && FZ_SAME(c->kp_wheel, d->kp_wheel) && FZ_SAME(c->kd_wheel, d->kd_wheel)
            && FZ_SAME(c->K_M, d->K_M) && FZ_SAME(c->x_pend_max, d->x_pend_max)
            && FZ_SAME(c->theta_wheel_max, d->theta_wheel_max) && c->F_bias_current == d->F_bias_current
-           && c->fb_model == d->fb_model
+           && c->fb_model == d->fb_model && c->stab_lqr == d->stab_lqr
            && FZ_SAME(s->inv_hm, t->inv_hm) && FZ_SAME(s->decay, t->decay) && FZ_SAME(s->lpf_a, t->lpf_a)
            && s->mode == t->mode && s->planned == t->planned && s->k == t->k && s->active == t->active
            && s->fault == t->fault && plan_equal(&s->curr, &t->curr) && plan_equal(&s->cyc, &t->cyc)

@@ -63,6 +63,8 @@ class Model:
     zmp_margin: float
     F_bias_current: int = 0     # 1: FF uses this cycle's non-feedthrough part instead of (14)
     fb_model: int = 0           # 1: FB with the internal model (look-ahead; docs/biped_running.md)
+    stab_lqr: int = 0           # 1: both stabilization moments = -K_lqr (x_pend - x_target, x_pend', theta, theta')
+    K_lqr: tuple = ()           # 2 x 4 gains of stab_lqr (lqr_gains)
 
     @staticmethod
     def from_params(p: dict | None = None) -> "Model":
@@ -72,7 +74,8 @@ class Model:
         return Model(float(mo["m_pend"]), float(mo["h"]), I, float(mo["C_wheel"]), float(mo["g"]),
                      float(c["dt"]), float(c["T_conv"]), float(c["T_target"]),
                      I * c["wheel_omega"] ** 2, 2.0 * c["wheel_zeta"] * I * c["wheel_omega"],
-                     float(c["K_M"]), float(li["w_mu"]), float(li["zmp_margin"]))
+                     float(c["K_M"]), float(li["w_mu"]), float(li["zmp_margin"]),
+                     K_lqr=tuple(map(tuple, lqr_gains(p))))
 
     @property
     def decay(self) -> float:
@@ -188,6 +191,33 @@ def plan(model: Model, ddz_curr, ddz_cyc) -> Plan:
     return Plan(lp, lq, gp, gq, P, gait_table(model, ddz_curr, q_row), gait_table(model, ddz_cyc, q_row))
 
 
+# --- the FF stage's LQR stabilizer (not in the paper; docs/biped_running.md) --------------
+def lqr_gains(p: dict | None = None) -> np.ndarray:
+    """K (2 x 4) of u = (M_pend_stab, M_wheel_stab) = -K (x_pend - x_target, x_pend', theta_wheel,
+    theta_wheel'): discrete LQR (scipy) of the pendulum (3) + flywheel (6), both held over dt (zoh by
+    expm), at w2 = g/h (a periodic gait's mean), params/biped.toml [model] (from the full model) and
+    [lqr]: per sample w_M (M_pend_stab + M_wheel_stab)^2 + w_F (m_pend w2 x_pend + M_pend_stab/h)^2 +
+    q_x x^2 + q_theta theta^2 + r |u|^2 (the moment about the target ZMP and the force of (5))."""
+    from scipy.linalg import solve_discrete_are
+    p = p or load_params()
+    mo, c, q = p["model"], p["control"], p["lqr"]
+    m, h, g, I = (float(mo[k]) for k in ("m_pend", "h", "g", "I_wheel"))
+    dt = float(c["dt"])
+    w2 = g / h
+    Ap, Bp = zoh(w2, dt, 1.0 / (h * m))
+    Aw, Bw = zoh(0.0, dt, 1.0 / I)
+    A = np.block([[Ap, np.zeros((2, 2))], [np.zeros((2, 2)), Aw]])
+    B = np.zeros((4, 2))
+    B[:2, 0], B[2:, 1] = Bp, Bw
+    # rows: M_total, F, x, theta (cost y' W y with y = C s + D u)
+    C = np.array([[0.0, 0, 0, 0], [m * w2, 0, 0, 0], [1, 0, 0, 0], [0, 0, 1, 0]])
+    D = np.array([[1.0, 1.0], [1.0 / h, 0.0], [0, 0], [0, 0]])
+    W = np.diag([q["w_M"], q["w_F"], q["q_x"], q["q_theta"]])
+    Q, R, N = C.T @ W @ C, D.T @ W @ D + q["r"] * np.eye(2), C.T @ W @ D
+    P = solve_discrete_are(A, B, Q, R, s=N)
+    return np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A + N.T)
+
+
 # --- Sec. 4.4 ---------------------------------------------------------------------
 def limiter_2d(F_u: float, M_u: float, rg, h: float):
     """Two-dimensional limiter as Sec. 4.4 describes it.  Returns (F_ltd, M_ltd, dM_pend, dM_wheel).
@@ -297,8 +327,12 @@ class Stage:
         self.lpf = a * self.lpf + (1.0 - a) * u                    # Fig. 18 low-pass
         x_t = self.lpf / (m.m_pend * m.g)
         Kx, Kv = tab.K_x[k], tab.K_v[k]
-        M_ps = -Kx * (self.x[0] - x_t) - Kv * self.x[1]            # App. B PD with (44)
-        M_ws = -m.kp_wheel * self.wheel[0] - m.kd_wheel * self.wheel[1]   # Sec. 4.3 PD
+        if m.stab_lqr:                                             # one LQR state feedback for both
+            K = np.asarray(m.K_lqr, float)
+            M_ps, M_ws = -K @ np.array([self.x[0] - x_t, self.x[1], self.wheel[0], self.wheel[1]])
+        else:
+            M_ps = -Kx * (self.x[0] - x_t) - Kv * self.x[1]        # App. B PD with (44)
+            M_ws = -m.kp_wheel * self.wheel[0] - m.kd_wheel * self.wheel[1]   # Sec. 4.3 PD
         rg = (F_min, F_max, M_min, M_max) if F_z > 0 else (0.0, 0.0, 0.0, 0.0)
         if internal:                                               # exact: F_full - F_pert + F_pend(M_pend = -I)
             F_bias = F_full - F_pert + m.m_pend * (m.g + ddz) / m.h * self.x[0] - I_new / m.h

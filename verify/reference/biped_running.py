@@ -17,6 +17,7 @@ not import derive/.  From the gait file alone (its header carries the robot):
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -286,7 +287,7 @@ def continued(header: dict, cols: dict, j: int) -> dict:
 
 
 def run_loop_lookahead(header: dict, cols: dict, n: int | None = None, K_M: float | None = None, make_stage=None,
-                       **over):
+                       ff_stab: str = "paper", **over):
     """The loop of sim_biped_run --lookahead 1 (docs/biped_running.md) over the first n samples.
 
     The gait generator knows the next sample: the FF stage runs one cycle ahead on alpha_0's reaction
@@ -294,11 +295,18 @@ def run_loop_lookahead(header: dict, cols: dict, n: int | None = None, K_M: floa
     non-feedthrough force (F_bias_current = 1); the FB stage (fb_model = 1) gets the reaction of
     alpha_2 by central differences on its poses k-1, k and k+1, the last one predicted with the
     previous cycle's moments held (Stage.pose_next on the FF stage's output of k+1).
+    ff_stab: the FF stage's stabilization moments, "paper" ((43)-(44), flywheel PD) or "lqr"
+    (stab_lqr = 1 with core.lqr_gains() of params/biped.toml, sim_biped_run --ff-stab lqr).
     """
+    if ff_stab not in ("paper", "lqr"):
+        raise ValueError(f"ff_stab: {ff_stab!r}; allowed: paper, lqr")
     over = dict(over, F_bias_current=1, fb_model=1)
     rb = Robot.from_header(header)
     model = model_from_header(header, K_M, **over)
-    make_stage = make_stage or (lambda mode: core.Stage(model, mode))
+    model_ff = model
+    if ff_stab == "lqr":
+        model_ff = dataclasses.replace(model, stab_lqr=1, K_lqr=tuple(map(tuple, core.lqr_gains())))
+    make_stage = make_stage or (lambda mode: core.Stage(model_ff if mode == core.FF else model, mode))
     dt, g = float(header["dt"]), float(header["g"])
     n = len(cols["t"]) if n is None else n
     N = int(header["n_step"])

@@ -240,13 +240,14 @@ def strip(name, h, gait, run, out: Path):
 
 # --- the report ---------------------------------------------------------------------------------
 LOOPS = (("", "look-ahead loop"), ("_paper", "paper's loop"))
+FF_LABEL = {"lqr": "FF LQR", "paper": "FF paper's gains"}   # the run header's ff_stab (sim_biped_run --ff-stab)
 
 
-def _loop_check(name, h, gait, run, paper: bool, checks: list):
-    ref = RR.run_loop(h, gait) if paper else RR.run_loop_lookahead(h, gait)
+def _loop_check(name, h, gait, run, paper: bool, checks: list, ff_stab: str = "paper"):
+    ref = RR.run_loop(h, gait) if paper else RR.run_loop_lookahead(h, gait, ff_stab=ff_stab)
     diff = max(float(np.max(np.abs(ref[k] - run[k]))) for k in
                ("a1_x_body", "a1_theta_body", "a2_x_body", "a2_theta_body", "ff_M_mdfd", "fb_M_mdfd", "fb_F_mdfd"))
-    what = "paper's loop" if paper else "look-ahead loop"
+    what = "paper's loop" if paper else f"look-ahead loop, FF {ff_stab}"
     checks.append((f"{name}: C {what} (double) = reference, max |diff| of poses and F/M_mdfd", diff, 1e-7))
 
 
@@ -265,6 +266,8 @@ def mapping_kind(h: dict) -> str:
         return "the paper's chain: alpha_0 by (23) + D"
     if float(h.get("constraint3_am", 0.0)) == 1.0:
         return "beyond the paper: alpha_0 by the full model's angular momentum"
+    if "constraint3_approx" in h and "constraint3_am" in h:
+        return "the paper's mapping: alpha_0 by (23)"
     return ""
 
 
@@ -279,8 +282,13 @@ def report_run(name: str, gait_dir: Path, runs: Path, out: Path, kms: list[float
     hr, run = RR.read_gait(runs / "double" / f"{name}_loop.csv")
     pp = runs / "double" / f"{name}_loop_paper.csv"
     paper = RR.read_gait(pp)[1] if pp.exists() else None
+    fp = runs / "double" / f"{name}_loop_ffpaper.csv"
+    ffpaper = RR.read_gait(fp) if fp.exists() else None
+    ff_stab = str(hr.get("ff_stab", "paper"))
     rb = RR.Robot.from_header(h)
-    _loop_check(name, h, gait, run, False, checks)
+    _loop_check(name, h, gait, run, False, checks, ff_stab)
+    if ffpaper is not None:
+        _loop_check(name, h, gait, ffpaper[1], False, checks, str(ffpaper[0].get("ff_stab", "paper")))
     if paper is not None:
         _loop_check(name, h, gait, paper, True, checks)
     fl_path = runs / "float" / f"{name}_loop.csv"
@@ -301,6 +309,10 @@ def report_run(name: str, gait_dir: Path, runs: Path, out: Path, kms: list[float
         for m in ("a1", "a2"):
             mets[f"P{m}"] = metrics(h, gait, paper, m)
             back[f"P{m}"] = metrics(h, gait, paper, m, central=False)
+    if ffpaper is not None:
+        for m in ("a1", "a2"):
+            mets[f"F{m}"] = metrics(h, gait, ffpaper[1], m)
+            back[f"F{m}"] = metrics(h, gait, ffpaper[1], m, central=False)
     mg = float(h["m_total"]) * float(h["g"])
     phys = flight_physics(h, gait, run, "a2")
     phys0 = flight_physics(h, gait, run, "a0")
@@ -326,7 +338,10 @@ def report_run(name: str, gait_dir: Path, runs: Path, out: Path, kms: list[float
               "| motion | M rms [N m] | M peak [N m] | F excess max [N] | samples outside > 1 % m g | "
               "flight max abs F [N] | flight max abs M [N m] | backward: M rms, F excess, flight F, M |",
               "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    which = ["b0", "p0", "a0", "a1", "a2"]
+    which = ["b0", "p0", "a0", ("a1", f"alpha_1 ({FF_LABEL.get(ff_stab, ff_stab)})"),
+             ("a2", f"alpha_2 ({FF_LABEL.get(ff_stab, ff_stab)})")]
+    if ffpaper is not None:
+        which += [("Fa1", "alpha_1, look-ahead, FF paper's gains"), ("Fa2", "alpha_2, look-ahead, FF paper's gains")]
     if paper is not None:
         which += [("Pa1", "alpha_1, paper's loop"), ("Pa2", "alpha_2, paper's loop")]
     _motion_rows(lines, mets, back, which)
@@ -371,13 +386,18 @@ def report_run(name: str, gait_dir: Path, runs: Path, out: Path, kms: list[float
     if fdiff is not None:
         lines += [f"Float build vs double (look-ahead loop): max |diff| alpha_2 x_body {fdiff[0]:.1e} m, "
                   f"FB M_mdfd {fdiff[1]:.2e} N m.", ""]
-    res = dict(name=name, kind=kind, v=v, rms=order, brms=border, exc=mets["a2"]["exc"] / mg, bexc=back["a2"]["exc"] / mg,
+    res = dict(name=name, kind=kind, v=v, ff_stab=ff_stab, rms=order, brms=border, exc=mets["a2"]["exc"] / mg, bexc=back["a2"]["exc"] / mg,
                flight=(mets["a2"]["flight_F"], mets["a2"]["flight_M"]), ripple=rip.get(""), holds=holds)
     if paper is not None:
         res["paper"] = dict(rms=[mets[m]["rms"] for m in ("a0",)] + [mets["Pa1"]["rms"], mets["Pa2"]["rms"]],
                             exc=mets["Pa2"]["exc"] / mg, flight=(mets["Pa2"]["flight_F"], mets["Pa2"]["flight_M"]),
                             ripple=rip.get("_paper"), brms=[back["Pa1"]["rms"], back["Pa2"]["rms"]],
                             bexc=back["Pa2"]["exc"] / mg)
+    if ffpaper is not None:
+        res["ffpaper"] = dict(rms=[mets["Fa1"]["rms"], mets["Fa2"]["rms"]], brms=[back["Fa1"]["rms"], back["Fa2"]["rms"]],
+                              exc=mets["Fa2"]["exc"] / mg, bexc=back["Fa2"]["exc"] / mg,
+                              flight=(mets["Fa2"]["flight_F"], mets["Fa2"]["flight_M"]),
+                              ripple=ripple(h, mets["Fa2"]["M"])[:2])
     return res
 
 
@@ -407,6 +427,9 @@ def main(argv=None) -> int:
     head += ["", "## Summary", "",
              "Central differences (backward in brackets). Look-ahead loop: the FF stage on alpha_0's reaction at the "
              "sample (its next pose is known), the FB stage with its internal model (docs/biped_running.md); "
+             "FF LQR: the FF stage's stabilization moments from the LQR of params/biped.toml [lqr] (the flywheel's "
+             "angular momentum returned in stance through the pendulum, no moment about the target ZMP; make's "
+             "result), FF paper's gains: (43)-(44) and the flywheel PD in the same loop; "
              "paper's loop: Sec. 4.5 as printed (backward differences, integral of M_err).", "",
              "| speed, loop | M rms beta_0 / alpha_0 / alpha_1 / alpha_2 [N m] | ordering | "
              "alpha_2/beta_0 | alpha_2 F excess / m g | alpha_2 flight max abs F, M | ripple |",
@@ -418,20 +441,32 @@ def main(argv=None) -> int:
 
     for s in summ:
         rp = s["ripple"] or (0.0, 0.0)
-        head.append(f"| {s['v']:.0f} km/h {s['name']}, look-ahead | {' / '.join(f'{r:.1f}' for r in s['rms'])} "
-                    f"({' / '.join(f'{r:.1f}' for r in s['brms'])}) | "
+        head.append(f"| {s['v']:.0f} km/h {s['name']}, look-ahead, {FF_LABEL.get(s['ff_stab'], s['ff_stab'])} | "
+                    f"{' / '.join(f'{r:.2f}' for r in s['rms'])} "
+                    f"({' / '.join(f'{r:.2f}' for r in s['brms'])}) | "
                     f"{order_text(s['rms'], s['holds'])} | "
-                    f"{100 * s['rms'][3] / s['rms'][0]:.1f} % | {100 * s['exc']:.1f} % ({100 * s['bexc']:.1f} %) | "
+                    f"{100 * s['rms'][3] / s['rms'][0]:.1f} % | {100 * s['exc']:.2f} % ({100 * s['bexc']:.1f} %) | "
                     f"{s['flight'][0]:.1f} N, {s['flight'][1]:.1f} N m | {rp[0]:.0f} Hz, {rp[1]:.2f} N m |")
+        if "ffpaper" in s:
+            q = s["ffpaper"]
+            r4 = [s["rms"][0], s["rms"][1], q["rms"][0], q["rms"][1]]
+            hq = [r4[i] > r4[i + 1] for i in range(3)]
+            rq = q["ripple"] or (0.0, 0.0)
+            head.append(f"| {s['v']:.0f} km/h {s['name']}, look-ahead, FF paper's gains | "
+                        f"{' / '.join(f'{r:.2f}' for r in r4)} "
+                        f"({s['brms'][0]:.2f} / {s['brms'][1]:.2f} / {q['brms'][0]:.2f} / {q['brms'][1]:.2f}) | "
+                        f"{order_text(r4, hq)} | "
+                        f"{100 * r4[3] / r4[0]:.1f} % | {100 * q['exc']:.2f} % ({100 * q['bexc']:.1f} %) | "
+                        f"{q['flight'][0]:.1f} N, {q['flight'][1]:.1f} N m | {rq[0]:.0f} Hz, {rq[1]:.2f} N m |")
         if "paper" in s:
             q = s["paper"]
             r4 = [s["rms"][0], s["rms"][1], q["rms"][1], q["rms"][2]]
             hq = [r4[i] > r4[i + 1] for i in range(3)]
             rq = q["ripple"] or (0.0, 0.0)
-            head.append(f"| {s['v']:.0f} km/h {s['name']}, paper's | {' / '.join(f'{r:.1f}' for r in r4)} "
-                        f"({s['brms'][0]:.1f} / {s['brms'][1]:.1f} / {q['brms'][0]:.1f} / {q['brms'][1]:.1f}) | "
+            head.append(f"| {s['v']:.0f} km/h {s['name']}, paper's | {' / '.join(f'{r:.2f}' for r in r4)} "
+                        f"({s['brms'][0]:.2f} / {s['brms'][1]:.2f} / {q['brms'][0]:.2f} / {q['brms'][1]:.2f}) | "
                         f"{order_text(r4, hq)} | "
-                        f"{100 * r4[3] / r4[0]:.1f} % | {100 * q['exc']:.1f} % ({100 * q['bexc']:.1f} %) | "
+                        f"{100 * r4[3] / r4[0]:.1f} % | {100 * q['exc']:.2f} % ({100 * q['bexc']:.1f} %) | "
                         f"{q['flight'][0]:.1f} N, {q['flight'][1]:.1f} N m | {rq[0]:.0f} Hz, {rq[1]:.2f} N m |")
     head += ["", "ordering: y/n for beta_0 > alpha_0, alpha_0 > alpha_1, alpha_1 > alpha_2."]
     kinds = [f"{s['name']}: {s['kind']}" for s in summ if s["kind"]]

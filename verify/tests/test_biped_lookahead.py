@@ -174,3 +174,97 @@ def test_pose_next_domain_and_ff_ignores_fb_model():
         outs.append(o)
     assert outs[0] == outs[1]
     assert all(o["M_pert"] == 0.0 and o["F_pert"] == 0.0 for o in outs[0])
+
+
+# --- the FF stage's LQR stabilizer (cfg.stab_lqr = 1, params/biped.toml [lqr]) ------------------------------
+def _emitted_lqr(precision="double"):
+    import re
+    from verify.tests.conftest import ROOT
+    text = (ROOT / "generated" / precision / "biped" / "biped_params.h").read_text()
+    K = np.zeros((2, 4))
+    for i in range(2):
+        for j in range(4):
+            m = re.search(rf"#define BIPED_LQR_K{i}{j} \(?(-?[0-9.e+-]+)\)?", text)
+            K[i, j] = float(m.group(1))
+    return K
+
+
+def test_lqr_gains_two_roads_and_stable_on_a_periodic_gait():
+    """The LQR gains: derive/biped/takenaka.py (SymPy's (24), (6) and outputs, scipy DARE) = the
+    reference's (expm, its own outputs) = the emitted BIPED_LQR_K*; the default configuration carries them
+    with stab_lqr = 0.  Closed loop stable on the design model and on the scenario's periodic gait (the
+    pendulum's w2 varies with z_pend'': flight uncontrolled, the limiter's [0, 0] takes the state-dependent
+    part; the product of the per-sample closed-loop matrices over a period has spectral radius < 1)."""
+    from derive.biped import emit, params as P
+    from verify.tests.conftest import ROOT
+    Kd = np.array(emit.lqr_gains(P.load(ROOT / "params" / "biped.toml")))
+    Kr = R.lqr_gains()
+    assert np.max(np.abs(Kd - Kr)) < 1e-9 * np.max(np.abs(Kr))
+    assert np.max(np.abs(_emitted_lqr() - Kr)) < 1e-7 * np.max(np.abs(Kr))
+    cfg = CStage("double").cfg
+    assert cfg.stab_lqr == 0 and [cfg.K_lqr[i] for i in range(8)] == list(_emitted_lqr().ravel())
+    model = R.Model.from_params()
+    prof = R.step_profile(R.load_params())
+    Aw, Bw = R.zoh(0.0, model.dt, 1.0 / model.I_wheel)
+    Phi = np.eye(4)
+    for stance, ddz, *_ in prof:
+        Ap, Bp = R.pend_zoh(model, ddz)
+        A = np.block([[Ap, np.zeros((2, 2))], [np.zeros((2, 2)), Aw]])
+        B = np.zeros((4, 2))
+        B[:2, 0], B[2:, 1] = Bp, Bw
+        Phi = (A - B @ Kr if stance else A) @ Phi
+    rho = max(abs(np.linalg.eigvals(Phi)))
+    print(f"LQR closed loop over one scenario step: spectral radius {rho:.3g}")
+    assert rho < 0.9
+
+
+@pytest.mark.parametrize("precision,tol", [("double", 1e-10), ("float", 1e-4)])
+def test_lqr_stage_c_equals_reference(precision, tol):
+    """FF stage with stab_lqr = 1: C = reference over ~4000 random cycles (gaits with flight, random ranges,
+    this cycle's force bias as the look-ahead loop uses it); both stabilization moments are -K_lqr s."""
+    from verify.tests.test_biped_loop import drive
+    model, cyc = setup(fb_model=0, F_bias_current=1, stab_lqr=1)
+    assert len(model.K_lqr) == 2
+    rng, gaits = random_run(13, n_gaits=80)
+    oc, orf = drive(CStage(precision, R.FF, F_bias_current=1, stab_lqr=1), R.Stage(model, R.FF), rng, gaits, cyc,
+                    model)
+    assert len(oc) > 2000 and all(o["status"] == 0 for o in oc)
+    worst, key = compare(oc, orf)
+    print(f"C ({precision}) vs reference, stab_lqr = 1: max rel diff {worst:.3g} ({key}) over {len(oc)} cycles")
+    assert worst <= tol, (key, worst)
+    K = np.asarray(model.K_lqr)
+    o = orf[100]
+    s = np.array([o["x_pend"] - o["x_target"], o["v_pend"], o["theta_wheel"], o["omega_wheel"]])
+    assert np.allclose([o["M_pend_stab"], o["M_wheel_stab"]], -K @ s, rtol=1e-12, atol=1e-9)
+
+
+def test_lqr_configuration_is_checked():
+    """stab_lqr outside {0, 1} or a non-finite K_lqr is BIPED_ERR_ARGUMENT at init."""
+    for over in ({"stab_lqr": 2}, {"stab_lqr": -1}, {"stab_lqr": 1, "K_lqr": [float("nan")] + [0.0] * 7},
+                 {"K_lqr": [0.0] * 7 + [float("inf")]}):
+        with pytest.raises(ValueError):
+            CStage("double", R.FF, **over)
+    CStage("double", R.FF, stab_lqr=1, K_lqr=[0.0] * 8)
+
+
+def test_scenario_program_lookahead_paths(tmp_path):
+    """sim_biped --lookahead (the program make firmware-run counts on the emulated MCU): its FF stage (LQR,
+    this cycle's force bias) replayed by the reference stage on the program's own inputs gives the same
+    pendulum, flywheel and moments; the FB stage (internal model) stays bounded over the whole scenario."""
+    import subprocess
+    exe = build_target("build/double/sim_biped")
+    out = tmp_path / "la.csv"
+    subprocess.run([str(exe), "--lookahead", "--out", str(out)], check=True)
+    d = np.genfromtxt(out, delimiter=",", names=True)
+    model, cyc = setup(fb_model=0, F_bias_current=1, stab_lqr=1)
+    ff = R.Stage(model, R.FF)
+    worst = 0.0
+    for row in d:
+        if row["i"] == 0:
+            ff.plan(cyc, cyc)
+        o = ff.step(row["x_zmp"], row["F_z"], row["ddz"], row["x_body"], row["theta_body"], row["M_full"],
+                    row["F_full"], row["F_min"], row["F_max"], row["M_min"], row["M_max"])
+        for k in ("x_pend", "theta_wheel", "M_mdfd", "F_mdfd", "M_pend", "M_wheel"):
+            worst = max(worst, abs(o[k] - row[f"ff_{k}"]) / max(1.0, abs(o[k])))
+    assert len(d) > 2000 and worst < 1e-9, worst
+    assert np.max(np.abs(d["fb_x_pend"])) < 0.1 and np.max(np.abs(d["fb_theta_wheel"])) < 0.1

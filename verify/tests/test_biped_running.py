@@ -32,13 +32,13 @@ def gaits():
     return {r: RR.read_gait(build_target(f"build/gait/{r}.csv")) for r in RUNS}
 
 
-def _full_runs(tmp_path_factory, lookahead):
+def _full_runs(tmp_path_factory, lookahead, *extra, runs=RUNS):
     exe = build_target("build/double/sim_biped_run")
     out = {}
-    for r in RUNS:
+    for r in runs:
         p = tmp_path_factory.mktemp(r) / "loop.csv"
         subprocess.run([str(exe), "--gait", str(ROOT / f"build/gait/{r}.csv"), "--out", str(p), "--lookahead",
-                        str(lookahead)], check=True)
+                        str(lookahead), *extra], check=True)
         out[r] = RR.read_gait(p)[1]
     return out
 
@@ -47,6 +47,12 @@ def _full_runs(tmp_path_factory, lookahead):
 def loops(tmp_path_factory, gaits):
     """Full runs of the compiled loop with the one-sample look-ahead (double), K_M of the gait."""
     return _full_runs(tmp_path_factory, 1)
+
+
+@pytest.fixture(scope="module")
+def ffpaper_loops(tmp_path_factory, gaits):
+    """The look-ahead loop with the paper's FF-stage gains ((43)-(44) and the flywheel PD, --ff-stab paper)."""
+    return _full_runs(tmp_path_factory, 1, "--ff-stab", "paper", runs=STAGE_RUNS)
 
 
 @pytest.fixture(scope="module")
@@ -130,20 +136,24 @@ def test_gait_reaches_and_knee_stays_bent(gaits):
 
 
 # --- the compiled loop -------------------------------------------------------------------------------
-@pytest.mark.parametrize("lookahead", [0, 1])
+@pytest.mark.parametrize("lookahead,ff_stab", [(0, None), (1, None), (1, "paper")])
 @pytest.mark.parametrize("precision", ["double", "float"])
-def test_c_loop_equals_reference_loop(tmp_path, gaits, precision, lookahead):
+def test_c_loop_equals_reference_loop(tmp_path, gaits, precision, lookahead, ff_stab):
     """sim_biped_run == the reference implementation of the same loop, first 3 steps of each run, for the
-    paper's loop and the look-ahead loop (reference: its own central differences of the link positions, the
-    C loop: the emitted backward-difference reaction run forward and backward)."""
+    paper's loop and the look-ahead loop, the latter with its default FF stage (the LQR gains of
+    params/biped.toml [lqr]) and with the paper's (reference: its own central differences of the link positions,
+    its own LQR design; the C loop: the emitted backward-difference reaction run forward and backward, the
+    emitted gains)."""
     exe = build_target(f"build/{precision}/sim_biped_run")
     for r, (h, g) in _stage(gaits).items():
         n = 3 * int(h["n_step"])
         out = tmp_path / f"{r}.csv"
         subprocess.run([str(exe), "--gait", str(ROOT / f"build/gait/{r}.csv"), "--out", str(out),
-                        "--samples", str(n), "--lookahead", str(lookahead)], check=True)
-        _, c = RR.read_gait(out)
-        ref = (RR.run_loop_lookahead if lookahead else RR.run_loop)(h, g, n=n)
+                        "--samples", str(n), "--lookahead", str(lookahead),
+                        *(["--ff-stab", ff_stab] if ff_stab else [])], check=True)
+        hc, c = RR.read_gait(out)
+        assert hc["ff_stab"] == (ff_stab or ("lqr" if lookahead else "paper")), hc["ff_stab"]
+        ref = RR.run_loop_lookahead(h, g, n=n, ff_stab=hc["ff_stab"]) if lookahead else RR.run_loop(h, g, n=n)
         assert len(c["t"]) == n
         # float: positions up to ~2.5 m carry 1.5e-7 m of rounding, which backward differences divide
         # by dt^2 = 2.5e-5 s^2: ~6e-3 m/s^2 on each link, about 1 N m / 1 N on the reaction
@@ -156,22 +166,24 @@ def test_c_loop_equals_reference_loop(tmp_path, gaits, precision, lookahead):
 
 
 def test_corrections_order_and_ranges(gaits, loops):
-    """The look-ahead loop, central differences (the reaction at the sample): beta_0 > alpha_0, alpha_1 >
-    alpha_2 "a fraction" (below 0.8 alpha_1) and alpha_2 < alpha_0, alpha_2 below 5 % of beta_0 (the
-    issue's goal); alpha_2 within its force range up to 1.5 % of m g, its flight force as well and its flight
-    moment below alpha_0's (the FF stage alone still adds its stabilization moment to alpha_0's: alpha_1 > alpha_0, the
-    report measures it); the stages' M_mdfd stay in their ranges, exactly 0 in flight.  On the approximate
-    mapping's gaits (the stages at work)."""
+    """The look-ahead loop (its FF stage with the LQR gains), central differences (the reaction at the
+    sample), at both speeds: the paper's ordering beta_0 > alpha_0 > alpha_1 > alpha_2, strictly, with margins
+    (each stage below 0.8 of its input, alpha_2 "a fraction" of alpha_1), alpha_2 below 5 % of beta_0 (the
+    issue's goal); alpha_2 within its force range up to 1 % of m g (the issue's goal), its flight force
+    below 0.5 % of m g and its flight moment below a quarter of alpha_0's; the stages' M_mdfd stay in their
+    ranges, exactly 0 in flight.  On the approximate mapping's gaits (the stages at work)."""
     for r, (h, g) in _stage(gaits).items():
         c = loops[r]
         st = REP.steady(h)
         mg = float(h["m_total"]) * float(h["g"])
         e = {m: REP.metrics(h, g, c, m) for m in ("b0", "a0", "a1", "a2")}
         rms = {m: v["rms"] for m, v in e.items()}
-        assert rms["b0"] > rms["a0"] > rms["a2"] and rms["a2"] < 0.8 * rms["a1"], (r, rms)
+        assert rms["b0"] > rms["a0"] > rms["a1"] > rms["a2"], (r, rms)
+        assert rms["a1"] < 0.8 * rms["a0"] and rms["a2"] < 0.7 * rms["a1"], (r, rms)
         assert rms["a2"] < 0.05 * rms["b0"], (r, rms)
-        assert e["a2"]["exc"] < 0.015 * mg and e["a2"]["flight_F"] < 0.015 * mg, (r, e["a2"]["exc"])
-        assert e["a2"]["flight_M"] < 0.8 * e["a0"]["flight_M"], (r, e["a2"]["flight_M"], e["a0"]["flight_M"])
+        assert e["a2"]["exc"] < 0.01 * mg, (r, e["a2"]["exc"] / mg)
+        assert e["a2"]["flight_F"] < 0.005 * mg, (r, e["a2"]["flight_F"])
+        assert e["a2"]["flight_M"] < 0.25 * e["a0"]["flight_M"], (r, e["a2"]["flight_M"], e["a0"]["flight_M"])
         air = g["F_z"] <= 0
         for s in ("ff", "fb"):
             assert np.all(c[f"{s}_M_mdfd"] <= c["M_max"] + 1e-9) and np.all(c[f"{s}_M_mdfd"] >= c["M_min"] - 1e-9)
@@ -205,6 +217,19 @@ def test_look_ahead_beats_the_papers_loop(gaits, loops, paper_loops):
         assert new["rms"] < 0.7 * old["rms"] and new["exc"] < 0.3 * old["exc"], (r, new["rms"], old["rms"])
         assert new["flight_F"] < 0.3 * old["flight_F"] and new["flight_M"] < 0.6 * old["flight_M"], r
         assert REP.ripple(h, new["M"])[2] < REP.ripple(h, old["M"])[2], r
+
+
+def test_lqr_ff_stage_beats_the_papers_gains(gaits, loops, ffpaper_loops):
+    """The look-ahead loop's FF stage with the LQR gains against the paper's gains in the same loop (central
+    differences): the paper's gains add to alpha_0 at both speeds (alpha_1 > alpha_0: their stabilization
+    moment about the ZMP, and the model error of the offsets it leaves), the LQR's take from it; alpha_1,
+    alpha_2 and alpha_2's force excess all smaller."""
+    for r, (h, g) in _stage(gaits).items():
+        e = {m: REP.metrics(h, g, loops[r], m) for m in ("a0", "a1", "a2")}
+        p = {m: REP.metrics(h, g, ffpaper_loops[r], m) for m in ("a1", "a2")}
+        assert p["a1"]["rms"] > e["a0"]["rms"] > e["a1"]["rms"], (r, p["a1"]["rms"], e["a0"]["rms"], e["a1"]["rms"])
+        assert e["a1"]["rms"] < 0.7 * p["a1"]["rms"] and e["a2"]["rms"] < 0.7 * p["a2"]["rms"], r
+        assert e["a2"]["exc"] < p["a2"]["exc"], r
 
 
 def test_backward_differences_are_biased_by_the_running_speed(gaits):
@@ -392,12 +417,14 @@ def test_lower_K_M_trades_ripple_for_low_frequency_error(tmp_path, gaits):
     assert 15.0 <= rip[0][0] <= 50.0, rip
 
 
-def test_bad_lookahead_argument_is_rejected(tmp_path):
-    """--lookahead takes 0 or 1: anything else is one error line naming the option and the value, exit 2."""
+@pytest.mark.parametrize("opt,value", [("--lookahead", "2"), ("--ff-stab", "pid")])
+def test_bad_lookahead_argument_is_rejected(tmp_path, opt, value):
+    """--lookahead takes 0 or 1, --ff-stab paper or lqr: anything else is one error line naming the option
+    and the value, exit 2."""
     exe = build_target("build/double/sim_biped_run")
     out = tmp_path / "o.csv"
-    r = subprocess.run([str(exe), "--gait", str(ROOT / "build/gait/run6.csv"), "--out", str(out), "--lookahead", "2"],
+    r = subprocess.run([str(exe), "--gait", str(ROOT / "build/gait/run6.csv"), "--out", str(out), opt, value],
                        capture_output=True, text=True)
     err = r.stderr.strip().splitlines()
-    assert r.returncode == 2 and len(err) == 1 and "--lookahead" in err[0] and "'2'" in err[0], r.stderr
+    assert r.returncode == 2 and len(err) == 1 and opt in err[0] and f"'{value}'" in err[0], r.stderr
     assert not out.exists()

@@ -225,13 +225,20 @@ def test_integration_example_stands_up():
 @needs("arm", "qemu")
 def test_biped_loop_on_emulated_m4f_matches_host():
     build_target("build/firmware/biped.md")
-    rows = {r["precision"]: r for r in FB.compare(FW / "biped", ROOT / "build" / "runs")}
-    for p in ("float", "double"):
-        r = rows[p]
-        assert not r["problems"], (p, r["problems"])
-        assert r["cycles"] > 1000 and r["max_rel"] <= 2 * FB.REL[p]
-        assert r["ff"]["min"] > 0 and r["fb"]["min"] > 0
-    assert rows["double"]["ff"]["mean"] > rows["float"]["ff"]["mean"]
+    all_rows = FB.compare(FW / "biped", ROOT / "build" / "runs")
+    assert len(all_rows) == 2 * len(FB.VARIANTS)
+    for paths in {r["paths"] for r in all_rows}:      # the paper's paths and the look-ahead loop's
+        rows = {r["precision"]: r for r in all_rows if r["paths"] == paths}
+        for p in ("float", "double"):
+            r = rows[p]
+            assert not r["problems"], (paths, p, r["problems"])
+            assert r["cycles"] > 1000 and r["max_rel"] <= r["tol"] <= 2 * FB.REL_LA[p]
+            assert r["ff"]["min"] > 0 and r["fb"]["min"] > 0
+        assert rows["double"]["ff"]["mean"] > rows["float"]["ff"]["mean"]
+    la = [r for r in all_rows if "pose_next" in r]
+    assert len(la) == 2 and all(0 < r["pose_next"]["min"] < r["fb"]["min"] for r in la)
     # the bound used is the one of the host tests
     from verify.tests import test_biped_loop as T
     assert FB.REL == {"float": T.REL_FLOAT, "double": T.REL_DOUBLE}
+    from verify.tests import test_biped_lookahead as TL
+    assert FB.REL_LA == {"float": TL.REL_FLOAT, "double": TL.REL_DOUBLE}

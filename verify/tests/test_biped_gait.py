@@ -254,10 +254,11 @@ def _knees(rb, body, g):
     return np.array(out)
 
 
-def test_pseudo_runs_legs_reach_with_bent_knees_in_both_loops(pseudo_gaits):
-    """The paper's chain on (23) alone: beta_0, alpha_0 (gait) and alpha_1, alpha_2 of both compiled loops
-    (make's build/runs/double/<run>_loop.csv, look-ahead, and _loop_paper.csv) keep both ankles in reach with
-    the knee bent at least gait.knee_min, every sample; the loops ran the whole run (no IK failure)."""
+def test_pseudo_runs_legs_reach_with_bent_knees_in_all_loops(pseudo_gaits):
+    """The paper's chain on (23) alone: beta_0, alpha_0 (gait) and alpha_1, alpha_2 of the compiled loops
+    (make's build/runs/double/<run>_loop.csv: look-ahead with the FF stage's LQR; _loop_ffpaper.csv: with its
+    paper's gains; _loop_paper.csv: the paper's loop) keep both ankles in reach with the knee bent at least
+    gait.knee_min, every sample; the loops ran the whole run (no IK failure)."""
     knee_min = 0.15                                             # params/biped_gait.toml gait.knee_min
     assert "knee_min    = 0.15" in (ROOT / "params/biped_gait.toml").read_text()
     for r, (h, g) in pseudo_gaits.items():
@@ -265,7 +266,7 @@ def test_pseudo_runs_legs_reach_with_bent_knees_in_both_loops(pseudo_gaits):
         least = {}
         for m in ("b0", "a0"):
             least[m] = float(_knees(rb, (g[f"{m}_x_body"], g[f"{m}_z_body"]), g).min())
-        for loop in ("", "_paper"):
+        for loop in ("", "_ffpaper", "_paper"):
             hr, run = RR.read_gait(build_target(f"build/runs/double/{r}_loop{loop}.csv"))
             assert int(hr["samples"]) == len(g["t"]) == len(run["t"]), (r, loop)
             for m in ("a1", "a2"):

@@ -142,17 +142,47 @@ def structured_dynamics(values: dict, robot=None) -> dict:
     Mm = m.mass_matrix(robot).xreplace(values)
     P = m.bias_forces(robot).xreplace(values)
     fd_defs, fd = solve_linear(Mm, list(m.generalized_force(robot) - P), prefix="_m")
-    d12, p1, p2, den = sp.symbols("_d12 _p1 _p2 _den", real=True)
+    d12, den, visc = sp.symbols("_d12 _den _v", real=True)
     d11, d22 = Mm[0, 0], Mm[1, 1]
     alpha, beta = denominator_split(robot)
+    # The force that acts equal and opposite on psi and theta_w (the axle viscosity of (11)) comes
+    # out of the fraction of (21): p1 = a + v, p2 = b - v give p2 d12 - p1 d22 = b d12 - a d22 - v (d12 + d22),
+    # and d12 + d22 is the denominator, so tau_w = (...) / den - v: no v times d12 and d22 over den
+    # (fewer operations, and the O(v) term no longer goes through the division).
+    v, a, b = shared_opposite(P[0], P[1])
     # d12 + d22 as alpha + beta cos(psi), the form of the run-time domain guard: one CSE'd value.
-    id_defs = [(d12, Mm[0, 1]), (p1, P[0]), (p2, P[1]), (den, (alpha + beta * sp.cos(m.psi)).xreplace(values))]
-    tau = ((d12**2 - d11 * d22) * m.ddpsi + p2 * d12 - p1 * d22) / den     # Kimura (21)
+    # a and b stay unnamed (for the WIP: -k_2 sin psi and -beta sin psi psi'^2), so that the factors
+    # they share (sin psi) come out of b d12 - a d22 (common_factors): one product fewer.
+    id_defs = [(d12, Mm[0, 1]), (visc, v), (den, (alpha + beta * sp.cos(m.psi)).xreplace(values))]
+    tau = ((d12**2 - d11 * d22) * m.ddpsi + b * d12 - a * d22) / den - visc     # Kimura (21)
+    flat = ((Mm[0, 1]**2 - d11 * d22) * m.ddpsi + P[1] * Mm[0, 1] - P[0] * d22) / (Mm[0, 1] + d22)
+    gap = tau.xreplace(dict(id_defs)) - flat
+    assert gap.free_symbols and all(abs(complex(gap.xreplace(pt)).real) <= 1e-9 * (1 + abs(complex(flat.xreplace(pt)).real))
+                                    for pt in _probe_points(gap.free_symbols))
     x = [m.psi, m.theta_w, m.dpsi, m.dtheta_w]
     ab_defs, jac = forward_derivatives(fd_defs, fd, x + [m.tau_w], prefix="_j")
     A = [0, 0, 1, 0, 0, 0, 0, 1] + [jac[i][j] for i in range(2) for j in range(4)]
     B = [0, 0, jac[0][4], jac[1][4]]
     return {"fd": (fd_defs, fd), "id": (id_defs, [tau]), "ab": (fd_defs + ab_defs, A + B)}
+
+
+def _probe_points(symbols, n: int = 3) -> list[dict]:
+    """A few fixed points (every symbol in 0.3..1.7) at which to check an identity numerically."""
+    syms = sorted(symbols, key=str)
+    return [{x: sp.Float(0.3 + ((7 * k + 3 * i) % 11) * 0.14) for i, x in enumerate(syms)} for k in range(n)]
+
+
+def shared_opposite(p1: sp.Expr, p2: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """(v, a, b) with p1 = a + v and p2 = b - v: v = the terms of p1 whose negatives are terms of p2.
+
+    A joint force between two coordinates (viscosity, a spring across the joint) enters their
+    generalized forces with opposite signs; naming it once keeps it out of combinations that
+    cancel it again (Kimura (21)).
+    """
+    t1 = sp.Add.make_args(sp.expand(p1))
+    t2 = set(sp.Add.make_args(sp.expand(-p2)))
+    v = sp.Add(*[t for t in t1 if t in t2])
+    return sp.factor_terms(v), sp.expand(p1) - v, sp.expand(p2) + v
 
 
 def _fold(expr, values):

@@ -22,7 +22,7 @@
  * @param[in]  tau_w motor torque on the wheel (body gets -tau_w) [N m]
  * @param[out] ddq[2] (psi'', theta_w'') [rad/s^2]
  *
- * Total ops: 25
+ * Total ops: 24
  */
 void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2]);
 
@@ -40,7 +40,7 @@ void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const i
  * @return WIP_OK, WIP_ERR_DOMAIN if !(fabs(psi) <= WIP_PSI_DOMAIN), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 22
+ * Total ops: 18
  */
 int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
 

@@ -37,47 +37,50 @@ IPC_INLINE int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *mode
         model->c23 = (ipc_real_t)NAN;
         model->c24 = (ipc_real_t)NAN;
         model->c25 = (ipc_real_t)NAN;
+        model->c26 = (ipc_real_t)NAN;
         return WIP_ERR_ARGUMENT;
     }
-    const ipc_real_t _tmp0 = mp->M_g*mp->l_g;
-    const ipc_real_t _tmp1 = _tmp0*mp->r_w;
-    const ipc_real_t _tmp2 = (mp->r_w*mp->r_w);
-    const ipc_real_t _tmp3 = mp->I_wa + _tmp2*(mp->M_g + mp->m_w);
+    const ipc_real_t _tmp0 = (mp->r_w*mp->r_w);
+    const ipc_real_t _tmp1 = mp->I_wa + _tmp0*(mp->M_g + mp->m_w);
+    const ipc_real_t _tmp2 = mp->M_g*mp->l_g;
+    const ipc_real_t _tmp3 = _tmp2*mp->r_w;
     const ipc_real_t _tmp4 = mp->I_ra*(mp->gamma*mp->gamma);
     const ipc_real_t _tmp5 = (mp->l_g*mp->l_g);
     const ipc_real_t _tmp6 = mp->M_g*_tmp5;
     const ipc_real_t _tmp7 = mp->I_yy + _tmp6;
     const ipc_real_t _tmp8 = _tmp4 + _tmp7;
-    const ipc_real_t _tmp9 = _tmp3 + _tmp4;
-    const ipc_real_t _tmp10 = _tmp2*mp->m_w;
-    const ipc_real_t _g0 = _tmp3 + fabs(_tmp1);
+    const ipc_real_t _tmp9 = _tmp1 + _tmp4;
+    const ipc_real_t _tmp10 = _tmp2*mp->g;
+    const ipc_real_t _tmp11 = _tmp0*mp->m_w;
+    const ipc_real_t _g0 = _tmp1 + fabs(_tmp3);
     const ipc_real_t _out0 = _tmp8;
-    const ipc_real_t _out1 = _tmp1;
+    const ipc_real_t _out1 = _tmp3;
     const ipc_real_t _out2 = _tmp4;
     const ipc_real_t _out3 = _tmp9;
     const ipc_real_t _out4 = mp->c_w;
-    const ipc_real_t _out5 = _tmp0*mp->g;
+    const ipc_real_t _out5 = _tmp10;
     const ipc_real_t _out6 = _tmp8*_tmp9;
-    const ipc_real_t _out7 = _tmp3;
-    const ipc_real_t _out8 = 0.05*_g0;
-    const ipc_real_t _out9 = _tmp7;
-    const ipc_real_t _out10 = 2*_tmp1;
-    const ipc_real_t _out11 = _tmp9*mp->c_w;
-    const ipc_real_t _out12 = _tmp8*mp->c_w;
-    const ipc_real_t _out13 = mp->I_yy;
-    const ipc_real_t _out14 = _tmp6;
-    const ipc_real_t _out15 = mp->I_wa;
-    const ipc_real_t _out16 = mp->M_g*_tmp2;
-    const ipc_real_t _out17 = _tmp10;
-    const ipc_real_t _out18 = (0.5)*mp->I_wa;
-    const ipc_real_t _out19 = (0.5)*mp->I_yy;
-    const ipc_real_t _out20 = _tmp5;
-    const ipc_real_t _out21 = _tmp2;
-    const ipc_real_t _out22 = 2*mp->l_g*mp->r_w;
-    const ipc_real_t _out23 = (0.5)*mp->M_g;
-    const ipc_real_t _out24 = (0.5)*_tmp4;
-    const ipc_real_t _out25 = (0.5)*_tmp10;
-    if (!((_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2) + (_out3 - _out3) + (_out4 - _out4) + (_out5 - _out5) + (_out6 - _out6) + (_out7 - _out7) + (_out8 - _out8) + (_out9 - _out9) + (_out10 - _out10) + (_out11 - _out11) + (_out12 - _out12) + (_out13 - _out13) + (_out14 - _out14) + (_out15 - _out15) + (_out16 - _out16) + (_out17 - _out17) + (_out18 - _out18) + (_out19 - _out19) + (_out20 - _out20) + (_out21 - _out21) + (_out22 - _out22) + (_out23 - _out23) + (_out24 - _out24) + (_out25 - _out25) <= 0.0)) {
+    const ipc_real_t _out7 = _tmp1;
+    const ipc_real_t _out8 = _tmp10*_tmp9;
+    const ipc_real_t _out9 = 0.05*_g0;
+    const ipc_real_t _out10 = _tmp7;
+    const ipc_real_t _out11 = 2*_tmp3;
+    const ipc_real_t _out12 = _tmp9*mp->c_w;
+    const ipc_real_t _out13 = _tmp8*mp->c_w;
+    const ipc_real_t _out14 = mp->I_yy;
+    const ipc_real_t _out15 = _tmp6;
+    const ipc_real_t _out16 = mp->I_wa;
+    const ipc_real_t _out17 = mp->M_g*_tmp0;
+    const ipc_real_t _out18 = _tmp11;
+    const ipc_real_t _out19 = (0.5)*mp->I_wa;
+    const ipc_real_t _out20 = (0.5)*mp->I_yy;
+    const ipc_real_t _out21 = _tmp5;
+    const ipc_real_t _out22 = _tmp0;
+    const ipc_real_t _out23 = 2*mp->l_g*mp->r_w;
+    const ipc_real_t _out24 = (0.5)*mp->M_g;
+    const ipc_real_t _out25 = (0.5)*_tmp4;
+    const ipc_real_t _out26 = (0.5)*_tmp11;
+    if (!((_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2) + (_out3 - _out3) + (_out4 - _out4) + (_out5 - _out5) + (_out6 - _out6) + (_out7 - _out7) + (_out8 - _out8) + (_out9 - _out9) + (_out10 - _out10) + (_out11 - _out11) + (_out12 - _out12) + (_out13 - _out13) + (_out14 - _out14) + (_out15 - _out15) + (_out16 - _out16) + (_out17 - _out17) + (_out18 - _out18) + (_out19 - _out19) + (_out20 - _out20) + (_out21 - _out21) + (_out22 - _out22) + (_out23 - _out23) + (_out24 - _out24) + (_out25 - _out25) + (_out26 - _out26) <= 0.0)) {
         model->c0 = (ipc_real_t)NAN;
         model->c1 = (ipc_real_t)NAN;
         model->c2 = (ipc_real_t)NAN;
@@ -104,6 +107,7 @@ IPC_INLINE int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *mode
         model->c23 = (ipc_real_t)NAN;
         model->c24 = (ipc_real_t)NAN;
         model->c25 = (ipc_real_t)NAN;
+        model->c26 = (ipc_real_t)NAN;
         return WIP_ERR_ARGUMENT;
     }
     model->c0 = _out0;
@@ -132,17 +136,18 @@ IPC_INLINE int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *mode
     model->c23 = _out23;
     model->c24 = _out24;
     model->c25 = _out25;
+    model->c26 = _out26;
     return WIP_OK;
 }
 
 IPC_INLINE void wip_forward_dynamics_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2])
 {
-    const ipc_real_t _tmp1 = sin(q[0]);
+    const ipc_real_t _tmp0 = sin(q[0]);
     const ipc_real_t _g0 = -dq[0] + dq[1];
-    const ipc_real_t _tmp0 = model->c4*_g0;
+    const ipc_real_t _s0 = model->c4*_g0 - tau_w;
     const ipc_real_t _m01 = model->c1*cos(q[0]) - model->c2;
-    const ipc_real_t _mb0 = model->c5*_tmp1 + _tmp0 - tau_w;
-    const ipc_real_t _mb1 = model->c1*_tmp1*(dq[0]*dq[0]) - _tmp0 + tau_w;
+    const ipc_real_t _mb0 = model->c5*_tmp0 + _s0;
+    const ipc_real_t _mb1 = model->c1*_tmp0*(dq[0]*dq[0]) - _s0;
     const ipc_real_t _minv = 1.0/((model->c6 - (_m01*_m01)));
     ddq[0] = _minv*(model->c3*_mb0 - _m01*_mb1);
     ddq[1] = _minv*(model->c0*_mb1 - _m01*_mb0);
@@ -151,15 +156,11 @@ IPC_INLINE void wip_forward_dynamics_params(const wip_model_t *model, const ipc_
 IPC_INLINE int wip_inverse_dynamics_params(const wip_model_t *model, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w)
 {
     const ipc_real_t _tmp0 = model->c1*cos(psi);
-    const ipc_real_t _tmp2 = sin(psi);
-    const ipc_real_t _tmp3 = model->c7 + _tmp0;
-    const ipc_real_t _g0 = dpsi - dtheta_w;
-    const ipc_real_t _tmp1 = model->c4*_g0;
+    const ipc_real_t _tmp1 = model->c7 + _tmp0;
     const ipc_real_t _d12 = -model->c2 + _tmp0;
-    const ipc_real_t _p1 = -model->c5*_tmp2 + _tmp1;
-    const ipc_real_t _p2 = -model->c1*_tmp2*(dpsi*dpsi) - _tmp1;
-    const ipc_real_t _out0 = (-model->c3*_p1 + _d12*_p2 + ddpsi*(-model->c6 + (_d12*_d12)))/_tmp3;
-    if (!(_tmp3 >= model->c8)) {
+    const ipc_real_t _v = model->c4*(dpsi - dtheta_w);
+    const ipc_real_t _out0 = -_v + (ddpsi*(-model->c6 + (_d12*_d12)) + (-model->c1*_d12*(dpsi*dpsi) + model->c8)*sin(psi))/_tmp1;
+    if (!(_tmp1 >= model->c9)) {
         return WIP_ERR_DOMAIN;
     }
     if (!((_out0 - _out0) <= 0.0)) {
@@ -173,8 +174,8 @@ IPC_INLINE int wip_constraint_params(const wip_model_t *model, const ipc_real_t 
 {
     const ipc_real_t _tmp0 = model->c1*cos(psi);
     const ipc_real_t _tmp1 = model->c7 + _tmp0;
-    const ipc_real_t _out0 = (-ddpsi*(model->c9 + _tmp0) + (model->c1*(dpsi*dpsi) + model->c5)*sin(psi))/_tmp1;
-    if (!(_tmp1 >= model->c8)) {
+    const ipc_real_t _out0 = (-ddpsi*(model->c10 + _tmp0) + (model->c1*(dpsi*dpsi) + model->c5)*sin(psi))/_tmp1;
+    if (!(_tmp1 >= model->c9)) {
         return WIP_ERR_DOMAIN;
     }
     if (!((_out0 - _out0) <= 0.0)) {
@@ -188,22 +189,22 @@ IPC_INLINE void wip_linearization_params(const wip_model_t *model, const ipc_rea
 {
     const ipc_real_t _tmp0 = cos(q[0]);
     const ipc_real_t _tmp1 = model->c1*_tmp0;
-    const ipc_real_t _tmp3 = sin(q[0]);
-    const ipc_real_t _tmp4 = (dq[0]*dq[0]);
-    const ipc_real_t _tmp5 = model->c1*_tmp3;
+    const ipc_real_t _tmp2 = sin(q[0]);
+    const ipc_real_t _tmp3 = (dq[0]*dq[0]);
+    const ipc_real_t _tmp4 = model->c1*_tmp2;
     const ipc_real_t _g0 = -dq[0] + dq[1];
-    const ipc_real_t _tmp2 = model->c4*_g0;
+    const ipc_real_t _s0 = model->c4*_g0 - tau_w;
     const ipc_real_t _m01 = -model->c2 + _tmp1;
-    const ipc_real_t _tmp6 = 2*_m01;
-    const ipc_real_t _tmp8 = model->c4*_m01;
-    const ipc_real_t _mb0 = model->c5*_tmp3 + _tmp2 - tau_w;
-    const ipc_real_t _mb1 = -_tmp2 + _tmp4*_tmp5 + tau_w;
+    const ipc_real_t _tmp5 = 2*_m01;
+    const ipc_real_t _tmp7 = model->c4*_m01;
+    const ipc_real_t _mb0 = model->c5*_tmp2 + _s0;
+    const ipc_real_t _mb1 = -_s0 + _tmp3*_tmp4;
     const ipc_real_t _minv = 1.0/((model->c6 - (_m01*_m01)));
-    const ipc_real_t _tmp7 = _minv*_tmp6;
-    const ipc_real_t _j_m01_0 = -_tmp5;
+    const ipc_real_t _tmp6 = _minv*_tmp5;
+    const ipc_real_t _j_m01_0 = -_tmp4;
     const ipc_real_t _j_mb0_0 = model->c5*_tmp0;
-    const ipc_real_t _j_mb1_0 = _tmp1*_tmp4;
-    const ipc_real_t _j_mb1_2 = model->c10*_tmp3*dq[0] + model->c4;
+    const ipc_real_t _j_mb1_0 = _tmp1*_tmp3;
+    const ipc_real_t _j_mb1_2 = model->c11*_tmp2*dq[0] + model->c4;
     A[0] = 0;
     A[1] = 0;
     A[2] = 1;
@@ -212,14 +213,14 @@ IPC_INLINE void wip_linearization_params(const wip_model_t *model, const ipc_rea
     A[5] = 0;
     A[6] = 0;
     A[7] = 1;
-    A[8] = _minv*(model->c3*_j_mb0_0 + _j_m01_0*(-_mb1 + _tmp7*(model->c3*_mb0 - _m01*_mb1)) - _j_mb1_0*_m01);
+    A[8] = _minv*(model->c3*_j_mb0_0 + _j_m01_0*(-_mb1 + _tmp6*(model->c3*_mb0 - _m01*_mb1)) - _j_mb1_0*_m01);
     A[9] = 0;
-    A[10] = _minv*(-model->c11 - _j_mb1_2*_m01);
-    A[11] = _minv*(model->c11 + _tmp8);
-    A[12] = _minv*(model->c0*_j_mb1_0 + _j_m01_0*(-_mb0 + _tmp7*(model->c0*_mb1 - _m01*_mb0)) - _j_mb0_0*_m01);
+    A[10] = _minv*(-model->c12 - _j_mb1_2*_m01);
+    A[11] = _minv*(model->c12 + _tmp7);
+    A[12] = _minv*(model->c0*_j_mb1_0 + _j_m01_0*(-_mb0 + _tmp6*(model->c0*_mb1 - _m01*_mb0)) - _j_mb0_0*_m01);
     A[13] = 0;
-    A[14] = _minv*(model->c0*_j_mb1_2 + _tmp8);
-    A[15] = _minv*(-model->c12 - _tmp8);
+    A[14] = _minv*(model->c0*_j_mb1_2 + _tmp7);
+    A[15] = _minv*(-model->c13 - _tmp7);
     B[0] = 0;
     B[1] = 0;
     B[2] = _minv*(-model->c3 - _m01);
@@ -231,12 +232,11 @@ IPC_INLINE void wip_generalized_forces_params(const wip_model_t *model, const ip
     const ipc_real_t _tmp0 = cos(q[0]);
     const ipc_real_t _tmp1 = sin(q[0]);
     const ipc_real_t _g0 = ddq[0] - ddq[1];
-    const ipc_real_t _tmp2 = model->c2*_g0;
     const ipc_real_t _g1 = dq[0] - dq[1];
-    const ipc_real_t _tmp3 = model->c4*_g1;
+    const ipc_real_t _s0 = model->c2*_g0 + model->c4*_g1;
     const ipc_real_t _g2 = _tmp0*ddq[0] - _tmp1*(dq[0]*dq[0]);
-    Q[0] = model->c1*_tmp0*ddq[1] - model->c5*_tmp1 + _tmp2 + _tmp3 + ddq[0]*(model->c13 + model->c14);
-    Q[1] = model->c1*_g2 - _tmp2 - _tmp3 + ddq[1]*(model->c15 + model->c16 + model->c17);
+    Q[0] = model->c1*_tmp0*ddq[1] - model->c5*_tmp1 + _s0 + ddq[0]*(model->c14 + model->c15);
+    Q[1] = model->c1*_g2 - _s0 + ddq[1]*(model->c16 + model->c17 + model->c18);
 }
 
 IPC_INLINE void wip_mass_matrix_params(const wip_model_t *model, const ipc_real_t q[2], ipc_real_t M[4])
@@ -253,5 +253,5 @@ IPC_INLINE void wip_total_energy_params(const wip_model_t *model, const ipc_real
     const ipc_real_t _tmp0 = cos(q[0]);
     const ipc_real_t _tmp1 = (dq[0]*dq[0]);
     const ipc_real_t _tmp2 = (dq[1]*dq[1]);
-    *energy = model->c19*_tmp1 + model->c23*(model->c20*_tmp1 + model->c21*_tmp2 + model->c22*_tmp0*dq[0]*dq[1]) + model->c24*((dq[0] - dq[1])*(dq[0] - dq[1])) + model->c5*_tmp0 + _tmp2*(model->c18 + model->c25);
+    *energy = model->c20*_tmp1 + model->c24*(model->c21*_tmp1 + model->c22*_tmp2 + model->c23*_tmp0*dq[0]*dq[1]) + model->c25*((dq[0] - dq[1])*(dq[0] - dq[1])) + model->c5*_tmp0 + _tmp2*(model->c19 + model->c26);
 }

@@ -10,12 +10,12 @@
 
 IPC_INLINE void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2])
 {
-    const ipc_real_t _tmp1 = sinf(q[0]);
+    const ipc_real_t _tmp0 = sinf(q[0]);
     const ipc_real_t _g0 = -dq[0] + dq[1];
-    const ipc_real_t _tmp0 = 0.01f*_g0;
+    const ipc_real_t _s0 = 0.01f*_g0 - tau_w;
     const ipc_real_t _m01 = 0.0216f*cosf(q[0]) - 0.0036f;
-    const ipc_real_t _mb0 = _tmp0 + 4.23792f*_tmp1 - tau_w;
-    const ipc_real_t _mb1 = -_tmp0 + 0.0216f*_tmp1*(dq[0]*dq[0]) + tau_w;
+    const ipc_real_t _mb0 = _s0 + 4.23792f*_tmp0;
+    const ipc_real_t _mb1 = -_s0 + 0.0216f*_tmp0*(dq[0]*dq[0]);
     const ipc_real_t _minv = 1.0f/((0.001230336f - (_m01*_m01)));
     ddq[0] = _minv*(-_m01*_mb1 + 0.0144f*_mb0);
     ddq[1] = _minv*(-_m01*_mb0 + 0.08544f*_mb1);
@@ -27,14 +27,10 @@ IPC_INLINE int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi,
         return WIP_ERR_DOMAIN;
     }
     const ipc_real_t _tmp0 = 0.0216f*cosf(psi);
-    const ipc_real_t _tmp2 = sinf(psi);
-    const ipc_real_t _g0 = dpsi - dtheta_w;
-    const ipc_real_t _tmp1 = 0.01f*_g0;
     const ipc_real_t _d12 = _tmp0 - 0.0036f;
-    const ipc_real_t _p1 = _tmp1 - 4.23792f*_tmp2;
-    const ipc_real_t _p2 = -_tmp1 - 0.0216f*_tmp2*(dpsi*dpsi);
+    const ipc_real_t _v = 0.01f*(dpsi - dtheta_w);
     const ipc_real_t _den = _tmp0 + 0.0108f;
-    const ipc_real_t _out0 = (_d12*_p2 - 0.0144f*_p1 + ddpsi*((_d12*_d12) - 0.001230336f))/_den;
+    const ipc_real_t _out0 = -_v + (ddpsi*((_d12*_d12) - 0.001230336f) + (-0.0216f*_d12*(dpsi*dpsi) + 0.061026048f)*sinf(psi))/_den;
     if (!((_out0 - _out0) <= 0.0f)) {
         return WIP_ERR_NUMERIC;
     }
@@ -60,20 +56,20 @@ IPC_INLINE void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2],
 {
     const ipc_real_t _tmp0 = cosf(q[0]);
     const ipc_real_t _tmp1 = 0.0216f*_tmp0;
-    const ipc_real_t _tmp3 = sinf(q[0]);
-    const ipc_real_t _tmp4 = (dq[0]*dq[0]);
-    const ipc_real_t _tmp5 = 0.0216f*_tmp3;
-    const ipc_real_t _tmp6 = 0.0432f*_tmp3;
+    const ipc_real_t _tmp2 = sinf(q[0]);
+    const ipc_real_t _tmp3 = (dq[0]*dq[0]);
+    const ipc_real_t _tmp4 = 0.0432f*_tmp2;
+    const ipc_real_t _tmp5 = 0.0216f*_tmp2;
     const ipc_real_t _g0 = -dq[0] + dq[1];
-    const ipc_real_t _tmp2 = 0.01f*_g0;
+    const ipc_real_t _s0 = 0.01f*_g0 - tau_w;
     const ipc_real_t _m01 = _tmp1 - 0.0036f;
-    const ipc_real_t _tmp8 = 0.01f*_m01;
-    const ipc_real_t _mb0 = _tmp2 + 4.23792f*_tmp3 - tau_w;
-    const ipc_real_t _mb1 = -_tmp2 + _tmp4*_tmp5 + tau_w;
+    const ipc_real_t _tmp7 = 0.01f*_m01;
+    const ipc_real_t _mb0 = _s0 + 4.23792f*_tmp2;
+    const ipc_real_t _mb1 = -_s0 + 0.0216f*_tmp2*_tmp3;
     const ipc_real_t _minv = 1.0f/((0.001230336f - (_m01*_m01)));
-    const ipc_real_t _tmp7 = _minv*_tmp6;
-    const ipc_real_t _j_mb1_0 = _tmp1*_tmp4;
-    const ipc_real_t _j_mb1_2 = _tmp6*dq[0] + 0.01f;
+    const ipc_real_t _tmp6 = _minv*_tmp4;
+    const ipc_real_t _j_mb1_0 = _tmp1*_tmp3;
+    const ipc_real_t _j_mb1_2 = _tmp4*dq[0] + 0.01f;
     A[0] = 0;
     A[1] = 0;
     A[2] = 1;
@@ -82,14 +78,14 @@ IPC_INLINE void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2],
     A[5] = 0;
     A[6] = 0;
     A[7] = 1;
-    A[8] = _minv*(_m01*(-_j_mb1_0 - _tmp7*(-_m01*_mb1 + 0.0144f*_mb0)) + _mb1*_tmp5 + 0.061026048f*_tmp0);
+    A[8] = _minv*(_m01*(-_j_mb1_0 - _tmp6*(-_m01*_mb1 + 0.0144f*_mb0)) + _mb1*_tmp5 + 0.061026048f*_tmp0);
     A[9] = 0;
     A[10] = _minv*(-_j_mb1_2*_m01 - 0.000144f);
-    A[11] = _minv*(_tmp8 + 0.000144f);
-    A[12] = _minv*(0.08544f*_j_mb1_0 + _m01*(-4.23792f*_tmp0 - _tmp7*(-_m01*_mb0 + 0.08544f*_mb1)) + _mb0*_tmp5);
+    A[11] = _minv*(_tmp7 + 0.000144f);
+    A[12] = _minv*(0.08544f*_j_mb1_0 + _m01*(-4.23792f*_tmp0 - _tmp6*(-_m01*_mb0 + 0.08544f*_mb1)) + _mb0*_tmp5);
     A[13] = 0;
-    A[14] = _minv*(0.08544f*_j_mb1_2 + _tmp8);
-    A[15] = _minv*(-_tmp8 - 0.0008544f);
+    A[14] = _minv*(0.08544f*_j_mb1_2 + _tmp7);
+    A[15] = _minv*(-_tmp7 - 0.0008544f);
     B[0] = 0;
     B[1] = 0;
     B[2] = _minv*(-_m01 - 0.0144f);

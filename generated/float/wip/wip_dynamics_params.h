@@ -39,24 +39,25 @@ typedef struct {
     ipc_real_t c5; /**< M_g*g*l_g */
     ipc_real_t c6; /**< (I_ra*(gamma*gamma) + I_yy + M_g*(l_g*l_g))*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
     ipc_real_t c7; /**< I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w) */
-    ipc_real_t c8; /**< 0.05f*I_wa + 0.05f*M_g*(r_w*r_w) + 0.05f*m_w*(r_w*r_w) + 0.05f*fabsf(M_g*l_g*r_w) */
-    ipc_real_t c9; /**< I_yy + M_g*(l_g*l_g) */
-    ipc_real_t c10; /**< 2*M_g*l_g*r_w */
-    ipc_real_t c11; /**< c_w*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
-    ipc_real_t c12; /**< c_w*(I_ra*(gamma*gamma) + I_yy + M_g*(l_g*l_g)) */
-    ipc_real_t c13; /**< I_yy */
-    ipc_real_t c14; /**< M_g*(l_g*l_g) */
-    ipc_real_t c15; /**< I_wa */
-    ipc_real_t c16; /**< M_g*(r_w*r_w) */
-    ipc_real_t c17; /**< m_w*(r_w*r_w) */
-    ipc_real_t c18; /**< (0.5f)*I_wa */
-    ipc_real_t c19; /**< (0.5f)*I_yy */
-    ipc_real_t c20; /**< (l_g*l_g) */
-    ipc_real_t c21; /**< (r_w*r_w) */
-    ipc_real_t c22; /**< 2*l_g*r_w */
-    ipc_real_t c23; /**< (0.5f)*M_g */
-    ipc_real_t c24; /**< (0.5f)*I_ra*(gamma*gamma) */
-    ipc_real_t c25; /**< (0.5f)*m_w*(r_w*r_w) */
+    ipc_real_t c8; /**< M_g*g*l_g*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
+    ipc_real_t c9; /**< 0.05f*I_wa + 0.05f*M_g*(r_w*r_w) + 0.05f*m_w*(r_w*r_w) + 0.05f*fabsf(M_g*l_g*r_w) */
+    ipc_real_t c10; /**< I_yy + M_g*(l_g*l_g) */
+    ipc_real_t c11; /**< 2*M_g*l_g*r_w */
+    ipc_real_t c12; /**< c_w*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
+    ipc_real_t c13; /**< c_w*(I_ra*(gamma*gamma) + I_yy + M_g*(l_g*l_g)) */
+    ipc_real_t c14; /**< I_yy */
+    ipc_real_t c15; /**< M_g*(l_g*l_g) */
+    ipc_real_t c16; /**< I_wa */
+    ipc_real_t c17; /**< M_g*(r_w*r_w) */
+    ipc_real_t c18; /**< m_w*(r_w*r_w) */
+    ipc_real_t c19; /**< (0.5f)*I_wa */
+    ipc_real_t c20; /**< (0.5f)*I_yy */
+    ipc_real_t c21; /**< (l_g*l_g) */
+    ipc_real_t c22; /**< (r_w*r_w) */
+    ipc_real_t c23; /**< 2*l_g*r_w */
+    ipc_real_t c24; /**< (0.5f)*M_g */
+    ipc_real_t c25; /**< (0.5f)*I_ra*(gamma*gamma) */
+    ipc_real_t c26; /**< (0.5f)*m_w*(r_w*r_w) */
 } wip_model_t;
 
 /**
@@ -81,7 +82,7 @@ typedef struct {
  * @return WIP_OK, WIP_ERR_ARGUMENT if a field is out of range or not finite, WIP_ERR_ARGUMENT if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 30
+ * Total ops: 31
  */
 int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *model);
 
@@ -96,7 +97,7 @@ int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *model);
  * @param[in]  tau_w motor torque on the wheel (body gets -tau_w) [N m]
  * @param[out] ddq[2] (psi'', theta_w'') [rad/s^2]
  *
- * Total ops: 25
+ * Total ops: 24
  */
 void wip_forward_dynamics_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2]);
 
@@ -116,7 +117,7 @@ void wip_forward_dynamics_params(const wip_model_t *model, const ipc_real_t q[2]
  * @return WIP_OK, WIP_ERR_DOMAIN if !(model->I_wa + model->M_g*model->l_g*model->r_w*cosf(psi) + model->M_g*(model->r_w*model->r_w) + model->m_w*(model->r_w*model->r_w) >= 0.05f*model->I_wa + 0.05f*model->M_g*(model->r_w*model->r_w) + 0.05f*model->m_w*(model->r_w*model->r_w) + 0.05f*fabsf(model->M_g*model->l_g*model->r_w)), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 22
+ * Total ops: 18
  */
 int wip_inverse_dynamics_params(const wip_model_t *model, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
 
@@ -149,7 +150,7 @@ int wip_constraint_params(const wip_model_t *model, const ipc_real_t psi, const 
  * @param[out] A[16] df/dx, row-major, x = (psi, theta_w, psi', theta_w') [1/s, 1/s^2]
  * @param[out] B[4] df/dtau_w [1/(kg m^2 s)]
  *
- * Total ops: 65
+ * Total ops: 64
  */
 void wip_linearization_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t A[16], ipc_real_t B[4]);
 
@@ -163,7 +164,7 @@ void wip_linearization_params(const wip_model_t *model, const ipc_real_t q[2], c
  * @param[in]  ddq[2] (psi'', theta_w'') [rad/s^2]
  * @param[out] Q[2] (Q_psi, Q_theta_w) = (-tau_w, tau_w) [N m]
  *
- * Total ops: 26
+ * Total ops: 25
  */
 void wip_generalized_forces_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2]);
 

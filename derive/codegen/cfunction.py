@@ -13,7 +13,7 @@ from typing import Sequence
 import sympy as sp
 
 from .cprinter import CPrinter, Precision
-from .structure import common_factors, factor_numeric, topological
+from .structure import common_factors, factor_numeric, shared_sums, topological
 
 
 @dataclass
@@ -177,6 +177,12 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
     collected = [common_factors(e) for e in collected]
     defs_in = groups + [(s, e) for (s, _), e in zip(inter, collected)]
     exprs = collected[len(inter):]
+    # Then pairs of terms with a by-value input that several sums share (x - tau_w in both rows of
+    # M^-1 (Q - P)): one addition each, and the input read once.
+    scalars = {s for a in inputs if not a.array and not a.struct for s in a.entries}
+    sums, rewritten = shared_sums([e for _, e in defs_in] + exprs, inputs=scalars)
+    defs_in = sums + [(s, e) for (s, _), e in zip(defs_in, rewritten)]
+    exprs = rewritten[len(defs_in) - len(sums):]
     tmps = sp.numbered_symbols("_tmp")
     replacements, reduced = sp.cse([e for _, e in defs_in] + exprs, symbols=tmps, order="canonical")
     defs = list(replacements) + [(s, e) for (s, _), e in zip(defs_in, reduced)]
@@ -224,3 +230,27 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
                      ok_status=status[1] if status else "",
                      prelude=[f"const {ctype} {sym} = {c};" for sym, c in prelude],
                      checks=checks, stores=stores, on_error=list(on_error))
+
+
+def checked(core: CFunction, name: str, summary: str, precision: Precision, guards: Sequence[tuple],
+            status: tuple[str, str], finite_status: str, notes: Sequence[str] = ()) -> CFunction:
+    """The public, checked form of an unchecked ``core`` (a void function of build_function): the guards
+    (C conditions that mean an error, checked before anything is computed), then the core into
+    locals, the finite check of every output, then the stores; the same contract as
+    build_function(..., guards, status, finite_status) gives, with the arithmetic in one place.
+    The core stays public for a caller that validated its states itself (firmware that checks
+    |psi| once per step); both are IPC_INLINE, so the checked call costs the checks only.
+    """
+    if core.status_type is not None or any(a.struct or a.array for a in core.outputs):
+        raise ValueError(f"{name}: the core must return void with scalar outputs")
+    outs = [f"_out{k}" for k in range(len(core.outputs))]
+    args = [a.name for a in core.inputs] + [f"&{o}" for o in outs]
+    body = [f"{core.ctype} {o};" for o in outs] + [f"{core.name}({', '.join(args)});"]
+    early = [(g[0], g[1]) for g in guards]
+    docs = {g[0]: g[2] for g in guards if len(g) > 2}
+    checks = [(finite_condition(outs, precision.literal(0.0)), finite_status,
+               "an output is not finite (NaN or inf; outputs unwritten)")]
+    stores = [f"*{a.name} = {o};" for a, o in zip(core.outputs, outs)]
+    return CFunction(name, summary, core.equation, list(core.inputs), list(core.outputs), body, core.ops,
+                     core.ctype, list(notes), guards=early, guard_docs=docs, status_type=status[0],
+                     ok_status=status[1], checks=checks, stores=stores)

@@ -235,3 +235,64 @@ def _factor_sum(terms: list) -> sp.Expr:
     rest = [t for t in terms if top not in factors(t)]
     grouped = top * _factor_sum(inner)
     return sp.Add(grouped, _factor_sum(rest)) if rest else grouped
+
+
+def shared_sums(exprs: Sequence[sp.Expr], inputs=(), prefix: str = "_s") -> tuple[Defs, list[sp.Expr]]:
+    """Name a pair of terms with an input in it that several sums share (up to one sign): a + b + c, d - a - b -> s + c, d - s.
+
+    The CSE shares only whole subexpressions, and SymPy flattens sums, so ``x - tau`` inside
+    ``x + 4.2 sin psi - tau`` and ``-x + ... + tau`` (the two rows of M^-1 (Q - P)) is computed
+    twice.  Greedy: the pair found in the most distinct sums first (ties: the one printed first),
+    until no pair is in two sums.  Saves an addition per reuse, and an input that then appears in
+    one place only is read where it is used (after the sin/cos call, not kept across it: an
+    input passed by value and used twice stays in a register over the call, which x86-64
+    spills).  Only pairs with a symbol of ``inputs`` in them (the by-value scalars): naming
+    every shared pair of a large kernel (the biped's ground reaction) lengthens what stays live.
+    """
+    inputs = set(inputs)
+    names = sp.numbered_symbols(prefix, real=True)
+    defs: Defs = []
+    out = [sp.sympify(e) for e in exprs]
+
+    def key(a, b):
+        k = sp.Add(a, b)
+        return (-k, -1) if k.could_extract_minus_sign() else (k, 1)
+
+    while True:
+        counts: dict = {}
+        seen = set()
+        for e in out + [d for _, d in defs]:
+            for node in sp.preorder_traversal(e):
+                if not isinstance(node, sp.Add) or node in seen:
+                    continue
+                seen.add(node)
+                terms = node.args
+                if len(terms) < 3:      # a pair that is the whole sum: the CSE shares it already
+                    pairs = []
+                else:
+                    mine = [t for t in terms if t.free_symbols & inputs]
+                    pairs = {key(a, b)[0] for a in mine for b in terms if a != b}
+                for k in pairs:
+                    counts[k] = counts.get(k, 0) + 1
+        best = [k for k, n in counts.items() if n >= 2]
+        if not best:
+            return defs, out
+        most = max(counts[k] for k in best)
+        pick = min((k for k in best if counts[k] == most), key=sp.default_sort_key)
+        s = next(names)
+        a, b = pick.args
+
+        def rewrite(e):
+            if e.is_Atom:
+                return e
+            args = [rewrite(x) for x in e.args]
+            if isinstance(e, sp.Add) and len(args) >= 3:
+                ts = list(args)
+                for sign in (1, -1):
+                    if sign * a in ts and sign * b in ts:
+                        ts.remove(sign * a)
+                        ts.remove(sign * b)
+                        return sp.Add(sign * s, *ts)
+            return e.func(*args) if args != list(e.args) else e
+        out = [rewrite(e) for e in out]
+        defs = [(t, rewrite(d)) for t, d in defs] + [(s, pick)]

@@ -25,6 +25,7 @@ from . import kimura as m
 from ..codegen.structure import forward_derivatives, solve_linear
 from ..codegen.derived import DerivedSet
 from ..codegen import Arg, CAbs, CPrinter, EmittedFile, Precision, build_function
+from ..codegen.cfunction import checked
 from ..params import ParamError
 from .params import PLANT, PLANT_SOURCES, WipParams
 
@@ -243,15 +244,7 @@ def dynamics_functions(params: WipParams, precision: Precision, folded: bool = T
             [Arg("ddq", sd["fd"][1], "rad/s^2", "(psi'', theta_w'')", array=True)],
             precision, ct, notes=["M(q) is positive definite for every psi: no domain limit."],
             intermediates=sd["fd"][0]),
-        bf(
-            "wip_inverse_dynamics" + suffix, "Inverse dynamics for computed-torque control: tau_w from psi'' (theta_w'' eliminated).",
-            "Kimura (21)",
-            extra + [Arg("psi", [m.psi], "rad", "body inclination"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
-             Arg("dtheta_w", [m.dtheta_w], "rad/s", "theta_w'"),
-             Arg("ddpsi", [m.ddpsi], "rad/s^2", "desired psi'' (q''* of (18))")],
-            [Arg("tau_w", sd["id"][1], "N m", "wheel torque")],
-            precision, ct, guards=guard, status=st, notes=domain_note, finite_status=NUMERIC,
-            intermediates=sd["id"][0]),
+        *inverse_dynamics_functions(bf, suffix, extra, sd["id"], precision, guard, domain_note, folded),
         bf(
             "wip_constraint" + suffix, "Trajectory constraint: theta_w'' that a psi motion forces (tau_w eliminated).",
             "Kimura (19)",
@@ -287,6 +280,34 @@ def dynamics_functions(params: WipParams, precision: Precision, folded: bool = T
             precision, ct),
     ]
     return fns
+
+
+def inverse_dynamics_functions(bf, suffix, extra, structured, precision, guard, domain_note, folded) -> list:
+    """Kimura (21): wip_inverse_dynamics (checked) and, folded, the unchecked core it calls.
+
+    Folded, the domain test is on psi alone (before anything is computed), so the arithmetic goes into
+    wip_inverse_dynamics_unchecked, public for a caller that validated its state itself (firmware
+    that clamps or checks |psi| once per step), and wip_inverse_dynamics is the same with the
+    domain test and the finite check around it.  Run-time, the test needs the denominator of the
+    body: one function.
+    """
+    ct = "ipc_real_t"
+    summary = "Inverse dynamics for computed-torque control: tau_w from psi'' (theta_w'' eliminated)."
+    ins = extra + [Arg("psi", [m.psi], "rad", "body inclination"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
+                   Arg("dtheta_w", [m.dtheta_w], "rad/s", "theta_w'"),
+                   Arg("ddpsi", [m.ddpsi], "rad/s^2", "desired psi'' (q''* of (18))")]
+    out = [Arg("tau_w", structured[1], "N m", "wheel torque")]
+    if not folded:
+        return [bf("wip_inverse_dynamics" + suffix, summary, "Kimura (21)", ins, out, precision, ct, guards=guard,
+                   status=(STATUS, OK), notes=domain_note, finite_status=NUMERIC, intermediates=structured[0])]
+    core = bf("wip_inverse_dynamics_unchecked", summary + "  No checks.", "Kimura (21)", ins, out, precision, ct,
+              notes=["UNCHECKED: no domain test and no finite check.  Only for a state the caller has",
+                     "validated: |psi| <= WIP_PSI_DOMAIN (else the denominator alpha + beta cos(psi) may be",
+                     "near 0 and tau_w huge, inf or NaN) and finite inputs.  wip_inverse_dynamics is this",
+                     "with both checks; both are IPC_INLINE, so the checks are the only difference in cost."],
+              intermediates=structured[0])
+    return [core, checked(core, "wip_inverse_dynamics", summary, precision, guard, (STATUS, OK), NUMERIC,
+                          notes=[*domain_note, "The arithmetic is wip_inverse_dynamics_unchecked's."])]
 
 
 def trajectory_functions(precision: Precision) -> list:

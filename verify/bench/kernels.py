@@ -45,6 +45,8 @@ class Kernel:
     modes: tuple              # "folded" and/or "runtime", or ("args",)
     params: list = field(default_factory=list)    # run-time parameter symbols, order of p[]
     ours: dict = field(default_factory=dict)      # mode -> (header dir file, C call)
+    # mode -> (file, C call) of the unchecked core that generated/ also ships (tool ours-unchecked)
+    core: dict = field(default_factory=dict)
 
     def expressions(self, mode: str) -> list:
         return _expressions(self.name, mode)
@@ -119,7 +121,8 @@ KERNELS = [
     Kernel("id", "WIP inverse dynamics (21)", [K.psi, K.dpsi, K.dtheta_w, K.ddpsi], 1, ("folded", "runtime"),
            list(K.PARAMETERS),
            {"folded": ("wip_dynamics", "(void)wip_inverse_dynamics(x[0], x[1], x[2], x[3], y)"),
-            "runtime": ("wip_dynamics_params", "(void)wip_inverse_dynamics_params(P, x[0], x[1], x[2], x[3], y)")}),
+            "runtime": ("wip_dynamics_params", "(void)wip_inverse_dynamics_params(P, x[0], x[1], x[2], x[3], y)")},
+           {"folded": ("wip_dynamics", "wip_inverse_dynamics_unchecked(x[0], x[1], x[2], x[3], y)")}),
     Kernel("ab", "WIP state-space Jacobians A, B", WIP_STATE, 20, ("folded", "runtime"), list(K.PARAMETERS),
            {"folded": ("wip_dynamics", "wip_linearization(x, x + 2, x[4], y, y + 16)"),
             "runtime": ("wip_dynamics_params", "wip_linearization_params(P, x, x + 2, x[4], y, y + 16)")}),

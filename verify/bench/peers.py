@@ -13,7 +13,7 @@ from .measure import Result, measure
 ROOT = Path(__file__).resolve().parents[2]
 
 PRECISIONS = ("double", "float")
-ORDER = ("ours", "hand", *TL.PEERS, *TL.CONTRACT)
+ORDER = ("ours", *TL.UNCHECKED, "hand", *TL.PEERS, *TL.CONTRACT)
 
 
 def run(tools=ORDER, kernels=None, precisions=PRECISIONS, generated: Path = ROOT / "generated",
@@ -28,8 +28,8 @@ def run(tools=ORDER, kernels=None, precisions=PRECISIONS, generated: Path = ROOT
                     res = Result(tool, k.name, mode, prec)
                     try:
                         t0 = time.perf_counter()
-                        if tool == "ours":
-                            src, cpp, fn, gen, inc = TL.ours(k, mode, prec, generated)
+                        if tool in ("ours", *TL.UNCHECKED):
+                            src, cpp, fn, gen, inc = TL.ours(k, mode, prec, generated, core=tool in TL.UNCHECKED)
                         else:
                             src, cpp, fn, gen, inc = TL.TOOLS[tool](k, mode, prec)
                         res.gen_s = gen if gen else time.perf_counter() - t0
@@ -73,7 +73,7 @@ def table(results: list[Result]) -> str:
         best = min(peers) if peers else math.nan
         hand = next((r.own.get("gcc") for r in rs if r.tool == "hand" and r.ok), None)
         for r in rs:
-            if not r.ok and r.tool in TL.CONTRACT:
+            if not r.ok and r.tool in TL.CONTRACT + TL.UNCHECKED:
                 continue
             if not r.ok:
                 lines.append(f"| {kern} | {mode} | {prec} | {r.tool} | n/a: {r.reason} |" + " |" * 11)
@@ -109,6 +109,13 @@ def goals(results: list[Result]) -> str:
             else:
                 msgs.append(f"{'OK' if g < best_peer and g <= 1.10 * h else 'behind'}: "
                             f"< every peer and <= 1.10 x hand {h:.1f} ({g / h:.2f})")
+        for t in TL.UNCHECKED:
+            u = rs.get(t)
+            if u and u.ok:
+                ug = u.own["gcc"]
+                msgs.append(f"{t} (the unchecked core generated/ ships; the peers check nothing) {ug:.1f}: "
+                            f"{'OK' if ug < best_peer else 'behind'}: < every peer"
+                            + (f" ({ug / hand.own['gcc']:.2f} x hand, which checks)" if hand and hand.ok else ""))
         for t in TL.CONTRACT:
             c = rs.get(t)
             if c and c.ok:

@@ -62,10 +62,13 @@ def _n_params(k, mode):
 
 
 # --- ours --------------------------------------------------------------------------
-def ours(k: KN.Kernel, mode: str, precision: str, generated: Path):
-    if mode not in k.ours:
-        raise NotApplicable("not emitted")
-    base, call = k.ours[mode]
+def ours(k: KN.Kernel, mode: str, precision: str, generated: Path, core: bool = False):
+    """Our function as generated/ ships it; ``core``: its unchecked core (tool ours-unchecked), where
+    generated/ ships one (wip_inverse_dynamics_unchecked), to compare with the peers that check nothing."""
+    table = k.core if core else k.ours
+    if mode not in table:
+        raise NotApplicable("no unchecked core" if core else "not emitted")
+    base, call = table[mode]
     generated = Path(generated).resolve()   # the unit includes the .c by absolute path
     mod = _module_of(base)
     cfile = generated / precision / mod / f"{base}.c"
@@ -90,6 +93,8 @@ def ours(k: KN.Kernel, mode: str, precision: str, generated: Path):
            + f"    {call};\n}}\n")
     inc = [generated / precision, generated / precision / mod, ROOT / "runtime_c" / mod]
     fns = [fn] + ([f"biped_zoh_{k}" for k in ("series", "hyperbolic", "trigonometric")] if k.name == "zoh" else [])
+    if not core and re.search(rf"\b{fn}_unchecked\(", text):   # a checked function calls its core: count both
+        fns.append(f"{fn}_unchecked")
     return src, False, fns, ours_generation_seconds(fns, mode, precision), inc
 
 
@@ -461,6 +466,7 @@ def hand_constants_biped_full(precision: str) -> str:
 
 TOOLS = {
     "ours": None,    # set up by the runner with the generated/ folder
+    "ours-unchecked": None,
     "hand": hand,
     "sympy": lambda k, m, p: sympy_ccode(k, m, p, False),
     "sympy+cse": lambda k, m, p: sympy_ccode(k, m, p, True),
@@ -471,6 +477,9 @@ TOOLS = {
     "pydy": pydy,
 }
 PEERS = ("sympy", "sympy+cse", "casadi", "casadi+cse", "symforce", "pydy")
+# Ours without the checks (the unchecked core generated/ ships, where there is one): like with like
+# against the peers, which check nothing; the row "ours" is the checked public function.
+UNCHECKED = ("ours-unchecked",)
 # Not a peer of the goals (the issue compares the tools as they come): SymPy + cse with ours' checks of
 # (21) added by hand, to show what the guarded API costs a peer (table rows only).
 CONTRACT = ("sympy+cse+guards",)

@@ -104,6 +104,14 @@ static void fuzz_dynamics(fz_t *f)
         FZ_CHECK(f, !(mod && in_domain) || st == WIP_OK, "wip_inverse_dynamics: WIP_OK for moderate inputs in the domain");
         check_status_output(f, st, WIP_ERR_DOMAIN, &canary, &tau_w, 1,
                             "wip_inverse_dynamics: output unwritten on error");
+        if (in_domain) {
+            /* the unchecked core, on a state validated here: the checked function's arithmetic, bit for bit */
+            ipc_real_t tau_core = canary;
+            FZ_CALL(f, wip_inverse_dynamics_unchecked);
+            wip_inverse_dynamics_unchecked(psi, dq[0], dq[1], ddpsi, &tau_core);
+            FZ_CHECK(f, st != WIP_OK || tau_core == tau_w,
+                     "wip_inverse_dynamics_unchecked: the value wip_inverse_dynamics returns with WIP_OK");
+        }
         canary = fz_real(f, IPC_REAL(-1.0), IPC_REAL(1.0), NULL, 0);
         tau_w = canary;
         FZ_CALL(f, wip_constraint);

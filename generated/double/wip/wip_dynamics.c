@@ -21,16 +21,22 @@ IPC_INLINE void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[
     ddq[1] = _minv*(-_m01*_mb0 + 0.08544*_mb1);
 }
 
+IPC_INLINE void wip_inverse_dynamics_unchecked(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w)
+{
+    const ipc_real_t _tmp0 = 0.0216*cos(psi);
+    const ipc_real_t _d12 = _tmp0 - 0.0036;
+    const ipc_real_t _v = 0.01*(dpsi - dtheta_w);
+    const ipc_real_t _den = _tmp0 + 0.0108;
+    *tau_w = -_v + (ddpsi*((_d12*_d12) - 0.001230336) + (-0.0216*_d12*(dpsi*dpsi) + 0.061026048000000006)*sin(psi))/_den;
+}
+
 IPC_INLINE int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w)
 {
     if (!(fabs(psi) <= WIP_PSI_DOMAIN)) {
         return WIP_ERR_DOMAIN;
     }
-    const ipc_real_t _tmp0 = 0.0216*cos(psi);
-    const ipc_real_t _d12 = _tmp0 - 0.0036;
-    const ipc_real_t _v = 0.01*(dpsi - dtheta_w);
-    const ipc_real_t _den = _tmp0 + 0.0108;
-    const ipc_real_t _out0 = -_v + (ddpsi*((_d12*_d12) - 0.001230336) + (-0.0216*_d12*(dpsi*dpsi) + 0.061026048000000006)*sin(psi))/_den;
+    ipc_real_t _out0;
+    wip_inverse_dynamics_unchecked(psi, dpsi, dtheta_w, ddpsi, &_out0);
     if (!((_out0 - _out0) <= 0.0)) {
         return WIP_ERR_NUMERIC;
     }

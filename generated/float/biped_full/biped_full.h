@@ -125,7 +125,7 @@ void biped_full_energy(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t
  * @param[in]  z_P z of the point P [m]
  * @param[out] out[3] (p_x, p_z, L_P), L pitch-forward positive [kg m/s, kg m/s, kg m^2/s]
  *
- * Total ops: 288
+ * Total ops: 287
  */
 void biped_full_momentum(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3]);
 
@@ -142,7 +142,7 @@ void biped_full_momentum(const ipc_real_t q[9], const ipc_real_t dq[9], const ip
  * @param[in]  z_P z of the point P [m]
  * @param[out] out[3] (F_x, F_z, M_P): force and moment the floor exerts on the robot [N, N, N m]
  *
- * Total ops: 423
+ * Total ops: 422
  */
 void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t ddq[9], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3]);
 

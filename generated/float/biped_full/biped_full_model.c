@@ -100,13 +100,14 @@ IPC_INLINE void biped_full_ground_reaction_bd(const ipc_real_t q_km2[9], const i
     const ipc_real_t _tmp60 = 2*q_km2[1] - 4*q_km1[1] + 2*q_k[1];
     const ipc_real_t _tmp67 = 2*q_km2[2] + q_km2[3] + q_km2[6] - 4*q_km1[2] - 2*q_km1[3] - 2*q_km1[6] + 2*q_k[2] + q_k[3] + q_k[6];
     const ipc_real_t _tmp68 = _tmp67 + q_km2[4] + q_km2[7] - 2*q_km1[4] - 2*q_km1[7] + q_k[4] + q_k[7];
-    const ipc_real_t _tmp69 = q_k[0] - x_P;
-    const ipc_real_t _tmp70 = q_km2[1] - 2*q_km1[1] + q_k[1];
-    const ipc_real_t _tmp71 = -q_k[1] + z_P;
-    const ipc_real_t _tmp72 = q_km2[0] - 2*q_km1[0] + q_k[0];
-    const ipc_real_t _tmp73 = -q_k[0] + x_P;
-    const ipc_real_t _tmp74 = sinf(q_km1[2]);
-    const ipc_real_t _tmp75 = cosf(q_km1[2]);
+    const ipc_real_t _tmp69 = q_km2[1] - 2*q_km1[1] + q_k[1];
+    const ipc_real_t _tmp70 = q_km2[0] - 2*q_km1[0] + q_k[0];
+    const ipc_real_t _tmp73 = sinf(q_km1[2]);
+    const ipc_real_t _tmp74 = cosf(q_km1[2]);
+    const ipc_real_t _s0 = q_k[0] - x_P;
+    const ipc_real_t _tmp71 = -_s0;
+    const ipc_real_t _s1 = q_k[1] - z_P;
+    const ipc_real_t _tmp72 = -_s1;
     const ipc_real_t _g0 = _tmp6 + cosf(_tmp2);
     const ipc_real_t _g1 = _tmp10 + _tmp8;
     const ipc_real_t _g2 = -_tmp12 - _tmp14;
@@ -127,8 +128,8 @@ IPC_INLINE void biped_full_ground_reaction_bd(const ipc_real_t q_km2[9], const i
     const ipc_real_t _tmp47 = 0.12f*_g11 + 0.24f*_tmp24;
     const ipc_real_t _g12 = _tmp32 + sinf(q_km2[2]);
     const ipc_real_t _g13 = _tmp33 + cosf(q_km2[2]);
-    const ipc_real_t _tmp76 = 0.25f*_g12 + 0.02f*_g13 + _tmp72 - 0.5f*_tmp74 - 0.04f*_tmp75;
-    const ipc_real_t _tmp77 = _tmp34*(-0.02f*_g12 + 0.25f*_g13 + _tmp70 + 0.04f*_tmp74 - 0.5f*_tmp75);
+    const ipc_real_t _tmp75 = 0.25f*_g12 + 0.02f*_g13 + _tmp70 - 0.5f*_tmp73 - 0.04f*_tmp74;
+    const ipc_real_t _tmp76 = _tmp34*(-0.02f*_g12 + 0.25f*_g13 + _tmp69 + 0.04f*_tmp73 - 0.5f*_tmp74);
     const ipc_real_t _g14 = _tmp34*(_tmp35 + _tmp39 + _tmp43);
     const ipc_real_t _g15 = _tmp34*(_tmp35 + _tmp44 + _tmp45);
     const ipc_real_t _g16 = _tmp34*(_tmp35 + _tmp46 + _tmp47);
@@ -156,12 +157,12 @@ IPC_INLINE void biped_full_ground_reaction_bd(const ipc_real_t q_km2[9], const i
     const ipc_real_t _g32 = _tmp34*_tmp68;
     const ipc_real_t _g33 = _tmp34*(_tmp68 + q_km2[5] + q_km2[8] - 2*q_km1[5] - 2*q_km1[8] + q_k[5] + q_k[8]);
     const ipc_real_t _g34 = _tmp34*_tmp67;
-    const ipc_real_t _g35 = _tmp34*((_tmp39 + _tmp72)*(0.3f*_g30 - 0.03f*_tmp15 - 0.04f*_tmp6 - _tmp71) + (_tmp43 + _tmp72)*(0.3f*_g31 - 0.04f*_tmp22 - 0.03f*_tmp31 - _tmp71)) - (_tmp34*(_tmp61 + _tmp70) + 9.81f)*(0.3f*_g28 - 0.04f*_tmp15 + 0.03f*_tmp6 + _tmp69) - (_tmp34*(_tmp62 + _tmp70) + 9.81f)*(0.3f*_g29 + 0.03f*_tmp22 - 0.04f*_tmp31 + _tmp69);
-    const ipc_real_t _g36 = _tmp34*((_tmp44 + _tmp72)*(-0.12f*_tmp50 - 0.3f*_tmp52 - _tmp71) + (_tmp45 + _tmp72)*(-0.12f*_tmp56 - 0.3f*_tmp58 - _tmp71)) - (_tmp34*(_tmp63 + _tmp70) + 9.81f)*(-0.12f*_tmp11 - 0.3f*_tmp13 - _tmp73) - (_tmp34*(_tmp64 + _tmp70) + 9.81f)*(-0.12f*_tmp27 - 0.3f*_tmp29 - _tmp73);
-    const ipc_real_t _g37 = _tmp34*((_tmp46 + _tmp72)*(-0.12f*_tmp52 - _tmp71) + (_tmp47 + _tmp72)*(-0.12f*_tmp58 - _tmp71)) - (-0.12f*_tmp13 - _tmp73)*(_tmp34*(_tmp65 + _tmp70) + 9.81f) - (-0.12f*_tmp29 - _tmp73)*(_tmp34*(_tmp66 + _tmp70) + 9.81f);
-    const ipc_real_t _g38 = _tmp34*_tmp76*(-0.02f*_tmp32 + 0.25f*_tmp33 + q_k[1] - z_P) - (_tmp77 + 9.81f)*(0.25f*_tmp32 + 0.02f*_tmp33 + _tmp69);
-    out[0] = 1.0f*_g14 + 3.0f*_g15 + 4.5f*_g16 + 33.0f*_tmp34*_tmp76;
-    out[1] = 1.0f*_g25 + 3.0f*_g26 + 4.5f*_g27 + 33.0f*_tmp77 + 490.5f;
+    const ipc_real_t _g35 = _tmp34*((_tmp39 + _tmp70)*(0.3f*_g30 + _s1 - 0.03f*_tmp15 - 0.04f*_tmp6) + (_tmp43 + _tmp70)*(0.3f*_g31 + _s1 - 0.04f*_tmp22 - 0.03f*_tmp31)) - (_tmp34*(_tmp61 + _tmp69) + 9.81f)*(0.3f*_g28 + _s0 - 0.04f*_tmp15 + 0.03f*_tmp6) - (_tmp34*(_tmp62 + _tmp69) + 9.81f)*(0.3f*_g29 + _s0 + 0.03f*_tmp22 - 0.04f*_tmp31);
+    const ipc_real_t _g36 = _tmp34*((_tmp44 + _tmp70)*(-0.12f*_tmp50 - 0.3f*_tmp52 - _tmp72) + (_tmp45 + _tmp70)*(-0.12f*_tmp56 - 0.3f*_tmp58 - _tmp72)) - (_tmp34*(_tmp63 + _tmp69) + 9.81f)*(-0.12f*_tmp11 - 0.3f*_tmp13 - _tmp71) - (_tmp34*(_tmp64 + _tmp69) + 9.81f)*(-0.12f*_tmp27 - 0.3f*_tmp29 - _tmp71);
+    const ipc_real_t _g37 = _tmp34*((_s1 - 0.12f*_tmp52)*(_tmp46 + _tmp70) + (_s1 - 0.12f*_tmp58)*(_tmp47 + _tmp70)) - (_s0 - 0.12f*_tmp13)*(_tmp34*(_tmp65 + _tmp69) + 9.81f) - (_s0 - 0.12f*_tmp29)*(_tmp34*(_tmp66 + _tmp69) + 9.81f);
+    const ipc_real_t _g38 = _tmp34*_tmp75*(_s1 - 0.02f*_tmp32 + 0.25f*_tmp33) - (_tmp76 + 9.81f)*(_s0 + 0.25f*_tmp32 + 0.02f*_tmp33);
+    out[0] = 1.0f*_g14 + 3.0f*_g15 + 4.5f*_g16 + 33.0f*_tmp34*_tmp75;
+    out[1] = 1.0f*_g25 + 3.0f*_g26 + 4.5f*_g27 + 33.0f*_tmp76 + 490.5f;
     out[2] = 0.025f*_g32 + 0.0045f*_g33 + 0.04f*_g34 + 1.0f*_g35 + 3.0f*_g36 + 4.5f*_g37 + 33.0f*_g38 + 1.25f*_tmp34*(q_km2[2] - 2*q_km1[2] + q_k[2]);
 }
 

@@ -63,7 +63,7 @@ void biped_full_feet(const ipc_real_t q[9], ipc_real_t feet[6]);
  * @param[in]  z_P z of P (the floor) [m]
  * @param[out] out[3] (F_x, F_z, M_P) the floor exerts on the robot [N, N, N m]
  *
- * Total ops: 429
+ * Total ops: 425
  */
 void biped_full_ground_reaction_bd(const ipc_real_t q_km2[9], const ipc_real_t q_km1[9], const ipc_real_t q_k[9], const ipc_real_t dt, const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3]);
 

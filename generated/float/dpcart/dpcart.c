@@ -157,17 +157,17 @@ IPC_INLINE void dpcart_momentum(const ipc_real_t q[3], const ipc_real_t dq[3], c
     const ipc_real_t _tmp2 = sinf(_tmp1);
     const ipc_real_t _tmp3 = 0.2f*_tmp2;
     const ipc_real_t _tmp4 = 0.5f*_tmp0 + _tmp3;
-    const ipc_real_t _tmp5 = q[0] - x_P;
-    const ipc_real_t _tmp6 = cosf(q[1]);
-    const ipc_real_t _tmp7 = cosf(_tmp1);
-    const ipc_real_t _tmp8 = 0.2f*_tmp7;
-    const ipc_real_t _tmp9 = 0.5f*_tmp6 + _tmp8;
-    const ipc_real_t _tmp10 = 0.06f*_tmp7;
-    const ipc_real_t _tmp11 = 0.06f*_tmp2;
-    const ipc_real_t _g0 = -(_tmp4 + _tmp5)*(-_tmp3*dq[2] - _tmp4*dq[1]) + (_tmp9 - z_P)*(_tmp8*dq[2] + _tmp9*dq[1] + dq[0]);
-    out[0] = _tmp10*dq[2] + dq[1]*(_tmp10 + 0.275f*_tmp6) + 2.3f*dq[0];
-    out[1] = -_tmp11*dq[2] + dq[1]*(-0.275f*_tmp0 - _tmp11);
-    out[2] = 0.3f*_g0 + dq[1]*(0.125f*_tmp0*(0.25f*_tmp0 + _tmp5) + 0.0144f) + 0.004f*dq[2] - 1.5f*dq[0]*z_P + 0.5f*(0.25f*_tmp6 - z_P)*(0.25f*_tmp6*dq[1] + dq[0]);
+    const ipc_real_t _tmp5 = cosf(q[1]);
+    const ipc_real_t _tmp6 = cosf(_tmp1);
+    const ipc_real_t _tmp7 = 0.2f*_tmp6;
+    const ipc_real_t _tmp8 = 0.5f*_tmp5 + _tmp7;
+    const ipc_real_t _tmp9 = 0.06f*_tmp6;
+    const ipc_real_t _tmp10 = 0.06f*_tmp2;
+    const ipc_real_t _s0 = q[0] - x_P;
+    const ipc_real_t _g0 = -(_s0 + _tmp4)*(-_tmp3*dq[2] - _tmp4*dq[1]) + (_tmp8 - z_P)*(_tmp7*dq[2] + _tmp8*dq[1] + dq[0]);
+    out[0] = _tmp9*dq[2] + dq[1]*(0.275f*_tmp5 + _tmp9) + 2.3f*dq[0];
+    out[1] = -_tmp10*dq[2] + dq[1]*(-0.275f*_tmp0 - _tmp10);
+    out[2] = 0.3f*_g0 + dq[1]*(0.125f*_tmp0*(_s0 + 0.25f*_tmp0) + 0.0144f) + 0.004f*dq[2] - 1.5f*dq[0]*z_P + 0.5f*(0.25f*_tmp5 - z_P)*(0.25f*_tmp5*dq[1] + dq[0]);
 }
 
 IPC_INLINE void dpcart_actuation(const ipc_real_t u[2], ipc_real_t Q[3])

@@ -27,10 +27,29 @@
 void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2]);
 
 /**
+ * Inverse dynamics for computed-torque control: tau_w from psi'' (theta_w'' eliminated).  No checks.
+ * Paper: Kimura (21).
+ * UNCHECKED: no domain test and no finite check.  Only for a state the caller has
+ * validated: |psi| <= WIP_PSI_DOMAIN (else the denominator alpha + beta cos(psi) may be
+ * near 0 and tau_w huge, inf or NaN) and finite inputs.  wip_inverse_dynamics is this
+ * with both checks; both are IPC_INLINE, so the checks are the only difference in cost.
+ *
+ * @param[in]  psi body inclination [rad]
+ * @param[in]  dpsi psi' [rad/s]
+ * @param[in]  dtheta_w theta_w' [rad/s]
+ * @param[in]  ddpsi desired psi'' (q''* of (18)) [rad/s^2]
+ * @param[out] tau_w wheel torque [N m]
+ *
+ * Total ops: 18
+ */
+void wip_inverse_dynamics_unchecked(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
+
+/**
  * Inverse dynamics for computed-torque control: tau_w from psi'' (theta_w'' eliminated).
  * Paper: Kimura (21).
  * Valid for |psi| <= WIP_PSI_DOMAIN = 1.5 rad, where the denominator
  * alpha + beta cos(psi) stays away from zero.
+ * The arithmetic is wip_inverse_dynamics_unchecked's.
  *
  * @param[in]  psi body inclination [rad]
  * @param[in]  dpsi psi' [rad/s]

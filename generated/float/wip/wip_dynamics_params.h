@@ -164,7 +164,7 @@ void wip_linearization_params(const wip_model_t *model, const ipc_real_t q[2], c
  * @param[in]  ddq[2] (psi'', theta_w'') [rad/s^2]
  * @param[out] Q[2] (Q_psi, Q_theta_w) = (-tau_w, tau_w) [N m]
  *
- * Total ops: 25
+ * Total ops: 26
  */
 void wip_generalized_forces_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2]);
 

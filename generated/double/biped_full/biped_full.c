@@ -715,14 +715,14 @@ IPC_INLINE void biped_full_momentum(const ipc_real_t q[9], const ipc_real_t dq[9
     const ipc_real_t _tmp41 = 0.3*_tmp30 + _tmp40;
     const ipc_real_t _tmp42 = dq[3] + dq[2];
     const ipc_real_t _tmp43 = dq[6] + dq[2];
-    const ipc_real_t _tmp44 = z_P - q[1];
-    const ipc_real_t _tmp45 = x_P - q[0];
-    const ipc_real_t _tmp46 = sin(q[2]);
-    const ipc_real_t _tmp47 = cos(q[2]);
-    const ipc_real_t _tmp48 = 0.25*_tmp46 + 0.02*_tmp47;
+    const ipc_real_t _tmp44 = sin(q[2]);
+    const ipc_real_t _tmp45 = cos(q[2]);
+    const ipc_real_t _tmp46 = 0.25*_tmp44 + 0.02*_tmp45;
+    const ipc_real_t _tmp47 = -_tmp46*dq[2];
+    const ipc_real_t _tmp48 = 0.02*_tmp44 - 0.25*_tmp45;
     const ipc_real_t _tmp49 = -_tmp48*dq[2];
-    const ipc_real_t _tmp50 = 0.02*_tmp46 - 0.25*_tmp47;
-    const ipc_real_t _tmp51 = -_tmp50*dq[2];
+    const ipc_real_t _s0 = x_P - q[0];
+    const ipc_real_t _s1 = z_P - q[1];
     const ipc_real_t _g0 = -_tmp1 - _tmp3;
     const ipc_real_t _tmp12 = -0.3*_g0 + _tmp11;
     const ipc_real_t _tmp13 = -_tmp12;
@@ -748,12 +748,12 @@ IPC_INLINE void biped_full_momentum(const ipc_real_t q[9], const ipc_real_t dq[9
     const ipc_real_t _g16 = dq[3] + dq[6];
     const ipc_real_t _g17 = dq[5] + dq[8];
     const ipc_real_t _g18 = dq[4] + dq[7];
-    const ipc_real_t _g19 = (-_tmp12 - _tmp44)*(_tmp13*_tmp42 + _tmp20 + dq[0]) + (-_tmp18 - _tmp44)*(_tmp19*_tmp43 + _tmp21 + dq[0]) - (-_tmp33 - _tmp45)*(_tmp33*_tmp42 + _tmp36 + dq[1]) - (-_tmp35 - _tmp45)*(_tmp35*_tmp43 + _tmp37 + dq[1]);
-    const ipc_real_t _g20 = (-_tmp23 - _tmp44)*(-_tmp22*dq[4] + _tmp24*_tmp42 + dq[0]) + (-_tmp26 - _tmp44)*(-_tmp25*dq[7] + _tmp27*_tmp43 + dq[0]) - (-_tmp39 - _tmp45)*(_tmp38*dq[4] + _tmp39*_tmp42 + dq[1]) - (-_tmp41 - _tmp45)*(_tmp40*dq[7] + _tmp41*_tmp43 + dq[1]);
-    const ipc_real_t _g21 = (0.12*_g12 + dq[0])*(-0.12*_tmp1 - _tmp44) + (0.12*_g13 + dq[0])*(-_tmp44 - 0.12*_tmp5) - (0.12*_g14 + dq[1])*(-0.12*_tmp28 - _tmp45) - (0.12*_g15 + dq[1])*(-0.12*_tmp30 - _tmp45);
-    const ipc_real_t _g22 = (-_tmp44 - _tmp50)*(_tmp51 + dq[0]) - (_tmp49 + dq[1])*(_tmp48 - x_P + q[0]);
-    out[0] = 1.0*_g2 + 3.0*_g3 + 0.54*_g4 + 0.36*_g5 + 33.0*_tmp51 + 50.0*dq[0];
-    out[1] = 0.54*_g10 + 0.36*_g11 + 1.0*_g8 + 3.0*_g9 + 33.0*_tmp49 + 50.0*dq[1];
+    const ipc_real_t _g19 = -(-_s0 - _tmp33)*(_tmp33*_tmp42 + _tmp36 + dq[1]) - (-_s0 - _tmp35)*(_tmp35*_tmp43 + _tmp37 + dq[1]) + (-_s1 - _tmp12)*(_tmp13*_tmp42 + _tmp20 + dq[0]) + (-_s1 - _tmp18)*(_tmp19*_tmp43 + _tmp21 + dq[0]);
+    const ipc_real_t _g20 = -(-_s0 - _tmp39)*(_tmp38*dq[4] + _tmp39*_tmp42 + dq[1]) - (-_s0 - _tmp41)*(_tmp40*dq[7] + _tmp41*_tmp43 + dq[1]) + (-_s1 - _tmp23)*(-_tmp22*dq[4] + _tmp24*_tmp42 + dq[0]) + (-_s1 - _tmp26)*(-_tmp25*dq[7] + _tmp27*_tmp43 + dq[0]);
+    const ipc_real_t _g21 = (0.12*_g12 + dq[0])*(-_s1 - 0.12*_tmp1) + (0.12*_g13 + dq[0])*(-_s1 - 0.12*_tmp5) - (0.12*_g14 + dq[1])*(-_s0 - 0.12*_tmp28) - (0.12*_g15 + dq[1])*(-_s0 - 0.12*_tmp30);
+    const ipc_real_t _g22 = -(-_s0 + _tmp46)*(_tmp47 + dq[1]) + (-_s1 - _tmp48)*(_tmp49 + dq[0]);
+    out[0] = 1.0*_g2 + 3.0*_g3 + 0.54*_g4 + 0.36*_g5 + 33.0*_tmp49 + 50.0*dq[0];
+    out[1] = 0.54*_g10 + 0.36*_g11 + 1.0*_g8 + 3.0*_g9 + 33.0*_tmp47 + 50.0*dq[1];
     out[2] = 0.0695*_g16 + 0.0045*_g17 + 0.029500000000000002*_g18 + 1.0*_g19 + 3.0*_g20 + 4.5*_g21 + 33.0*_g22 + 1.3889999999999998*dq[2];
 }
 

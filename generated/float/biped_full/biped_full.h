@@ -128,7 +128,7 @@ void biped_full_energy(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t
  * @param[in]  z_P z of the point P [m]
  * @param[out] out[3] (p_x, p_z, L_P), L pitch-forward positive [kg m/s, kg m/s, kg m^2/s]
  *
- * Total ops: 288
+ * Total ops: 287
  */
 void biped_full_momentum(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3]);
 

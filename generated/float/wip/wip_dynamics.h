@@ -22,15 +22,34 @@
  * @param[in]  tau_w motor torque on the wheel (body gets -tau_w) [N m]
  * @param[out] ddq[2] (psi'', theta_w'') [rad/s^2]
  *
- * Total ops: 25
+ * Total ops: 24
  */
 void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2]);
+
+/**
+ * Inverse dynamics for computed-torque control: tau_w from psi'' (theta_w'' eliminated).  No checks.
+ * Paper: Kimura (21).
+ * UNCHECKED: no domain test and no finite check.  Only for a state the caller has
+ * validated: |psi| <= WIP_PSI_DOMAIN (else the denominator alpha + beta cos(psi) may be
+ * near 0 and tau_w huge, inf or NaN) and finite inputs.  wip_inverse_dynamics is this
+ * with both checks; both are IPC_INLINE, so the checks are the only difference in cost.
+ *
+ * @param[in]  psi body inclination [rad]
+ * @param[in]  dpsi psi' [rad/s]
+ * @param[in]  dtheta_w theta_w' [rad/s]
+ * @param[in]  ddpsi desired psi'' (q''* of (18)) [rad/s^2]
+ * @param[out] tau_w wheel torque [N m]
+ *
+ * Total ops: 18
+ */
+void wip_inverse_dynamics_unchecked(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
 
 /**
  * Inverse dynamics for computed-torque control: tau_w from psi'' (theta_w'' eliminated).
  * Paper: Kimura (21).
  * Valid for |psi| <= WIP_PSI_DOMAIN = 1.5 rad, where the denominator
  * alpha + beta cos(psi) stays away from zero.
+ * The arithmetic is wip_inverse_dynamics_unchecked's.
  *
  * @param[in]  psi body inclination [rad]
  * @param[in]  dpsi psi' [rad/s]
@@ -40,7 +59,7 @@ void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const i
  * @return WIP_OK, WIP_ERR_DOMAIN if !(fabsf(psi) <= WIP_PSI_DOMAIN), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 22
+ * Total ops: 18
  */
 int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
 

@@ -3,7 +3,8 @@
 #   build/<p>/sim_biped_run              runtime_c/biped/sim_biped_run.c + biped_full.c + the core
 #   build/runs/<p>/<run>_loop.csv        the two-stage loop with the one-sample look-ahead (K_M of the gait);
 #   build/runs/double/<run>_loop_paper*.csv  the paper's loop; double also K_M sweeps of both
-#   build/runs/double/<run>_loop_ffpaper.csv the look-ahead loop with the paper's FF gains (--ff-stab paper)
+#   build/runs/double/<run>_loop_ffpaper.csv the look-ahead loop with the paper's stabilization in both stages
+#                                        (--ff-stab paper --fb-K-int 0: the last session's loop)
 #   build/report/biped_running_summary.md, biped_running_*.png   verify/report/biped_running.py
 GAIT_RUNS := run6 run9 run6_centroidal run9_centroidal run6_pseudo run9_pseudo
 GAIT_FILES := $(foreach r,$(GAIT_RUNS),$(BUILD)/gait/$(r).csv)
@@ -29,7 +30,7 @@ $(BUILD)/runs/double/%_loop_paper.csv: $(BUILD)/gait/%.csv $(BUILD)/double/sim_b
 	@$(BUILD)/double/sim_biped_run --gait $< --out $@ --lookahead 0
 $(BUILD)/runs/double/%_loop_ffpaper.csv: $(BUILD)/gait/%.csv $(BUILD)/double/sim_biped_run
 	@mkdir -p $(@D)
-	@$(BUILD)/double/sim_biped_run --gait $< --out $@ --lookahead 1 --ff-stab paper
+	@$(BUILD)/double/sim_biped_run --gait $< --out $@ --lookahead 1 --ff-stab paper --fb-K-int 0
 $(BUILD)/runs/double/%_loop_KM.done: $(BUILD)/gait/%.csv $(BUILD)/double/sim_biped_run
 	@mkdir -p $(@D)
 	@for km in $(BIPED_KM_SWEEP); do $(BUILD)/double/sim_biped_run --gait $< --K_M $$km --lookahead 1 --out $(BUILD)/runs/double/$*_loop_KM$$km.csv || exit 1; \

@@ -265,6 +265,8 @@ def params_defines(p: BipedParams, precision: Precision) -> list:
         ("BIPED_DECAY", L(k["decay"]), "exp(-dt/T_conv) of (42)"),
         ("BIPED_LPF_A", L(k["lpf_a"]), "exp(-dt/T_target), Fig. 18 low-pass"),
         ("BIPED_K_M", L(c["K_M"]), "control.K_M [1/s], Sec. 4.5"),
+        ("BIPED_FB_K_INT", L(c["fb_K_int"]),
+         "control.fb_K_int [1/s]: the look-ahead loop's FB stage, cfg.K_int (PI on x_pend - x_target; not in the paper)"),
         ("BIPED_KP_WHEEL", L(k["kp_wheel"]), "flywheel PD, I_wheel omega^2 [N m/rad]"),
         ("BIPED_KD_WHEEL", L(k["kd_wheel"]), "flywheel PD, 2 zeta I_wheel omega [N m s/rad]"),
         ("BIPED_W_MU", L(li["w_mu"]), "limits.w_mu, Sec. 4.2"),

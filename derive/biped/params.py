@@ -23,6 +23,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "wheel_omega": positive("rad/s", "flywheel PD natural frequency"),
         "wheel_zeta": positive("-", "flywheel PD damping ratio"),
         "K_M": nonnegative("1/s", "FB integral gain, Takenaka Sec. 4.5"),
+        "fb_K_int": nonnegative("1/s", "the look-ahead loop's FB stage: integral gain of the pendulum's offset "
+                                "x_pend - x_target in its stabilization (cfg.K_int; 0 = off, not in the paper)"),
         "max_steps": Key("samples", "capacity of a planned gait", kind="int", minimum=2, maximum=100000),
     },
     "limits": {

@@ -13,6 +13,9 @@
  *      (44) from the plan tables (App. B); M_wheel_stab: PD (Sec. 4.3).
  *      cfg.stab_lqr = 1 (not in the paper): both from -K_lqr (x_pend - x_target,
  *      x_pend', theta_wheel, theta_wheel'), the LQR of derive/biped/takenaka.py
+ *      cfg.K_int > 0 (not in the paper): x_pend - x_target + K_int sum dt (x_pend - x_target)
+ *      in place of x_pend - x_target (a PI on the pendulum's offset; the sum runs over the
+ *      cycles whose limiter passed its input: conditional integration against windup)
  *   5. limiter-distributor (Fig. 8): F_unltd = M_pend_stab/h + z^-1 F_bias (14)
  *      (cfg.F_bias_current = 1, FF only: this cycle's F_bias instead, exact),
  *      M_unltd = M_pend_stab + M_wheel_stab (19); the 2-D limiter (Sec. 4.4)
@@ -125,6 +128,7 @@ static void reset_state(biped_comp_t *st)
     st->theta_wheel_prev = IPC_REAL(0.0);
     st->M_pend_prev = IPC_REAL(0.0);
     st->M_wheel_prev = IPC_REAL(0.0);
+    st->x_err_int = IPC_REAL(0.0);
     st->x_pend_max = IPC_REAL(0.0);
     st->v_pend_max = IPC_REAL(0.0);
     st->theta_wheel_max = IPC_REAL(0.0);
@@ -161,13 +165,14 @@ void biped_comp_default_config(biped_comp_config_t *cfg)
     cfg->K_lqr[5] = BIPED_LQR_K11;
     cfg->K_lqr[6] = BIPED_LQR_K12;
     cfg->K_lqr[7] = BIPED_LQR_K13;
+    cfg->K_int = IPC_REAL(0.0);
 }
 
 static int config_ok(int32_t mode, const biped_comp_config_t *cfg)
 {
     const ipc_real_t pos[] = {cfg->m_pend, cfg->h, cfg->g, cfg->I_wheel, cfg->dt, cfg->T_conv, cfg->T_target,
                               cfg->x_pend_max, cfg->theta_wheel_max};
-    const ipc_real_t nonneg[] = {cfg->kp_wheel, cfg->kd_wheel, cfg->K_M};
+    const ipc_real_t nonneg[] = {cfg->kp_wheel, cfg->kd_wheel, cfg->K_M, cfg->K_int};
     const int32_t n_pos = (int32_t)(sizeof pos / sizeof pos[0]);
     const int32_t n_nonneg = (int32_t)(sizeof nonneg / sizeof nonneg[0]);
     if ((mode != BIPED_MODE_FF && mode != BIPED_MODE_FB) || !finite_all(pos, n_pos)
@@ -390,6 +395,7 @@ static int32_t cycle(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_
     ipc_real_t A[4], B[2], range[4], lim[4], wheel[2], wheel_next[2];
     ipc_real_t M_pend_stab, M_wheel_stab, M_pend_stab_ltd, M_wheel_stab_ltd, M_pend, F_pend, x_next, v_next;
     ipc_real_t lpf_next, integral_next, F_bias_next, F_dist = IPC_REAL(0.0);
+    ipc_real_t e_pend, x_err_int_next;
     int32_t k;
     const int32_t internal = st->mode == BIPED_MODE_FB && st->cfg.fb_model == 1;
     c = &st->cfg;
@@ -432,14 +438,18 @@ static int32_t cycle(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_
     o->alpha_still = plan->alpha_still[k];
     wheel[0] = st->theta_wheel;
     wheel[1] = st->omega_wheel;
+    e_pend = st->x_pend - o->x_target;
+    if (c->K_int > IPC_REAL(0.0)) {
+        /* cfg.K_int > 0: PI on the pendulum's offset from its target (docs/biped_running.md) */
+        e_pend += c->K_int * st->x_err_int;
+    }
     if (c->stab_lqr) {
         /* cfg.stab_lqr = 1: one LQR state feedback for both (docs/biped_running.md) */
-        const ipc_real_t e = st->x_pend - o->x_target;
         const ipc_real_t *K = c->K_lqr;
-        M_pend_stab = -(K[0] * e + K[1] * st->v_pend + K[2] * st->theta_wheel + K[3] * st->omega_wheel);
-        M_wheel_stab = -(K[4] * e + K[5] * st->v_pend + K[6] * st->theta_wheel + K[7] * st->omega_wheel);
+        M_pend_stab = -(K[0] * e_pend + K[1] * st->v_pend + K[2] * st->theta_wheel + K[3] * st->omega_wheel);
+        M_wheel_stab = -(K[4] * e_pend + K[5] * st->v_pend + K[6] * st->theta_wheel + K[7] * st->omega_wheel);
     } else {
-        M_pend_stab = -o->K_x * (st->x_pend - o->x_target) - o->K_v * st->v_pend;
+        M_pend_stab = -o->K_x * e_pend - o->K_v * st->v_pend;
         biped_wheel_stab(wheel, c->kp_wheel, c->kd_wheel, &M_wheel_stab);
     }
 
@@ -470,6 +480,11 @@ static int32_t cycle(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_
     o->F_total_ltd = lim[0];
     o->M_total_ltd = lim[1];
     o->limited = (lim[2] != IPC_REAL(0.0) || lim[3] != IPC_REAL(0.0)) ? 1 : 0;
+    x_err_int_next = st->x_err_int;
+    if (c->K_int > IPC_REAL(0.0) && !o->limited) {
+        /* conditional integration (anti-windup): only while the limiter passes the stabilization moments */
+        x_err_int_next += c->dt * (st->x_pend - o->x_target);
+    }
     M_pend_stab_ltd = M_pend_stab + lim[2];
     M_wheel_stab_ltd = M_wheel_stab + lim[3];
     o->M_mdfd = lim[1];
@@ -530,7 +545,7 @@ static int32_t cycle(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_
             + BIPED_NONFINITE(o->F_bias_pred) + BIPED_NONFINITE(o->x_target) + BIPED_NONFINITE(o->q_E)
             + BIPED_NONFINITE(o->q_E_next) + BIPED_NONFINITE(o->M_err) + BIPED_NONFINITE(o->M_pend)
             + BIPED_NONFINITE(o->M_wheel) + BIPED_NONFINITE(o->M_pend_stab_ltd) + BIPED_NONFINITE(o->M_wheel_stab_ltd)
-            + BIPED_NONFINITE(o->M_pert) + BIPED_NONFINITE(o->F_pert);
+            + BIPED_NONFINITE(o->M_pert) + BIPED_NONFINITE(o->F_pert) + BIPED_NONFINITE(x_err_int_next);
         if (!(nf == IPC_REAL(0.0)) || !(IPC_FABS(x_next) <= st->x_pend_max) || !(IPC_FABS(v_next) <= st->v_pend_max)
             || !(IPC_FABS(wheel_next[0]) <= st->theta_wheel_max) || !(IPC_FABS(wheel_next[1]) <= st->omega_wheel_max)) {
             st->fault = BIPED_ERR_DIVERGED;
@@ -549,6 +564,7 @@ static int32_t cycle(biped_comp_t *st, const biped_comp_input_t *in, biped_comp_
     st->omega_wheel = wheel_next[1];
     st->lpf = lpf_next;
     st->integral = integral_next;
+    st->x_err_int = x_err_int_next;
     st->F_bias_prev = F_bias_next;
     st->F_pend_prev = F_pend;
     st->k = k + 1;

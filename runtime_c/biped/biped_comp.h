@@ -106,6 +106,16 @@ typedef struct {
                                 (8)/(16) and the rest of the cycle are unchanged */
     ipc_real_t K_lqr[8];   /**< row-major 2 x 4 gains of stab_lqr = 1: rows M_pend_stab, M_wheel_stab [N m]; columns per
                                 m, m/s, rad, rad/s; default BIPED_LQR_K00..K13 (params/biped.toml [lqr]); any finite */
+    ipc_real_t K_int;      /**< 1/s, >= 0; 0 (default, the paper's): off.  > 0 (not in the paper; the look-ahead
+                                loop's FB stage, BIPED_FB_K_INT, docs/biped_running.md): the pendulum's stabilization
+                                acts on x_pend - x_target + K_int X with X = sum dt (x_pend - x_target) over the past
+                                cycles whose limiter passed its input (out.limited = 0: conditional integration, no
+                                windup in flight or against a range; state x_err_int), i.e. a PI on the pendulum's
+                                offset from its target with the plan's gains:
+                                M_pend_stab = -K_x (x_pend - x_target + K_int X) - K_v x_pend' (with
+                                stab_lqr = 1 the same error in both rows of K_lqr).  It takes out the constant offset
+                                x_pend - x_target that the flight phases' [0, 0] ranges leave, whose moment the
+                                stage would otherwise put about the target ZMP in every stance */
 } biped_comp_config_t;
 
 /** Gain tables of one gait, filled by biped_comp_plan (Appendix B). */
@@ -141,6 +151,7 @@ typedef struct {
     ipc_real_t F_pend_prev;   /**< FB: F_pend of the previous cycle, N */
     ipc_real_t x_pend_prev, theta_wheel_prev; /**< x_pend, theta_wheel of the previous cycle (0 after init), m, rad */
     ipc_real_t M_pend_prev, M_wheel_prev;     /**< M_pend, M_wheel held over the previous cycle (0 after init), N m */
+    ipc_real_t x_err_int;     /**< cfg.K_int > 0: sum of dt (x_pend - x_target) over the past unlimited cycles, m s (0 after init) */
     ipc_real_t x_pend_max, v_pend_max;           /**< state bounds from cfg (see BIPED_ERR_DIVERGED) */
     ipc_real_t theta_wheel_max, omega_wheel_max;
     uint32_t steps;           /**< cycles done (wraps after 2^32; nothing depends on it) */
@@ -212,7 +223,7 @@ void biped_comp_default_config(biped_comp_config_t *cfg);
  *            x_pend_max, theta_wheel_max > 0, kp_wheel, kd_wheel, K_M >= 0,
  *            C_wheel any, all finite, with 1/(h m_pend), g/h, x_pend_max/dt,
  *            theta_wheel_max/dt finite; F_bias_current 0 or 1; fb_model 0 or 1; stab_lqr 0 or 1,
- *            K_lqr finite
+ *            K_lqr finite, K_int finite and >= 0
  * @return BIPED_OK, or BIPED_ERR_ARGUMENT (bad mode, NULL cfg, a field outside
  *         its domain): then *st (st != NULL) is reset to a defined state (all
  *         fields 0) with st->fault = BIPED_ERR_ARGUMENT latched, so that

@@ -2,10 +2,13 @@
  * sim_biped_run: the BIPED running loop on the full model (Takenaka Fig. 1 (b), Sec. 4.5, 5).
  *
  *   sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M v] [--samples n] [--lookahead 0|1] [--ff-stab paper|lqr]
+ *                 [--fb-K-int v]
  *
  * --ff-stab: the FF stage's stabilization moments: "paper" ((43)-(44) and the flywheel PD) or "lqr"
  * (cfg.stab_lqr = 1, the LQR gains of params/biped.toml [lqr]); default "lqr" for --lookahead 1 when
- * lqr.ff_lookahead = 1 (BIPED_LQR_FF_LOOKAHEAD), else "paper".  The FB stage keeps the paper's.
+ * lqr.ff_lookahead = 1 (BIPED_LQR_FF_LOOKAHEAD), else "paper".  The FB stage keeps the paper's (43)-(44)
+ * and flywheel PD; with --lookahead 1 its pendulum stabilization is a PI on x_pend - x_target, cfg.K_int =
+ * --fb-K-int [1/s] (default control.fb_K_int, BIPED_FB_K_INT; 0: the PD alone; written as "# fb_K_int").
  *
  * --lookahead 1 (docs/biped_running.md): the gait's next sample is known, so the FF stage runs one
  * cycle ahead on alpha_0's reaction by central differences and the FB stage uses its internal model
@@ -481,7 +484,8 @@ static int run_lookahead(const gait_t *g, const char *gait_path, FILE *f, biped_
     return 0;
 }
 
-static int run_gait(const char *gait_path, const char *path, double K_M, int n_samples, int lookahead, int ff_lqr)
+static int run_gait(const char *gait_path, const char *path, double K_M, int n_samples, int lookahead, int ff_lqr,
+                    double fb_K_int)
 {
     gait_t g;
     biped_comp_config_t cfg, cfg_ff;
@@ -518,6 +522,7 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
     cfg.fb_model = lookahead ? 1 : 0;
     cfg_ff = cfg;
     cfg_ff.stab_lqr = ff_lqr;
+    cfg.K_int = (ipc_real_t)(lookahead ? fb_K_int : 0.0);   /* the FB stage's PI on x_pend - x_target */
     if (biped_comp_init(&ff, BIPED_MODE_FF, &cfg_ff) != BIPED_OK || biped_comp_init(&fb, BIPED_MODE_FB, &cfg) != BIPED_OK) {
         fprintf(stderr, "error: %s: the header's constants and gains are not a valid configuration\n", gait_path);
         free(g.v);
@@ -537,8 +542,11 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
     for (int i = 0; i < g.n_header; ++i) {
         fprintf(f, "%s\n", g.header[i]);
     }
-    fprintf(f, "# K_M_used = %.17g\n# lookahead = %d\n# ff_stab = %s\n# samples = %d\n%s\n", (double)cfg.K_M, lookahead,
-            ff_lqr ? "lqr" : "paper", n_samples, RUN_COLUMNS);
+    fprintf(f, "# K_M_used = %.17g\n# lookahead = %d\n# ff_stab = %s\n", (double)cfg.K_M, lookahead, ff_lqr ? "lqr" : "paper");
+    if (lookahead) {
+        fprintf(f, "# fb_K_int = %.17g\n", (double)cfg.K_int);
+    }
+    fprintf(f, "# samples = %d\n%s\n", n_samples, RUN_COLUMNS);
     rc = 0;
     if (lookahead) {
         rc = run_lookahead(&g, gait_path, f, &ff, &fb, n_samples);
@@ -608,7 +616,7 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
 int main(int argc, char **argv)
 {
     const char *path = NULL, *gait = NULL;
-    double K_M = -1.0;
+    double K_M = -1.0, fb_K_int = (double)BIPED_FB_K_INT;
     int n_samples = 0, lookahead = 0, ff_stab = -1;
     for (int a = 1; a < argc; ++a) {
         if (strcmp(argv[a], "--out") == 0 && a + 1 < argc) {
@@ -620,6 +628,14 @@ int main(int argc, char **argv)
             K_M = strtod(argv[++a], &end);
             if (*end != '\0' || !(K_M >= 0.0) || !isfinite(K_M)) {
                 fprintf(stderr, "error: --K_M: value '%s' is not allowed; allowed: a finite number >= 0 [1/s]\n", argv[a]);
+                return 2;
+            }
+        } else if (strcmp(argv[a], "--fb-K-int") == 0 && a + 1 < argc) {
+            char *end;
+            fb_K_int = strtod(argv[++a], &end);
+            if (*end != '\0' || !(fb_K_int >= 0.0) || !isfinite(fb_K_int)) {
+                fprintf(stderr, "error: --fb-K-int: value '%s' is not allowed; allowed: a finite number >= 0 [1/s]\n",
+                        argv[a]);
                 return 2;
             }
         } else if (strcmp(argv[a], "--lookahead") == 0 && a + 1 < argc) {
@@ -652,11 +668,11 @@ int main(int argc, char **argv)
     }
     if (gait == NULL || path == NULL) {
         fprintf(stderr, "usage: sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M v] [--samples n] [--lookahead 0|1] "
-                        "[--ff-stab paper|lqr]\n");
+                        "[--ff-stab paper|lqr] [--fb-K-int v]\n");
         return 2;
     }
     if (ff_stab < 0) {
         ff_stab = lookahead && BIPED_LQR_FF_LOOKAHEAD;
     }
-    return run_gait(gait, path, K_M, n_samples, lookahead, ff_stab);
+    return run_gait(gait, path, K_M, n_samples, lookahead, ff_stab, fb_K_int);
 }

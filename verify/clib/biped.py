@@ -33,6 +33,7 @@ typedef struct {{
     int32_t fb_model;
     int32_t stab_lqr;
     ipc_real_t K_lqr[8];
+    ipc_real_t K_int;
 }} biped_comp_config_t;
 typedef struct {{
     int32_t n;
@@ -52,6 +53,7 @@ typedef struct {{
     ipc_real_t x_pend, v_pend, theta_wheel, omega_wheel;
     ipc_real_t lpf, integral, F_bias_prev, F_pend_prev;
     ipc_real_t x_pend_prev, theta_wheel_prev, M_pend_prev, M_wheel_prev;
+    ipc_real_t x_err_int;
     ipc_real_t x_pend_max, v_pend_max, theta_wheel_max, omega_wheel_max;
     uint32_t steps;
 }} biped_comp_t;
@@ -176,7 +178,7 @@ def default_config(precision: str = "double") -> dict:
     ffi, lib = load(precision)
     cfg = ffi.new("biped_comp_config_t *")
     lib.biped_comp_default_config(cfg)
-    out = {name: getattr(cfg, name) for name in CONFIG_FIELDS + ["F_bias_current", "fb_model", "stab_lqr"]}
+    out = {name: getattr(cfg, name) for name in CONFIG_FIELDS + ["F_bias_current", "fb_model", "stab_lqr", "K_int"]}
     out["K_lqr"] = [cfg.K_lqr[i] for i in range(8)]
     return out
 

@@ -317,6 +317,9 @@ static int config_valid(int32_t mode, const biped_comp_config_t *c)
             return 0;
         }
     }
+    if (!isfinite(c->K_int) || !(c->K_int >= IPC_REAL(0.0))) {
+        return 0;
+    }
     {
         const ipc_real_t inv_hm = IPC_REAL(1.0) / (c->h * c->m_pend);
         return isfinite(inv_hm) && inv_hm > IPC_REAL(0.0) && isfinite(c->x_pend_max / c->dt)
@@ -384,6 +387,10 @@ static void random_config(fz_t *f, biped_comp_config_t *c, int32_t *mode)
         const ipc_real_t edges[] = {IPC_REAL(0.0), (ipc_real_t)HUGE_VAL, (ipc_real_t)NAN};
         c->K_lqr[fz_int(f, 0, 7)] = fz_real(f, IPC_REAL(-1e4), IPC_REAL(1e4), edges, 3);
     }
+    if (fz_int(f, 0, 3) == 0) {   /* the FB stage's PI (cfg.K_int): 0 .. 3 1/s, sometimes hostile */
+        const ipc_real_t edges[] = {IPC_REAL(0.0), IPC_REAL(-1.0), (ipc_real_t)HUGE_VAL, (ipc_real_t)NAN};
+        c->K_int = fz_real(f, IPC_REAL(0.0), IPC_REAL(3.0), edges, 4);
+    }
 }
 
 static void random_input(fz_t *f, biped_comp_input_t *in, ipc_real_t ddz, int hostile)
@@ -438,7 +445,7 @@ static int state_equal(const biped_comp_t *s, const biped_comp_t *t)
            && FZ_SAME(c->T_target, d->T_target) && FZ_SAME(c->kp_wheel, d->kp_wheel) && FZ_SAME(c->kd_wheel, d->kd_wheel)
            && FZ_SAME(c->K_M, d->K_M) && FZ_SAME(c->x_pend_max, d->x_pend_max)
            && FZ_SAME(c->theta_wheel_max, d->theta_wheel_max) && c->F_bias_current == d->F_bias_current
-           && c->fb_model == d->fb_model && c->stab_lqr == d->stab_lqr
+           && c->fb_model == d->fb_model && c->stab_lqr == d->stab_lqr && FZ_SAME(c->K_int, d->K_int)
            && FZ_SAME(s->inv_hm, t->inv_hm) && FZ_SAME(s->decay, t->decay) && FZ_SAME(s->lpf_a, t->lpf_a)
            && s->mode == t->mode && s->planned == t->planned && s->k == t->k && s->active == t->active
            && s->fault == t->fault && plan_equal(&s->curr, &t->curr) && plan_equal(&s->cyc, &t->cyc)
@@ -448,7 +455,8 @@ static int state_equal(const biped_comp_t *s, const biped_comp_t *t)
            && FZ_SAME(s->lpf, t->lpf) && FZ_SAME(s->integral, t->integral) && FZ_SAME(s->F_bias_prev, t->F_bias_prev)
            && FZ_SAME(s->F_pend_prev, t->F_pend_prev) && FZ_SAME(s->x_pend_prev, t->x_pend_prev)
            && FZ_SAME(s->theta_wheel_prev, t->theta_wheel_prev) && FZ_SAME(s->M_pend_prev, t->M_pend_prev)
-           && FZ_SAME(s->M_wheel_prev, t->M_wheel_prev) && FZ_SAME(s->x_pend_max, t->x_pend_max)
+           && FZ_SAME(s->M_wheel_prev, t->M_wheel_prev) && FZ_SAME(s->x_err_int, t->x_err_int)
+           && FZ_SAME(s->x_pend_max, t->x_pend_max)
            && FZ_SAME(s->v_pend_max, t->v_pend_max) && FZ_SAME(s->theta_wheel_max, t->theta_wheel_max)
            && FZ_SAME(s->omega_wheel_max, t->omega_wheel_max) && s->steps == t->steps;
 }

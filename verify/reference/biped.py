@@ -65,6 +65,7 @@ class Model:
     fb_model: int = 0           # 1: FB with the internal model (look-ahead; docs/biped_running.md)
     stab_lqr: int = 0           # 1: both stabilization moments = -K_lqr (x_pend - x_target, x_pend', theta, theta')
     K_lqr: tuple = ()           # 2 x 4 gains of stab_lqr (lqr_gains)
+    K_int: float = 0.0          # 1/s, > 0: PI on x_pend - x_target (its sum dt over unlimited cycles; docs/biped_running.md)
 
     @staticmethod
     def from_params(p: dict | None = None) -> "Model":
@@ -278,6 +279,7 @@ class Stage:
     F_pend_prev: float = 0.0
     x_prev: float = 0.0         # x_pend, theta_wheel of the previous cycle
     th_prev: float = 0.0
+    x_err_int: float = 0.0      # K_int > 0: sum of dt (x_pend - x_target) over the past cycles
     u_prev: float = 0.0         # M_pend, M_wheel held over the previous cycle
     w_prev: float = 0.0
     plan_: Plan | None = None
@@ -327,12 +329,16 @@ class Stage:
         self.lpf = a * self.lpf + (1.0 - a) * u                    # Fig. 18 low-pass
         x_t = self.lpf / (m.m_pend * m.g)
         Kx, Kv = tab.K_x[k], tab.K_v[k]
+        e = self.x[0] - x_t
+        if m.K_int > 0.0:                                          # PI on the pendulum's offset (not in the paper)
+            e = e + m.K_int * self.x_err_int
         if m.stab_lqr:                                             # one LQR state feedback for both
             K = np.asarray(m.K_lqr, float)
-            M_ps, M_ws = -K @ np.array([self.x[0] - x_t, self.x[1], self.wheel[0], self.wheel[1]])
+            M_ps, M_ws = -K @ np.array([e, self.x[1], self.wheel[0], self.wheel[1]])
         else:
-            M_ps = -Kx * (self.x[0] - x_t) - Kv * self.x[1]        # App. B PD with (44)
+            M_ps = -Kx * e - Kv * self.x[1]                        # App. B PD with (44)
             M_ws = -m.kp_wheel * self.wheel[0] - m.kd_wheel * self.wheel[1]   # Sec. 4.3 PD
+        dx_int = m.dt * (self.x[0] - x_t)
         rg = (F_min, F_max, M_min, M_max) if F_z > 0 else (0.0, 0.0, 0.0, 0.0)
         if internal:                                               # exact: F_full - F_pert + F_pend(M_pend = -I)
             F_bias = F_full - F_pert + m.m_pend * (m.g + ddz) / m.h * self.x[0] - I_new / m.h
@@ -344,6 +350,8 @@ class Stage:
         M_u = M_ps + M_ws                                          # (19), unlimited
         F_l, M_l, dMp, dMw = limiter_2d(F_u, M_u, rg, m.h)
         M_ps_l, M_ws_l = M_ps + dMp, M_ws + dMw                    # Fig. 8 distributor
+        # K_int: the sum runs over the cycles the limiter passes (conditional integration against windup)
+        x_err_int_next = self.x_err_int + (dx_int if m.K_int > 0.0 and dMp == 0.0 and dMw == 0.0 else 0.0)
         M_mdfd = M_l                                               # (19)
         if self.mode == FF:
             M_pend = -M_full + M_ps_l                              # (16)
@@ -369,6 +377,7 @@ class Stage:
                  alpha_still=tab.alpha_still[k], q_E=q_E, M_err=M_err, M_pert=M_pert, F_pert=F_pert,
                  limited=int(dMp != 0.0 or dMw != 0.0))
         self.x_prev, self.th_prev, self.u_prev, self.w_prev = self.x[0], self.wheel[0], M_pend, M_ws_l
+        self.x_err_int = x_err_int_next
         self.x = A @ self.x + B * M_pend                           # (24)
         Aw, Bw = _wheel_zoh(m)                                     # (6), held moment
         self.wheel = Aw @ self.wheel + Bw * M_ws_l

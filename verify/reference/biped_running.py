@@ -287,7 +287,7 @@ def continued(header: dict, cols: dict, j: int) -> dict:
 
 
 def run_loop_lookahead(header: dict, cols: dict, n: int | None = None, K_M: float | None = None, make_stage=None,
-                       ff_stab: str = "paper", **over):
+                       ff_stab: str = "paper", fb_K_int: float | None = None, **over):
     """The loop of sim_biped_run --lookahead 1 (docs/biped_running.md) over the first n samples.
 
     The gait generator knows the next sample: the FF stage runs one cycle ahead on alpha_0's reaction
@@ -297,6 +297,8 @@ def run_loop_lookahead(header: dict, cols: dict, n: int | None = None, K_M: floa
     previous cycle's moments held (Stage.pose_next on the FF stage's output of k+1).
     ff_stab: the FF stage's stabilization moments, "paper" ((43)-(44), flywheel PD) or "lqr"
     (stab_lqr = 1 with core.lqr_gains() of params/biped.toml, sim_biped_run --ff-stab lqr).
+    fb_K_int: the FB stage's K_int [1/s] (PI on x_pend - x_target, sim_biped_run --fb-K-int); None: params/biped.toml
+    control.fb_K_int.
     """
     if ff_stab not in ("paper", "lqr"):
         raise ValueError(f"ff_stab: {ff_stab!r}; allowed: paper, lqr")
@@ -304,8 +306,10 @@ def run_loop_lookahead(header: dict, cols: dict, n: int | None = None, K_M: floa
     rb = Robot.from_header(header)
     model = model_from_header(header, K_M, **over)
     model_ff = model
+    K_int = float(core.load_params()["control"]["fb_K_int"]) if fb_K_int is None else float(fb_K_int)
+    model = dataclasses.replace(model, K_int=K_int)                      # FB stage only
     if ff_stab == "lqr":
-        model_ff = dataclasses.replace(model, stab_lqr=1, K_lqr=tuple(map(tuple, core.lqr_gains())))
+        model_ff = dataclasses.replace(model_ff, stab_lqr=1, K_lqr=tuple(map(tuple, core.lqr_gains())))
     make_stage = make_stage or (lambda mode: core.Stage(model_ff if mode == core.FF else model, mode))
     dt, g = float(header["dt"]), float(header["g"])
     n = len(cols["t"]) if n is None else n

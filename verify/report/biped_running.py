@@ -243,11 +243,11 @@ LOOPS = (("", "look-ahead loop"), ("_paper", "paper's loop"))
 FF_LABEL = {"lqr": "FF LQR", "paper": "FF paper's gains"}   # the run header's ff_stab (sim_biped_run --ff-stab)
 
 
-def _loop_check(name, h, gait, run, paper: bool, checks: list, ff_stab: str = "paper"):
-    ref = RR.run_loop(h, gait) if paper else RR.run_loop_lookahead(h, gait, ff_stab=ff_stab)
+def _loop_check(name, h, gait, run, paper: bool, checks: list, ff_stab: str = "paper", fb_K_int: float = 0.0):
+    ref = RR.run_loop(h, gait) if paper else RR.run_loop_lookahead(h, gait, ff_stab=ff_stab, fb_K_int=fb_K_int)
     diff = max(float(np.max(np.abs(ref[k] - run[k]))) for k in
                ("a1_x_body", "a1_theta_body", "a2_x_body", "a2_theta_body", "ff_M_mdfd", "fb_M_mdfd", "fb_F_mdfd"))
-    what = "paper's loop" if paper else f"look-ahead loop, FF {ff_stab}"
+    what = "paper's loop" if paper else f"look-ahead loop, FF {ff_stab}, FB K_int {fb_K_int:g}"
     checks.append((f"{name}: C {what} (double) = reference, max |diff| of poses and F/M_mdfd", diff, 1e-7))
 
 
@@ -286,9 +286,10 @@ def report_run(name: str, gait_dir: Path, runs: Path, out: Path, kms: list[float
     ffpaper = RR.read_gait(fp) if fp.exists() else None
     ff_stab = str(hr.get("ff_stab", "paper"))
     rb = RR.Robot.from_header(h)
-    _loop_check(name, h, gait, run, False, checks, ff_stab)
+    _loop_check(name, h, gait, run, False, checks, ff_stab, float(hr.get("fb_K_int", 0.0)))
     if ffpaper is not None:
-        _loop_check(name, h, gait, ffpaper[1], False, checks, str(ffpaper[0].get("ff_stab", "paper")))
+        _loop_check(name, h, gait, ffpaper[1], False, checks, str(ffpaper[0].get("ff_stab", "paper")),
+                    float(ffpaper[0].get("fb_K_int", 0.0)))
     if paper is not None:
         _loop_check(name, h, gait, paper, True, checks)
     fl_path = runs / "float" / f"{name}_loop.csv"
@@ -428,8 +429,10 @@ def main(argv=None) -> int:
              "Central differences (backward in brackets). Look-ahead loop: the FF stage on alpha_0's reaction at the "
              "sample (its next pose is known), the FB stage with its internal model (docs/biped_running.md); "
              "FF LQR: the FF stage's stabilization moments from the LQR of params/biped.toml [lqr] (the flywheel's "
-             "angular momentum returned in stance through the pendulum, no moment about the target ZMP; make's "
-             "result), FF paper's gains: (43)-(44) and the flywheel PD in the same loop; "
+             "angular momentum returned in stance through the pendulum, no moment about the target ZMP) and the FB "
+             "stage's pendulum stabilization a PI on its offset from the target (control.fb_K_int; make's "
+             "result), FF paper's gains: (43)-(44) and the flywheel PD in both stages of the same loop (no PI, "
+             "the last session's loop); "
              "paper's loop: Sec. 4.5 as printed (backward differences, integral of M_err).", "",
              "| speed, loop | M rms beta_0 / alpha_0 / alpha_1 / alpha_2 [N m] | ordering | "
              "alpha_2/beta_0 | alpha_2 F excess / m g | alpha_2 flight max abs F, M | ripple |",

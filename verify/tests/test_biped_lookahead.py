@@ -268,3 +268,55 @@ def test_scenario_program_lookahead_paths(tmp_path):
             worst = max(worst, abs(o[k] - row[f"ff_{k}"]) / max(1.0, abs(o[k])))
     assert len(d) > 2000 and worst < 1e-9, worst
     assert np.max(np.abs(d["fb_x_pend"])) < 0.1 and np.max(np.abs(d["fb_theta_wheel"])) < 0.1
+
+
+# --- the FB stage's PI on the pendulum's offset (cfg.K_int, params/biped.toml control.fb_K_int) ----------------
+@pytest.mark.parametrize("precision,tol", [("double", REL_DOUBLE), ("float", REL_FLOAT)])
+def test_pendulum_integral_c_equals_reference(precision, tol):
+    """FB stage (fb_model = 1) with K_int = 1 1/s (the look-ahead loop's): C = reference over ~4000 random
+    cycles closed around the synthetic look-ahead full model (5 % off, nonlinear), which the stage survives
+    (conditional integration: no windup against the random ranges and the flights); the integral is really
+    used (M_pend_stab differs from the same run with K_int = 0 by more than 1 N m)."""
+    model, cyc = setup(K_int=1.0)
+    rng, gaits = random_run(13, n_gaits=80)
+    (oc, orf), _ = drive_internal((CStage(precision, R.FB, fb_model=1, K_int=1.0), R.Stage(model, R.FB)), model, rng,
+                                  gaits, cyc)
+    assert len(oc) > 2000 and all(o["status"] == 0 for o in oc)
+    assert all(abs(o["x_pend"]) < 0.5 for o in orf)
+    worst, key = compare(oc, orf)
+    print(f"C ({precision}) vs reference, K_int = 1: max rel diff {worst:.3g} ({key}) over {len(oc)} cycles")
+    assert worst <= tol, (key, worst)
+    rng, gaits = random_run(13, n_gaits=80)
+    (o0,), _ = drive_internal((R.Stage(dataclasses.replace(model, K_int=0.0), R.FB),), model, rng, gaits, cyc)
+    assert max(abs(a["M_pend_stab"] - b["M_pend_stab"]) for a, b in zip(orf, o0)) > 1.0
+
+
+@pytest.mark.parametrize("precision,tol", [("double", 1e-10), ("float", 1e-4)])
+def test_pendulum_integral_with_lqr_c_equals_reference(precision, tol):
+    """K_int with stab_lqr = 1 (the same error x_pend - x_target + K_int X in both rows of K_lqr), FF stage: C =
+    reference over ~4000 random cycles."""
+    from verify.tests.test_biped_loop import drive
+    model, cyc = setup(fb_model=0, F_bias_current=1, stab_lqr=1, K_int=1.0)
+    rng, gaits = random_run(13, n_gaits=80)
+    oc, orf = drive(CStage(precision, R.FF, F_bias_current=1, stab_lqr=1, K_int=1.0), R.Stage(model, R.FF), rng,
+                    gaits, cyc, model)
+    assert len(oc) > 2000 and all(o["status"] == 0 for o in oc)
+    worst, key = compare(oc, orf)
+    assert worst <= tol, (key, worst)
+
+
+def test_pendulum_integral_configuration_is_checked():
+    """K_int negative or not finite is BIPED_ERR_ARGUMENT at init; the default is 0 (off), and 0 is bit for bit
+    the stage without it."""
+    from verify.clib.biped import default_config
+    assert default_config("double")["K_int"] == 0.0
+    for bad in (-1.0, float("nan"), INF):
+        with pytest.raises(ValueError):
+            CStage("double", R.FB, fb_model=1, K_int=bad)
+    model, cyc = setup()
+    outs = []
+    for cfg in ({}, {"K_int": 0.0}):
+        rng, gaits = random_run(17, n_gaits=10)
+        (o,), _ = drive_internal((CStage("double", R.FB, fb_model=1, **cfg),), model, rng, gaits, cyc)
+        outs.append(o)
+    assert outs[0] == outs[1]

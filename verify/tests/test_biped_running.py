@@ -51,8 +51,9 @@ def loops(tmp_path_factory, gaits):
 
 @pytest.fixture(scope="module")
 def ffpaper_loops(tmp_path_factory, gaits):
-    """The look-ahead loop with the paper's FF-stage gains ((43)-(44) and the flywheel PD, --ff-stab paper)."""
-    return _full_runs(tmp_path_factory, 1, "--ff-stab", "paper", runs=STAGE_RUNS)
+    """The look-ahead loop with the paper's stabilization in both stages ((43)-(44) and the flywheel PD: --ff-stab
+    paper, --fb-K-int 0; the last session's loop, make's <run>_loop_ffpaper.csv)."""
+    return _full_runs(tmp_path_factory, 1, "--ff-stab", "paper", "--fb-K-int", "0", runs=STAGE_RUNS)
 
 
 @pytest.fixture(scope="module")
@@ -153,7 +154,12 @@ def test_c_loop_equals_reference_loop(tmp_path, gaits, precision, lookahead, ff_
                         *(["--ff-stab", ff_stab] if ff_stab else [])], check=True)
         hc, c = RR.read_gait(out)
         assert hc["ff_stab"] == (ff_stab or ("lqr" if lookahead else "paper")), hc["ff_stab"]
-        ref = RR.run_loop_lookahead(h, g, n=n, ff_stab=hc["ff_stab"]) if lookahead else RR.run_loop(h, g, n=n)
+        if lookahead:
+            assert float(hc["fb_K_int"]) == 1.0, hc["fb_K_int"]       # control.fb_K_int, the FB stage's default
+            ref = RR.run_loop_lookahead(h, g, n=n, ff_stab=hc["ff_stab"], fb_K_int=float(hc["fb_K_int"]))
+        else:
+            assert "fb_K_int" not in hc
+            ref = RR.run_loop(h, g, n=n)
         assert len(c["t"]) == n
         # float: positions up to ~2.5 m carry 1.5e-7 m of rounding, which backward differences divide
         # by dt^2 = 2.5e-5 s^2: ~6e-3 m/s^2 on each link, about 1 N m / 1 N on the reaction
@@ -230,6 +236,35 @@ def test_lqr_ff_stage_beats_the_papers_gains(gaits, loops, ffpaper_loops):
         assert p["a1"]["rms"] > e["a0"]["rms"] > e["a1"]["rms"], (r, p["a1"]["rms"], e["a0"]["rms"], e["a1"]["rms"])
         assert e["a1"]["rms"] < 0.7 * p["a1"]["rms"] and e["a2"]["rms"] < 0.7 * p["a2"]["rms"], r
         assert e["a2"]["exc"] < p["a2"]["exc"], r
+
+
+PSEUDO_RUNS = ("run6_pseudo", "run9_pseudo")
+
+
+def test_fb_integral_makes_the_fb_stage_reduce_on_the_23_alone_chain(gaits, loops, tmp_path_factory):
+    """The paper-pure chain (alpha_0 by Takenaka (23) alone, run6_pseudo / run9_pseudo, docs/biped_gait.md) in the
+    look-ahead loop: the paper's ordering alpha_0 > alpha_1 > alpha_2 holds strictly at both speeds with the FB
+    stage's PI on its pendulum's offset (control.fb_K_int, make's loop), alpha_2 at most 0.95 alpha_1 (9 km/h)
+    and 0.7 alpha_1 (6 km/h); without it (--fb-K-int 0) the FB stage adds at 9 km/h (its stabilization moment
+    against the offset the flights leave).  On all four gaits (and the approximate chain's run6 / run9) the PI
+    makes alpha_2 smaller than without it, its force within 2 % of m g."""
+    exe = build_target("build/double/sim_biped_run")
+    pseudo = {r: RR.read_gait(build_target(f"build/gait/{r}.csv")) for r in PSEUDO_RUNS}
+    with_pi = _full_runs(tmp_path_factory, 1, runs=PSEUDO_RUNS) | {r: loops[r] for r in STAGE_RUNS}
+    without = _full_runs(tmp_path_factory, 1, "--fb-K-int", "0", runs=PSEUDO_RUNS + STAGE_RUNS)
+    assert exe.exists()
+    for r, (h, g) in (pseudo | _stage(gaits)).items():
+        mg = float(h["m_total"]) * float(h["g"])
+        e = {m: REP.metrics(h, g, with_pi[r], m) for m in ("b0", "a0", "a1", "a2")}
+        rms = {m: v["rms"] for m, v in e.items()}
+        off = REP.metrics(h, g, without[r], "a2")["rms"]
+        assert rms["b0"] > rms["a0"] > rms["a1"] > rms["a2"], (r, rms)
+        assert rms["a2"] < 0.95 * off, (r, rms["a2"], off)
+        assert e["a2"]["exc"] < 0.02 * mg, (r, e["a2"]["exc"] / mg)
+        if r in PSEUDO_RUNS:
+            assert rms["a2"] < (0.95 if r == "run9_pseudo" else 0.7) * rms["a1"], (r, rms)
+    h, g = pseudo["run9_pseudo"]
+    assert REP.metrics(h, g, without["run9_pseudo"], "a2")["rms"] > REP.metrics(h, g, with_pi["run9_pseudo"], "a1")["rms"]
 
 
 def test_backward_differences_are_biased_by_the_running_speed(gaits):
@@ -417,7 +452,8 @@ def test_lower_K_M_trades_ripple_for_low_frequency_error(tmp_path, gaits):
     assert 15.0 <= rip[0][0] <= 50.0, rip
 
 
-@pytest.mark.parametrize("opt,value", [("--lookahead", "2"), ("--ff-stab", "pid")])
+@pytest.mark.parametrize("opt,value", [("--lookahead", "2"), ("--ff-stab", "pid"), ("--fb-K-int", "-1"),
+                                       ("--fb-K-int", "nan")])
 def test_bad_lookahead_argument_is_rejected(tmp_path, opt, value):
     """--lookahead takes 0 or 1, --ff-stab paper or lqr: anything else is one error line naming the option
     and the value, exit 2."""

@@ -94,10 +94,17 @@ def factor_numeric(exprs: Sequence[sp.Expr], prefix: str = "_g", constants=()) -
     return defs, out
 
 
-def solve_linear(M: sp.Matrix, b: Sequence[sp.Expr], prefix: str = "_m") -> tuple[Defs, list[sp.Expr]]:
+def solve_linear(M: sp.Matrix, b: Sequence[sp.Expr], prefix: str = "_m",
+                 variables: Sequence[sp.Symbol] | None = None) -> tuple[Defs, list[sp.Expr]]:
     """x = M^-1 b for a small M (n <= 3): entries and right-hand side as intermediates, adjugate, one reciprocal.
 
-    A symmetric M (by its expressions) shares the off-diagonal symbols.
+    A symmetric M (by its expressions) shares the off-diagonal symbols.  For n = 2 with a
+    diagonal entry M[j, j] that depends on none of ``variables`` (the state: the wheel's
+    d22 = alpha + delta of Kimura (20)), x_j comes by back substitution from the other row,
+    x_j = (b_j - M[j, i] x_i) / M[j, j]: the reciprocal of M[j, j] is then a folded number (or a
+    derived constant of the run-time parameter set), one multiplication fewer than the
+    adjugate row, and the two rows no longer have the same shape (which gcc -O2 otherwise
+    packs into two-lane vector code with shuffles that cost more than they save).
     """
     n = M.shape[0]
     if M.shape != (n, n) or n > 3:
@@ -124,6 +131,17 @@ def solve_linear(M: sp.Matrix, b: Sequence[sp.Expr], prefix: str = "_m") -> tupl
     inv = sp.Symbol(f"{prefix}inv", real=True)
     defs.append((inv, 1 / E.det(method="berkowitz").expand()))
     adj = E.adjugate()
+    if n == 2 and variables is not None:
+        state = set(variables)
+        for j in (1, 0):
+            if not (sp.sympify(M[j, j]).free_symbols & state) and M[j, j] != 0:
+                i = 1 - j
+                xi = sp.Symbol(f"{prefix}x{i}", real=True)
+                defs.append((xi, sp.expand(adj[i, 0] * r[0] + adj[i, 1] * r[1]) * inv))
+                out: list = [None, None]
+                out[i] = xi
+                out[j] = (r[j] - E[j, i] * xi) / E[j, j]
+                return defs, out
     return defs, [sp.expand(sum(adj[i, j] * r[j] for j in range(n))) * inv for i in range(n)]
 
 

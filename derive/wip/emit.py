@@ -142,7 +142,8 @@ def structured_dynamics(values: dict, robot=None) -> dict:
     """
     Mm = m.mass_matrix(robot).xreplace(values)
     P = m.bias_forces(robot).xreplace(values)
-    fd_defs, fd = solve_linear(Mm, list(m.generalized_force(robot) - P), prefix="_m")
+    x = [m.psi, m.theta_w, m.dpsi, m.dtheta_w]
+    fd_defs, fd = solve_linear(Mm, list(m.generalized_force(robot) - P), prefix="_m", variables=x + [m.tau_w])
     d12, den, visc = sp.symbols("_d12 _den _v", real=True)
     d11, d22 = Mm[0, 0], Mm[1, 1]
     alpha, beta = denominator_split(robot)
@@ -160,7 +161,6 @@ def structured_dynamics(values: dict, robot=None) -> dict:
     gap = tau.xreplace(dict(id_defs)) - flat
     assert gap.free_symbols and all(abs(complex(gap.xreplace(pt)).real) <= 1e-9 * (1 + abs(complex(flat.xreplace(pt)).real))
                                     for pt in _probe_points(gap.free_symbols))
-    x = [m.psi, m.theta_w, m.dpsi, m.dtheta_w]
     ab_defs, jac = forward_derivatives(fd_defs, fd, x + [m.tau_w], prefix="_j")
     A = [0, 0, 1, 0, 0, 0, 0, 1] + [jac[i][j] for i in range(2) for j in range(4)]
     B = [0, 0, jac[0][4], jac[1][4]]

@@ -38,6 +38,7 @@ IPC_INLINE int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *mode
         model->c24 = (ipc_real_t)NAN;
         model->c25 = (ipc_real_t)NAN;
         model->c26 = (ipc_real_t)NAN;
+        model->c27 = (ipc_real_t)NAN;
         return WIP_ERR_ARGUMENT;
     }
     const ipc_real_t _tmp0 = mp->M_g*mp->l_g;
@@ -51,7 +52,8 @@ IPC_INLINE int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *mode
     const ipc_real_t _tmp8 = _tmp4 + _tmp7;
     const ipc_real_t _tmp9 = _tmp3 + _tmp4;
     const ipc_real_t _tmp10 = _tmp0*mp->g;
-    const ipc_real_t _tmp11 = _tmp2*mp->m_w;
+    const ipc_real_t _tmp11 = 1.0/(_tmp9);
+    const ipc_real_t _tmp12 = _tmp2*mp->m_w;
     const ipc_real_t _g0 = _tmp3 + fabs(_tmp1);
     const ipc_real_t _out0 = _tmp8;
     const ipc_real_t _out1 = _tmp1;
@@ -60,27 +62,28 @@ IPC_INLINE int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *mode
     const ipc_real_t _out4 = mp->c_w;
     const ipc_real_t _out5 = _tmp10;
     const ipc_real_t _out6 = _tmp8*_tmp9;
-    const ipc_real_t _out7 = _tmp3;
-    const ipc_real_t _out8 = _tmp10*_tmp9;
-    const ipc_real_t _out9 = 0.05*_g0;
-    const ipc_real_t _out10 = _tmp7;
-    const ipc_real_t _out11 = 2*_tmp1;
-    const ipc_real_t _out12 = _tmp9*mp->c_w;
-    const ipc_real_t _out13 = _tmp8*mp->c_w;
-    const ipc_real_t _out14 = mp->I_yy;
-    const ipc_real_t _out15 = _tmp6;
-    const ipc_real_t _out16 = mp->I_wa;
-    const ipc_real_t _out17 = mp->M_g*_tmp2;
-    const ipc_real_t _out18 = _tmp11;
-    const ipc_real_t _out19 = (0.5)*mp->I_wa;
-    const ipc_real_t _out20 = (0.5)*mp->I_yy;
-    const ipc_real_t _out21 = _tmp5;
-    const ipc_real_t _out22 = _tmp2;
-    const ipc_real_t _out23 = 2*mp->l_g*mp->r_w;
-    const ipc_real_t _out24 = (0.5)*mp->M_g;
-    const ipc_real_t _out25 = (0.5)*_tmp4;
-    const ipc_real_t _out26 = (0.5)*_tmp11;
-    if (!((_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2) + (_out3 - _out3) + (_out4 - _out4) + (_out5 - _out5) + (_out6 - _out6) + (_out7 - _out7) + (_out8 - _out8) + (_out9 - _out9) + (_out10 - _out10) + (_out11 - _out11) + (_out12 - _out12) + (_out13 - _out13) + (_out14 - _out14) + (_out15 - _out15) + (_out16 - _out16) + (_out17 - _out17) + (_out18 - _out18) + (_out19 - _out19) + (_out20 - _out20) + (_out21 - _out21) + (_out22 - _out22) + (_out23 - _out23) + (_out24 - _out24) + (_out25 - _out25) + (_out26 - _out26) <= 0.0)) {
+    const ipc_real_t _out7 = _tmp11;
+    const ipc_real_t _out8 = _tmp3;
+    const ipc_real_t _out9 = _tmp10*_tmp9;
+    const ipc_real_t _out10 = 0.05*_g0;
+    const ipc_real_t _out11 = _tmp7;
+    const ipc_real_t _out12 = 2*_tmp1;
+    const ipc_real_t _out13 = _tmp9*mp->c_w;
+    const ipc_real_t _out14 = _tmp11*mp->c_w;
+    const ipc_real_t _out15 = mp->I_yy;
+    const ipc_real_t _out16 = _tmp6;
+    const ipc_real_t _out17 = mp->I_wa;
+    const ipc_real_t _out18 = mp->M_g*_tmp2;
+    const ipc_real_t _out19 = _tmp12;
+    const ipc_real_t _out20 = (0.5)*mp->I_wa;
+    const ipc_real_t _out21 = (0.5)*mp->I_yy;
+    const ipc_real_t _out22 = _tmp5;
+    const ipc_real_t _out23 = _tmp2;
+    const ipc_real_t _out24 = 2*mp->l_g*mp->r_w;
+    const ipc_real_t _out25 = (0.5)*mp->M_g;
+    const ipc_real_t _out26 = (0.5)*_tmp4;
+    const ipc_real_t _out27 = (0.5)*_tmp12;
+    if (!((_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2) + (_out3 - _out3) + (_out4 - _out4) + (_out5 - _out5) + (_out6 - _out6) + (_out7 - _out7) + (_out8 - _out8) + (_out9 - _out9) + (_out10 - _out10) + (_out11 - _out11) + (_out12 - _out12) + (_out13 - _out13) + (_out14 - _out14) + (_out15 - _out15) + (_out16 - _out16) + (_out17 - _out17) + (_out18 - _out18) + (_out19 - _out19) + (_out20 - _out20) + (_out21 - _out21) + (_out22 - _out22) + (_out23 - _out23) + (_out24 - _out24) + (_out25 - _out25) + (_out26 - _out26) + (_out27 - _out27) <= 0.0)) {
         model->c0 = (ipc_real_t)NAN;
         model->c1 = (ipc_real_t)NAN;
         model->c2 = (ipc_real_t)NAN;
@@ -108,6 +111,7 @@ IPC_INLINE int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *mode
         model->c24 = (ipc_real_t)NAN;
         model->c25 = (ipc_real_t)NAN;
         model->c26 = (ipc_real_t)NAN;
+        model->c27 = (ipc_real_t)NAN;
         return WIP_ERR_ARGUMENT;
     }
     model->c0 = _out0;
@@ -137,6 +141,7 @@ IPC_INLINE int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *mode
     model->c24 = _out24;
     model->c25 = _out25;
     model->c26 = _out26;
+    model->c27 = _out27;
     return WIP_OK;
 }
 
@@ -149,18 +154,19 @@ IPC_INLINE void wip_forward_dynamics_params(const wip_model_t *model, const ipc_
     const ipc_real_t _mb0 = model->c5*_tmp0 + _s0;
     const ipc_real_t _mb1 = model->c1*_tmp0*(dq[0]*dq[0]) - _s0;
     const ipc_real_t _minv = 1.0/((model->c6 - (_m01*_m01)));
-    ddq[0] = _minv*(model->c3*_mb0 - _m01*_mb1);
-    ddq[1] = _minv*(model->c0*_mb1 - _m01*_mb0);
+    const ipc_real_t _mx0 = _minv*(model->c3*_mb0 - _m01*_mb1);
+    ddq[0] = _mx0;
+    ddq[1] = model->c7*(-_m01*_mx0 + _mb1);
 }
 
 IPC_INLINE int wip_inverse_dynamics_params(const wip_model_t *model, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w)
 {
     const ipc_real_t _tmp0 = model->c1*cos(psi);
-    const ipc_real_t _tmp1 = model->c7 + _tmp0;
+    const ipc_real_t _tmp1 = model->c8 + _tmp0;
     const ipc_real_t _d12 = -model->c2 + _tmp0;
     const ipc_real_t _v = model->c4*(dpsi - dtheta_w);
-    const ipc_real_t _out0 = -_v + (ddpsi*(-model->c6 + (_d12*_d12)) + (-model->c1*_d12*(dpsi*dpsi) + model->c8)*sin(psi))/_tmp1;
-    if (!(_tmp1 >= model->c9)) {
+    const ipc_real_t _out0 = -_v + (ddpsi*(-model->c6 + (_d12*_d12)) + (-model->c1*_d12*(dpsi*dpsi) + model->c9)*sin(psi))/_tmp1;
+    if (!(_tmp1 >= model->c10)) {
         return WIP_ERR_DOMAIN;
     }
     if (!((_out0 - _out0) <= 0.0)) {
@@ -173,9 +179,9 @@ IPC_INLINE int wip_inverse_dynamics_params(const wip_model_t *model, const ipc_r
 IPC_INLINE int wip_constraint_params(const wip_model_t *model, const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t ddpsi, ipc_real_t *ddtheta_w)
 {
     const ipc_real_t _tmp0 = model->c1*cos(psi);
-    const ipc_real_t _tmp1 = model->c7 + _tmp0;
-    const ipc_real_t _out0 = (-ddpsi*(model->c10 + _tmp0) + (model->c1*(dpsi*dpsi) + model->c5)*sin(psi))/_tmp1;
-    if (!(_tmp1 >= model->c9)) {
+    const ipc_real_t _tmp1 = model->c8 + _tmp0;
+    const ipc_real_t _out0 = (-ddpsi*(model->c11 + _tmp0) + (model->c1*(dpsi*dpsi) + model->c5)*sin(psi))/_tmp1;
+    if (!(_tmp1 >= model->c10)) {
         return WIP_ERR_DOMAIN;
     }
     if (!((_out0 - _out0) <= 0.0)) {
@@ -195,16 +201,21 @@ IPC_INLINE void wip_linearization_params(const wip_model_t *model, const ipc_rea
     const ipc_real_t _g0 = -dq[0] + dq[1];
     const ipc_real_t _s0 = model->c4*_g0 - tau_w;
     const ipc_real_t _m01 = -model->c2 + _tmp1;
-    const ipc_real_t _tmp5 = 2*_m01;
-    const ipc_real_t _tmp7 = model->c4*_m01;
+    const ipc_real_t _tmp6 = 2*_m01;
     const ipc_real_t _mb0 = model->c5*_tmp2 + _s0;
     const ipc_real_t _mb1 = -_s0 + _tmp3*_tmp4;
     const ipc_real_t _minv = 1.0/((model->c6 - (_m01*_m01)));
-    const ipc_real_t _tmp6 = _minv*_tmp5;
+    const ipc_real_t _tmp5 = _minv*(model->c3*_mb0 - _m01*_mb1);
     const ipc_real_t _j_m01_0 = -_tmp4;
     const ipc_real_t _j_mb0_0 = model->c5*_tmp0;
     const ipc_real_t _j_mb1_0 = _tmp1*_tmp3;
-    const ipc_real_t _j_mb1_2 = model->c11*_tmp2*dq[0] + model->c4;
+    const ipc_real_t _j_mb1_2 = model->c12*_tmp2*dq[0] + model->c4;
+    const ipc_real_t _j_mx0_0 = _minv*(model->c3*_j_mb0_0 + _j_m01_0*(-_mb1 + _tmp5*_tmp6) - _j_mb1_0*_m01);
+    const ipc_real_t _g1 = -_j_m01_0*_tmp5 + _j_mb1_0 - _j_mx0_0*_m01;
+    const ipc_real_t _j_mx0_2 = _minv*(-model->c13 - _j_mb1_2*_m01);
+    const ipc_real_t _g2 = _j_mb1_2 - _j_mx0_2*_m01;
+    const ipc_real_t _j_mx0_3 = _minv*(model->c13 + model->c4*_m01);
+    const ipc_real_t _j_mx0_4 = _minv*(-model->c3 - _m01);
     A[0] = 0;
     A[1] = 0;
     A[2] = 1;
@@ -213,18 +224,18 @@ IPC_INLINE void wip_linearization_params(const wip_model_t *model, const ipc_rea
     A[5] = 0;
     A[6] = 0;
     A[7] = 1;
-    A[8] = _minv*(model->c3*_j_mb0_0 + _j_m01_0*(-_mb1 + _tmp6*(model->c3*_mb0 - _m01*_mb1)) - _j_mb1_0*_m01);
+    A[8] = _j_mx0_0;
     A[9] = 0;
-    A[10] = _minv*(-model->c12 - _j_mb1_2*_m01);
-    A[11] = _minv*(model->c12 + _tmp7);
-    A[12] = _minv*(model->c0*_j_mb1_0 + _j_m01_0*(-_mb0 + _tmp6*(model->c0*_mb1 - _m01*_mb0)) - _j_mb0_0*_m01);
+    A[10] = _j_mx0_2;
+    A[11] = _j_mx0_3;
+    A[12] = model->c7*_g1;
     A[13] = 0;
-    A[14] = _minv*(model->c0*_j_mb1_2 + _tmp7);
-    A[15] = _minv*(-model->c13 - _tmp7);
+    A[14] = model->c7*_g2;
+    A[15] = -model->c14 - model->c7*_j_mx0_3*_m01;
     B[0] = 0;
     B[1] = 0;
-    B[2] = _minv*(-model->c3 - _m01);
-    B[3] = _minv*(model->c0 + _m01);
+    B[2] = _j_mx0_4;
+    B[3] = model->c7*(-_j_mx0_4*_m01 + 1);
 }
 
 IPC_INLINE void wip_generalized_forces_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2])
@@ -236,8 +247,8 @@ IPC_INLINE void wip_generalized_forces_params(const wip_model_t *model, const ip
     const ipc_real_t _g1 = dq[0] - dq[1];
     const ipc_real_t _tmp3 = model->c4*_g1;
     const ipc_real_t _g2 = _tmp0*ddq[0] - _tmp1*(dq[0]*dq[0]);
-    Q[0] = model->c1*_tmp0*ddq[1] - model->c5*_tmp1 + _tmp2 + _tmp3 + ddq[0]*(model->c14 + model->c15);
-    Q[1] = model->c1*_g2 - _tmp2 - _tmp3 + ddq[1]*(model->c16 + model->c17 + model->c18);
+    Q[0] = model->c1*_tmp0*ddq[1] - model->c5*_tmp1 + _tmp2 + _tmp3 + ddq[0]*(model->c15 + model->c16);
+    Q[1] = model->c1*_g2 - _tmp2 - _tmp3 + ddq[1]*(model->c17 + model->c18 + model->c19);
 }
 
 IPC_INLINE void wip_mass_matrix_params(const wip_model_t *model, const ipc_real_t q[2], ipc_real_t M[4])
@@ -254,5 +265,5 @@ IPC_INLINE void wip_total_energy_params(const wip_model_t *model, const ipc_real
     const ipc_real_t _tmp0 = cos(q[0]);
     const ipc_real_t _tmp1 = (dq[0]*dq[0]);
     const ipc_real_t _tmp2 = (dq[1]*dq[1]);
-    *energy = model->c20*_tmp1 + model->c24*(model->c21*_tmp1 + model->c22*_tmp2 + model->c23*_tmp0*dq[0]*dq[1]) + model->c25*((dq[0] - dq[1])*(dq[0] - dq[1])) + model->c5*_tmp0 + _tmp2*(model->c19 + model->c26);
+    *energy = model->c21*_tmp1 + model->c25*(model->c22*_tmp1 + model->c23*_tmp2 + model->c24*_tmp0*dq[0]*dq[1]) + model->c26*((dq[0] - dq[1])*(dq[0] - dq[1])) + model->c5*_tmp0 + _tmp2*(model->c20 + model->c27);
 }

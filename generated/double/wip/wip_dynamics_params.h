@@ -38,26 +38,27 @@ typedef struct {
     ipc_real_t c4; /**< c_w */
     ipc_real_t c5; /**< M_g*g*l_g */
     ipc_real_t c6; /**< (I_ra*(gamma*gamma) + I_yy + M_g*(l_g*l_g))*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
-    ipc_real_t c7; /**< I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w) */
-    ipc_real_t c8; /**< M_g*g*l_g*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
-    ipc_real_t c9; /**< 0.05*I_wa + 0.05*M_g*(r_w*r_w) + 0.05*m_w*(r_w*r_w) + 0.05*fabs(M_g*l_g*r_w) */
-    ipc_real_t c10; /**< I_yy + M_g*(l_g*l_g) */
-    ipc_real_t c11; /**< 2*M_g*l_g*r_w */
-    ipc_real_t c12; /**< c_w*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
-    ipc_real_t c13; /**< c_w*(I_ra*(gamma*gamma) + I_yy + M_g*(l_g*l_g)) */
-    ipc_real_t c14; /**< I_yy */
-    ipc_real_t c15; /**< M_g*(l_g*l_g) */
-    ipc_real_t c16; /**< I_wa */
-    ipc_real_t c17; /**< M_g*(r_w*r_w) */
-    ipc_real_t c18; /**< m_w*(r_w*r_w) */
-    ipc_real_t c19; /**< (0.5)*I_wa */
-    ipc_real_t c20; /**< (0.5)*I_yy */
-    ipc_real_t c21; /**< (l_g*l_g) */
-    ipc_real_t c22; /**< (r_w*r_w) */
-    ipc_real_t c23; /**< 2*l_g*r_w */
-    ipc_real_t c24; /**< (0.5)*M_g */
-    ipc_real_t c25; /**< (0.5)*I_ra*(gamma*gamma) */
-    ipc_real_t c26; /**< (0.5)*m_w*(r_w*r_w) */
+    ipc_real_t c7; /**< 1.0/((I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w))) */
+    ipc_real_t c8; /**< I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w) */
+    ipc_real_t c9; /**< M_g*g*l_g*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
+    ipc_real_t c10; /**< 0.05*I_wa + 0.05*M_g*(r_w*r_w) + 0.05*m_w*(r_w*r_w) + 0.05*fabs(M_g*l_g*r_w) */
+    ipc_real_t c11; /**< I_yy + M_g*(l_g*l_g) */
+    ipc_real_t c12; /**< 2*M_g*l_g*r_w */
+    ipc_real_t c13; /**< c_w*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
+    ipc_real_t c14; /**< c_w/(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
+    ipc_real_t c15; /**< I_yy */
+    ipc_real_t c16; /**< M_g*(l_g*l_g) */
+    ipc_real_t c17; /**< I_wa */
+    ipc_real_t c18; /**< M_g*(r_w*r_w) */
+    ipc_real_t c19; /**< m_w*(r_w*r_w) */
+    ipc_real_t c20; /**< (0.5)*I_wa */
+    ipc_real_t c21; /**< (0.5)*I_yy */
+    ipc_real_t c22; /**< (l_g*l_g) */
+    ipc_real_t c23; /**< (r_w*r_w) */
+    ipc_real_t c24; /**< 2*l_g*r_w */
+    ipc_real_t c25; /**< (0.5)*M_g */
+    ipc_real_t c26; /**< (0.5)*I_ra*(gamma*gamma) */
+    ipc_real_t c27; /**< (0.5)*m_w*(r_w*r_w) */
 } wip_model_t;
 
 /**
@@ -82,7 +83,7 @@ typedef struct {
  * @return WIP_OK, WIP_ERR_ARGUMENT if a field is out of range or not finite, WIP_ERR_ARGUMENT if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 31
+ * Total ops: 32
  */
 int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *model);
 
@@ -97,7 +98,7 @@ int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *model);
  * @param[in]  tau_w motor torque on the wheel (body gets -tau_w) [N m]
  * @param[out] ddq[2] (psi'', theta_w'') [rad/s^2]
  *
- * Total ops: 24
+ * Total ops: 23
  */
 void wip_forward_dynamics_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2]);
 
@@ -150,7 +151,7 @@ int wip_constraint_params(const wip_model_t *model, const ipc_real_t psi, const 
  * @param[out] A[16] df/dx, row-major, x = (psi, theta_w, psi', theta_w') [1/s, 1/s^2]
  * @param[out] B[4] df/dtau_w [1/(kg m^2 s)]
  *
- * Total ops: 64
+ * Total ops: 60
  */
 void wip_linearization_params(const wip_model_t *model, const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t A[16], ipc_real_t B[4]);
 

@@ -61,10 +61,10 @@ def lqr_gains(p: BipedParams):
 # traps; the loop (runtime_c/biped/biped_comp.c) validates before and after.
 _OUTSIDE = "Outside: outputs unspecified (NaN, inf or finite); no other effect."
 CONTRACTS = {
-    "biped_zoh_series": ["Domain: w2, inv_hm finite, dt > 0 finite, |w2 dt^2| <= BIPED_Z_SERIES: A, B finite.", _OUTSIDE],
-    "biped_zoh_hyperbolic": ["Domain: w2 > 0, dt > 0, inv_hm finite, w2 dt^2 <= 100: A, B finite",
+    "biped_zoh_series": ["Domain: w2 finite, |inv_hm| <= 1e6, dt > 0 finite, |w2 dt^2| <= BIPED_Z_SERIES: A, B finite.", _OUTSIDE],
+    "biped_zoh_hyperbolic": ["Domain: w2 > 0, dt > 0, |inv_hm| <= 1e6, w2 dt^2 <= 100: A, B finite",
                              "(beyond, cosh overflows: inf in float from w2 dt^2 ~ 7.8e3).", _OUTSIDE],
-    "biped_zoh_trigonometric": ["Domain: w2 < 0, dt > 0, inv_hm finite: A, B finite.", _OUTSIDE],
+    "biped_zoh_trigonometric": ["Domain: w2 < 0, dt > 0, |inv_hm| <= 1e6: A, B finite.", _OUTSIDE],
     "biped_pend_accel": ["Domain: finite inputs, m_pend > 0, h > 0: finite unless the result overflows.", _OUTSIDE],
     "biped_pend_force": ["Domain: finite inputs, m_pend > 0, h > 0: finite unless the result overflows.", _OUTSIDE],
     "biped_wheel_step": ["Domain: finite inputs, I_wheel > 0, dt > 0: finite unless the result overflows.", _OUTSIDE],

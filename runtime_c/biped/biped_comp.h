@@ -164,6 +164,11 @@ typedef struct {
  * is finite (|A| <= cosh 10).  Outside: BIPED_ERR_ARGUMENT.
  */
 #define BIPED_COMP_Z_MAX IPC_REAL(100.0)
+/** Largest 1/(h m_pend) biped_comp_init accepts, 1/(kg m) (m_pend h >= 1e-6 kg m): the hold's input gain
+ *  B of (24) is inv_hm (cosh sqrt(z) - 1)/w2, and with inv_hm near the float range it overflows to inf for
+ *  |z| up to BIPED_COMP_Z_MAX (cosh 10 = 1.1e4), so that the next pose of held zero moments turned NaN
+ *  (found by the fuzzer at m_pend = FLT_MIN).  A physical pendulum is 9 to 12 orders inside. */
+#define BIPED_COMP_INV_HM_MAX IPC_REAL(1e6)
 
 /** Inputs of one cycle. */
 typedef struct {
@@ -221,7 +226,7 @@ void biped_comp_default_config(biped_comp_config_t *cfg);
  * @param mode BIPED_MODE_FF or BIPED_MODE_FB
  * @param cfg model and gains; m_pend, h, g, I_wheel, dt, T_conv, T_target,
  *            x_pend_max, theta_wheel_max > 0, kp_wheel, kd_wheel, K_M >= 0,
- *            C_wheel any, all finite, with 1/(h m_pend), g/h, x_pend_max/dt,
+ *            C_wheel any, all finite, with 0 < 1/(h m_pend) <= BIPED_COMP_INV_HM_MAX, g/h, x_pend_max/dt,
  *            theta_wheel_max/dt finite; F_bias_current 0 or 1; fb_model 0 or 1; stab_lqr 0 or 1,
  *            K_lqr finite, K_int finite and >= 0
  * @return BIPED_OK, or BIPED_ERR_ARGUMENT (bad mode, NULL cfg, a field outside

@@ -322,7 +322,8 @@ static int config_valid(int32_t mode, const biped_comp_config_t *c)
     }
     {
         const ipc_real_t inv_hm = IPC_REAL(1.0) / (c->h * c->m_pend);
-        return isfinite(inv_hm) && inv_hm > IPC_REAL(0.0) && isfinite(c->x_pend_max / c->dt)
+        return isfinite(inv_hm) && inv_hm > IPC_REAL(0.0) && inv_hm <= BIPED_COMP_INV_HM_MAX
+               && isfinite(c->x_pend_max / c->dt)
                && isfinite(c->theta_wheel_max / c->dt) && isfinite(c->g / c->h);
     }
 }

@@ -16,7 +16,7 @@
  * Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.
  * Paper: Takenaka (24), Taylor series in z = w2 dt^2.
  * For |w2 dt^2| <= 0.001 (incl. w2 = 0, flight); terms to z^3, truncation < 2.5e-17 relative.
- * Domain: w2, inv_hm finite, dt > 0 finite, |w2 dt^2| <= BIPED_Z_SERIES: A, B finite.
+ * Domain: w2 finite, |inv_hm| <= 1e6, dt > 0 finite, |w2 dt^2| <= BIPED_Z_SERIES: A, B finite.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
@@ -33,7 +33,7 @@ void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t
  * Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.
  * Paper: Takenaka (24), exact form for w2 > 0.
  * Half angle h = sinh(x/2): cosh x = 1 + 2h^2, sinh x = 2h sqrt(1 + h^2), no cancellation, one sinh.  Needs w2 > 0.
- * Domain: w2 > 0, dt > 0, inv_hm finite, w2 dt^2 <= 100: A, B finite
+ * Domain: w2 > 0, dt > 0, |inv_hm| <= 1e6, w2 dt^2 <= 100: A, B finite
  * (beyond, cosh overflows: inf in float from w2 dt^2 ~ 7.8e3).
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
@@ -51,7 +51,7 @@ void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_re
  * Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.
  * Paper: Takenaka (24), exact form for w2 < 0.
  * Half angle: cos x = 1 - 2 sin^2(x/2), sin x = 2 sin(x/2) cos(x/2), no cancellation.  Needs w2 < 0.
- * Domain: w2 < 0, dt > 0, inv_hm finite: A, B finite.
+ * Domain: w2 < 0, dt > 0, |inv_hm| <= 1e6: A, B finite.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
@@ -280,8 +280,8 @@ void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, const ipc_real_t a
  * w2 = 0), biped_zoh_hyperbolic (z > 0) or biped_zoh_trigonometric (z < 0).
  * Finite and accurate on both sides of w2 = 0; det A = 1 to rounding.
  * Paper: Takenaka (24).
- * Domain: w2, inv_hm finite, dt > 0 finite, |w2 dt^2| <= 100 (biped_comp checks
- * BIPED_COMP_Z_MAX): A, B finite.  Outside: outputs unspecified (NaN, inf or
+ * Domain: w2 finite, |inv_hm| <= 1e6, dt > 0 finite, |w2 dt^2| <= 100 (biped_comp
+ * checks BIPED_COMP_Z_MAX and BIPED_COMP_INV_HM_MAX): A, B finite.  Outside: outputs unspecified (NaN, inf or
  * finite; a NaN w2 takes the trigonometric branch); no other effect.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]

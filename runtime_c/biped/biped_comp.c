@@ -194,7 +194,7 @@ static int config_ok(int32_t mode, const biped_comp_config_t *cfg)
     /* derived constants must be usable: 1/(h m_pend) in (0, BIPED_COMP_INV_HM_MAX], the rate bounds finite */
     {
         const ipc_real_t inv_hm = IPC_REAL(1.0) / (cfg->h * cfg->m_pend);
-        if (!isfinite(inv_hm) || !(inv_hm > IPC_REAL(0.0)) || !(inv_hm <= BIPED_COMP_INV_HM_MAX) || !isfinite(cfg->x_pend_max / cfg->dt)
+        if (!(inv_hm > IPC_REAL(0.0) && inv_hm <= BIPED_COMP_INV_HM_MAX) || !isfinite(cfg->x_pend_max / cfg->dt)
             || !isfinite(cfg->theta_wheel_max / cfg->dt) || !isfinite(cfg->g / cfg->h)) {
             return 0;
         }

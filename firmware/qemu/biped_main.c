@@ -8,8 +8,11 @@
  * Linked with -Wl,--wrap=biped_comp_step: every call of the compensation
  * step from sim_biped goes through __wrap_biped_comp_step below, which
  * brackets it with the instruction-count markers (FF stage, then FB stage,
- * every cycle).  Built with -DFW_BIPED_LOOKAHEAD: sim_biped --lookahead (the
- * look-ahead loop's paths), biped_comp_pose_next counted as well.
+ * every cycle).  Built with -DFW_BIPED_LOOKAHEAD: sim_biped --lookahead, the loop
+ * as the host's look-ahead loop configures it (sim_biped_run --lookahead 1: FF
+ * stage with the LQR and this cycle's force bias, FB stage with the internal
+ * model and the PI on its pendulum's offset, cfg.K_int = BIPED_FB_K_INT),
+ * biped_comp_pose_next counted as well.
  */
 #include "biped_comp.h"
 #include "fw_markers.h"

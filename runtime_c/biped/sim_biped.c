@@ -2,13 +2,15 @@
  * sim_biped: the synthetic running scenario through the compiled compensation
  * loop, two stages in series (FF then FB, as the paper ran it, Sec. 4.5).
  *
- *   sim_biped [--out FILE.csv] [--lookahead]
+ *   sim_biped [--out FILE.csv] [--lookahead [--fb-K-int v]]
  *
- * --lookahead: the compensation paths of the look-ahead loop (sim_biped_run --lookahead 1,
- * docs/biped_running.md), for the instruction counts on the emulated MCU: FF stage with this
- * cycle's force bias (cfg.F_bias_current = 1) and the LQR stabilizer (cfg.stab_lqr =
+ * --lookahead: the compensation loop of the look-ahead loop, configured as sim_biped_run --lookahead 1
+ * configures it (docs/biped_running.md), for the instruction counts on the emulated MCU: FF stage with
+ * this cycle's force bias (cfg.F_bias_current = 1) and the LQR stabilizer (cfg.stab_lqr =
  * BIPED_LQR_FF_LOOKAHEAD), FB stage with the internal model (cfg.fb_model = 1, biped_comp_pose_next
- * each cycle); its synthetic full model is then the central-difference one of the look-ahead loop:
+ * each cycle) and the PI on its pendulum's offset, cfg.K_int = --fb-K-int [1/s] (default
+ * control.fb_K_int, BIPED_FB_K_INT; 0: the PD alone; only with --lookahead, as in sim_biped_run);
+ * its synthetic full model is then the central-difference one of the look-ahead loop:
  * the error M_full, the FF stage's held moments of this cycle, the FB stage's own perturbation
  * models on its poses k-1, k and k+1 (5 % off) and the nonlinear term.
  *
@@ -23,6 +25,7 @@
  */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "biped_comp.h"
@@ -77,6 +80,7 @@ int main(int argc, char **argv)
     ipc_real_t prev_M = IPC_REAL(0.0), prev_F = IPC_REAL(0.0);
     ipc_real_t x_fb_prev = IPC_REAL(0.0), th_fb_prev = IPC_REAL(0.0);
     int lookahead = 0;
+    double fb_K_int = (double)BIPED_FB_K_INT;
     const int n_pulse = (int)(0.03 / (double)BIPED_DT + 0.5);
     FILE *f;
     for (int a = 1; a < argc; ++a) {
@@ -84,8 +88,16 @@ int main(int argc, char **argv)
             path = argv[++a];
         } else if (strcmp(argv[a], "--lookahead") == 0) {
             lookahead = 1;
+        } else if (strcmp(argv[a], "--fb-K-int") == 0 && a + 1 < argc) {
+            char *end;
+            fb_K_int = strtod(argv[++a], &end);
+            if (end == argv[a] || *end != '\0' || !(fb_K_int >= 0.0) || !isfinite(fb_K_int)) {
+                fprintf(stderr, "error: --fb-K-int: value '%s' is not allowed; allowed: a finite number >= 0 [1/s]\n",
+                        argv[a]);
+                return 2;
+            }
         } else {
-            fprintf(stderr, "usage: sim_biped [--out FILE.csv] [--lookahead]\n");
+            fprintf(stderr, "usage: sim_biped [--out FILE.csv] [--lookahead [--fb-K-int v]]\n");
             return 2;
         }
     }
@@ -109,6 +121,7 @@ int main(int argc, char **argv)
             cfg_ff.F_bias_current = 1;
             cfg_ff.stab_lqr = BIPED_LQR_FF_LOOKAHEAD;
             cfg.fb_model = 1;
+            cfg.K_int = (ipc_real_t)fb_K_int;   /* the FB stage's PI on x_pend - x_target */
         }
         if (biped_comp_init(&ff, BIPED_MODE_FF, &cfg_ff) != BIPED_OK || biped_comp_init(&fb, BIPED_MODE_FB, &cfg) != BIPED_OK) {
             fprintf(stderr, "sim_biped: bad configuration\n");

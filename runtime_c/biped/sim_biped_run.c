@@ -626,14 +626,14 @@ int main(int argc, char **argv)
         } else if (strcmp(argv[a], "--K_M") == 0 && a + 1 < argc) {
             char *end;
             K_M = strtod(argv[++a], &end);
-            if (*end != '\0' || !(K_M >= 0.0) || !isfinite(K_M)) {
+            if (end == argv[a] || *end != '\0' || !(K_M >= 0.0) || !isfinite(K_M)) {
                 fprintf(stderr, "error: --K_M: value '%s' is not allowed; allowed: a finite number >= 0 [1/s]\n", argv[a]);
                 return 2;
             }
         } else if (strcmp(argv[a], "--fb-K-int") == 0 && a + 1 < argc) {
             char *end;
             fb_K_int = strtod(argv[++a], &end);
-            if (*end != '\0' || !(fb_K_int >= 0.0) || !isfinite(fb_K_int)) {
+            if (end == argv[a] || *end != '\0' || !(fb_K_int >= 0.0) || !isfinite(fb_K_int)) {
                 fprintf(stderr, "error: --fb-K-int: value '%s' is not allowed; allowed: a finite number >= 0 [1/s]\n",
                         argv[a]);
                 return 2;
@@ -656,7 +656,7 @@ int main(int argc, char **argv)
         } else if (strcmp(argv[a], "--samples") == 0 && a + 1 < argc) {
             char *end;
             long v = strtol(argv[++a], &end, 10);
-            if (*end != '\0' || v < 1) {
+            if (end == argv[a] || *end != '\0' || v < 1) {
                 fprintf(stderr, "error: --samples: value '%s' is not allowed; allowed: an integer >= 1\n", argv[a]);
                 return 2;
             }

@@ -58,7 +58,8 @@ def read_counts(path: Path, lookahead: bool = False) -> dict:
 
 
 VARIANTS = (("", "biped_scenario", "the paper's", REL),
-            ("_la", "biped_scenario_lookahead", "look-ahead loop's: FF LQR + this cycle's force bias, FB internal model",
+            ("_la", "biped_scenario_lookahead",
+             "look-ahead loop's: FF LQR + this cycle's force bias, FB internal model + PI (K_int = control.fb_K_int)",
              REL_LA))
 
 

@@ -247,27 +247,86 @@ def test_lqr_configuration_is_checked():
     CStage("double", R.FF, stab_lqr=1, K_lqr=[0.0] * 8)
 
 
-def test_scenario_program_lookahead_paths(tmp_path):
-    """sim_biped --lookahead (the program make firmware-run counts on the emulated MCU): its FF stage (LQR,
-    this cycle's force bias) replayed by the reference stage on the program's own inputs gives the same
-    pendulum, flywheel and moments; the FB stage (internal model) stays bounded over the whole scenario."""
+def run_scenario_lookahead(p: dict, K_int: float) -> list[dict]:
+    """The reference's run of sim_biped --lookahead [--fb-K-int K_int] (runtime_c/biped/sim_biped.c; the loop
+    make firmware-run runs on the emulated MCU): R.run_two_stage's scenario with the look-ahead loop's
+    configuration, FF stage with the LQR (lqr.ff_lookahead) and this cycle's force bias, FB stage with the
+    internal model and the PI K_int, closed around the look-ahead loop's synthetic full model: the error
+    M_full, the FF stage's moments of this cycle, the FB stage's own perturbation models on its poses k-1, k
+    and the held k+1 (5 % off) and the nonlinear term."""
+    base, _ = setup(fb_model=0)
+    ff_model = dataclasses.replace(base, F_bias_current=1, stab_lqr=int(p["lqr"]["ff_lookahead"]))
+    fb_model = dataclasses.replace(base, fb_model=1, K_int=K_int)
+    s, m = p["scenario"], base
+    rows, ddz_step = R.scenario_inputs(p)
+    ff, fb = R.Stage(ff_model, R.FF), R.Stage(fb_model, R.FB)
+    prev = (0.0, 0.0)
+    out = []
+    for r in rows:
+        if r["i"] == 0:
+            ff.plan(ddz_step, ddz_step)
+            fb.plan(ddz_step, ddz_step)
+        rg = R.allowed_ranges(m, r["F_z"], r["x_zmp"], s["sup_min"], s["sup_max"])
+        o1 = ff.step(r["x_zmp"], r["F_z"], r["ddz"], r["x_body"], r["theta_body"], r["M_full"], r["F_full"], *rg)
+        x_fin, _ = fb.pose(o1["x_body_mdfd"], o1["theta_body_mdfd"])
+        dx = x_fin - r["x_body"]
+        xb, thb = o1["x_body_mdfd"], o1["theta_body_mdfd"]
+        xn, thn = split(m, fb.pose_next(r["ddz"], xb, thb), xb, thb)
+        x_c, th_c = fb.x[0], fb.wheel[0]
+        ddx = (xn - 2.0 * x_c + prev[0]) / m.dt ** 2
+        ddth = (thn - 2.0 * th_c + prev[1]) / m.dt ** 2
+        prev = (x_c, th_c)
+        M_fb = r["M_full"] + o1["M_pend"] + o1["M_wheel"] + s["nonlinear"] * m.m_pend * m.g * dx * dx \
+            + 1.05 * (m.m_pend * m.h * ddx - m.m_pend * (m.g + r["ddz"]) * x_c + m.I_wheel * ddth)
+        F_fb = r["F_full"] + o1["F_pend"] + 1.05 * m.m_pend * ddx
+        o2 = fb.step(r["x_zmp"], r["F_z"], r["ddz"], xb, thb, M_fb, F_fb, *rg)
+        out.append(dict(r, F_min=rg[0], F_max=rg[1], M_min=rg[2], M_max=rg[3], M_full_fb=M_fb, F_full_fb=F_fb,
+                        **{f"ff_{k}": v for k, v in o1.items()}, **{f"fb_{k}": v for k, v in o2.items()}))
+    return out
+
+
+@pytest.mark.parametrize("precision,tol", [("double", REL_DOUBLE), ("float", REL_FLOAT)])
+def test_scenario_program_lookahead_equals_reference(precision, tol):
+    """sim_biped --lookahead (make's build/runs/<p>/biped_scenario_lookahead.csv, the program make
+    firmware-run runs on the emulated MCU) runs the look-ahead loop's configuration, FB PI included: every
+    column equals the reference's closed-loop run with K_int = control.fb_K_int, relative to the column's
+    scale; the PI is really used (the reference with K_int = 0 moves the FB stage's moments by more than
+    1 N m) and the run stays bounded."""
+    import csv
+    p = R.load_params()
+    K_int = float(p["control"]["fb_K_int"])
+    assert K_int > 0
+    rows = list(csv.DictReader(open(build_target(f"build/runs/{precision}/biped_scenario_lookahead.csv"))))
+    ref = run_scenario_lookahead(p, K_int)
+    assert len(rows) == len(ref) > 2000
+    worst, key = 0.0, ""
+    for k in rows[0]:
+        c = np.array([float(r[k]) for r in rows])
+        r = np.array([float(o[k]) for o in ref])
+        e = float(np.abs(c - r).max() / max(1.0, np.abs(r).max()))
+        worst, key = max((worst, key), (e, k))
+    print(f"sim_biped --lookahead ({precision}) vs reference: max rel diff {worst:.3g} ({key})")
+    assert worst <= tol, (key, worst)
+    fb_M = np.array([o["fb_M_pend"] for o in ref])
+    assert np.max(np.abs(fb_M - np.array([o["fb_M_pend"] for o in run_scenario_lookahead(p, 0.0)]))) > 1.0
+    assert max(abs(o["fb_x_pend"]) for o in ref) < 0.1 and max(abs(o["fb_theta_wheel"]) for o in ref) < 0.1
+
+
+def test_scenario_program_fb_K_int_option(tmp_path):
+    """sim_biped --fb-K-int: 0 gives the look-ahead loop without the PI (FF stage bit for bit the same, FB stage
+    other); a negative, non-finite or non-numeric value exits 2 with a one-line error."""
     import subprocess
     exe = build_target("build/double/sim_biped")
-    out = tmp_path / "la.csv"
+    out, out0 = tmp_path / "la.csv", tmp_path / "la0.csv"
     subprocess.run([str(exe), "--lookahead", "--out", str(out)], check=True)
-    d = np.genfromtxt(out, delimiter=",", names=True)
-    model, cyc = setup(fb_model=0, F_bias_current=1, stab_lqr=1)
-    ff = R.Stage(model, R.FF)
-    worst = 0.0
-    for row in d:
-        if row["i"] == 0:
-            ff.plan(cyc, cyc)
-        o = ff.step(row["x_zmp"], row["F_z"], row["ddz"], row["x_body"], row["theta_body"], row["M_full"],
-                    row["F_full"], row["F_min"], row["F_max"], row["M_min"], row["M_max"])
-        for k in ("x_pend", "theta_wheel", "M_mdfd", "F_mdfd", "M_pend", "M_wheel"):
-            worst = max(worst, abs(o[k] - row[f"ff_{k}"]) / max(1.0, abs(o[k])))
-    assert len(d) > 2000 and worst < 1e-9, worst
-    assert np.max(np.abs(d["fb_x_pend"])) < 0.1 and np.max(np.abs(d["fb_theta_wheel"])) < 0.1
+    subprocess.run([str(exe), "--lookahead", "--fb-K-int", "0", "--out", str(out0)], check=True)
+    d, d0 = (np.genfromtxt(o, delimiter=",", names=True) for o in (out, out0))
+    assert np.array_equal(d["ff_M_pend"], d0["ff_M_pend"]) and not np.array_equal(d["fb_M_pend"], d0["fb_M_pend"])
+    for bad in ("-1", "nan", "inf", "1x", ""):
+        r = subprocess.run([str(exe), "--lookahead", "--fb-K-int", bad, "--out", str(tmp_path / "x.csv")],
+                           capture_output=True, text=True)
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--fb-K-int" in r.stderr, (bad, r)
+        assert not (tmp_path / "x.csv").exists()
 
 
 # --- the FB stage's PI on the pendulum's offset (cfg.K_int, params/biped.toml control.fb_K_int) ----------------

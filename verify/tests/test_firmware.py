@@ -237,6 +237,18 @@ def test_biped_loop_on_emulated_m4f_matches_host():
         assert rows["double"]["ff"]["mean"] > rows["float"]["ff"]["mean"]
     la = [r for r in all_rows if "pose_next" in r]
     assert len(la) == 2 and all(0 < r["pose_next"]["min"] < r["fb"]["min"] for r in la)
+    # the look-ahead program runs the FB stage's PI (K_int = control.fb_K_int) as the host's loop does: its FB
+    # moments are far (> 10 x the tolerance) from the same loop without the PI
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        no_pi = Path(tmp) / "la0.csv"
+        subprocess.run([str(build_target("build/double/sim_biped")), "--lookahead", "--fb-K-int", "0", "--out",
+                        str(no_pi)], check=True)
+        h0 = FB.read_csv(no_pi)
+    for p in ("float", "double"):
+        t = FB.read_csv(FW / "biped" / f"m4f_la_{p}.csv")
+        diff = float(np.max(np.abs(t["fb_M_pend"] - h0["fb_M_pend"])) / max(1.0, float(np.max(np.abs(h0["fb_M_pend"])))))
+        assert diff > 10 * 2 * FB.REL_LA[p], (p, diff)
     # the bound used is the one of the host tests
     from verify.tests import test_biped_loop as T
     assert FB.REL == {"float": T.REL_FLOAT, "double": T.REL_DOUBLE}

@@ -159,8 +159,10 @@ def structured_dynamics(values: dict, robot=None) -> dict:
     tau = ((d12**2 - d11 * d22) * m.ddpsi + b * d12 - a * d22) / den - visc     # Kimura (21)
     flat = ((Mm[0, 1]**2 - d11 * d22) * m.ddpsi + P[1] * Mm[0, 1] - P[0] * d22) / (Mm[0, 1] + d22)
     gap = tau.xreplace(dict(id_defs)) - flat
-    assert gap.free_symbols and all(abs(complex(gap.xreplace(pt)).real) <= 1e-9 * (1 + abs(complex(flat.xreplace(pt)).real))
-                                    for pt in _probe_points(gap.free_symbols))
+    # gap identically 0 (no axle viscosity, c_w = 0: v = 0) or 0 at every probe point
+    assert gap == 0 or (gap.free_symbols and all(abs(complex(gap.xreplace(pt)).real)
+                                                 <= 1e-9 * (1 + abs(complex(flat.xreplace(pt)).real))
+                                                 for pt in _probe_points(gap.free_symbols)))
     ab_defs, jac = forward_derivatives(fd_defs, fd, x + [m.tau_w], prefix="_j")
     A = [0, 0, 1, 0, 0, 0, 0, 1] + [jac[i][j] for i in range(2) for j in range(4)]
     B = [0, 0, jac[0][4], jac[1][4]]

@@ -19,6 +19,12 @@ class ParamError(ValueError):
     """A parameter file that cannot be used (one-line message)."""
 
 
+# Every number of every parameter file is 0 or has a magnitude in [REAL_MIN, REAL_MAX] (session 9, hostile
+# input): the SI values of these robots lie far inside (1e-6 .. 1e4), and outside it the derived constants
+# overflow or underflow (float precision first) or the derivations fail instead of naming the key.
+REAL_MIN, REAL_MAX = 1e-12, 1e9
+
+
 @dataclass(frozen=True)
 class Key:
     unit: str
@@ -64,6 +70,9 @@ def check_value(path: Path, name: str, key: Key, value: Any) -> Any:
             raise fail("is out of range")
     if key.maximum is not None and value > key.maximum:
         raise fail("is out of range")
+    if value != 0 and not REAL_MIN <= abs(value) <= REAL_MAX:
+        raise ParamError(f"{path}: key '{name}': value {value!r} is out of range; allowed: {key.allowed()}, "
+                         f"and 0 or {REAL_MIN:g} <= |value| <= {REAL_MAX:g} for every number of a parameter file")
     return int(value) if key.kind == "int" else float(value)
 
 
@@ -106,6 +115,13 @@ def read_toml(path: Path) -> dict[str, Any]:
         raise ParamError(f"{path}: no such parameter file") from None
     except tomllib.TOMLDecodeError as e:
         raise ParamError(f"{path}: not valid TOML: {e}") from None
+    except UnicodeDecodeError as e:
+        data = Path(path).read_bytes()
+        line = data[:e.start].count(b"\n") + 1
+        raise ParamError(f"{path}: line {line}: byte 0x{data[e.start]:02x} is not UTF-8; "
+                         f"allowed: a UTF-8 text file (TOML)") from None
+    except OSError as e:
+        raise ParamError(f"{path}: cannot be read ({e.strerror}); allowed: a readable TOML file") from None
 
 
 def file_hash(path: Path) -> str:

@@ -14,6 +14,13 @@
  * IPC_REAL(1.5) is a literal of the scalar type, IPC_SIN the matching libm call. */
 typedef float ipc_real_t;
 
+/* Pointer arguments of every generated function (generated/<precision>/...): each
+ * must be non-NULL and point to at least the number of elements its header gives
+ * (q[2], M[81], ...); an output must not overlap an input.  Not checked: a NULL or
+ * short array is undefined behaviour.  Values, by contrast, may be anything:
+ * NaN, inf, huge or denormal inputs never trap and are handled as each header
+ * states (the contract fuzzer, verify/fuzz/, checks both under ASan and UBSan). */
+
 #define IPC_PRECISION_NAME "float"
 #define IPC_REAL_IS_FLOAT 1
 #define IPC_REAL(x) (x##f)

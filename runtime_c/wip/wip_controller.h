@@ -187,7 +187,7 @@ int wip_controller_init(wip_controller_t *ctl, ipc_real_t psi_seat, ipc_real_t t
  * Newton (wip_stop_solve, at most WIP_STOP_MAX_ITER residual evaluations).
  * With check_limits = 1 the request is first checked against the robot's
  * limits (wip_controller_limits); ctl->limit_binding names what binds.
- * @return WIP_OK; WIP_ERR_ARGUMENT (cfg NULL or a field out of its range, or
+ * @return WIP_OK; WIP_ERR_ARGUMENT (ctl NULL: nothing written; cfg NULL or a field out of its range, or
  *         no lambda found to WIP_STOP_TOLERANCE); WIP_ERR_LIMIT (check_limits = 1
  *         and the request exceeds a limit); on error the controller is
  *         latched with the motors off as for wip_controller_init.

@@ -1,6 +1,8 @@
 /* WIP plant: RK4 on the generated forward dynamics; sensor model. */
 #include "wip_plant.h"
 
+#include <math.h>
+
 #include "wip_dynamics.h"
 
 static void derivative(const ipc_real_t q[2], const ipc_real_t dq[2], ipc_real_t tau_w,
@@ -31,11 +33,27 @@ void wip_plant_rk4(wip_plant_state_t *x, ipc_real_t tau_w, ipc_real_t dt)
 
 void wip_plant_sense(const wip_plant_state_t *x, wip_sensors_t *out)
 {
+    /* No float-to-integer conversion may see a value outside the integer's range (C99 6.3.1.4: undefined
+     * behaviour; found by the fuzzer with -fsanitize=float-cast-overflow): the gyro saturates and reads a
+     * NaN rate as 0; the encoder count wraps modulo 2^32 like the hardware's free-running counter (wip_hw.h),
+     * a non-finite angle reads as 0.  In range both are the plain conversions, bit for bit as before. */
+    const ipc_real_t two32 = IPC_REAL(4294967296.0), two31 = IPC_REAL(2147483648.0);
     const ipc_real_t raw = IPC_FLOOR(x->dq[0] / WIP_GYRO_LSB + IPC_REAL(0.5));
-    const ipc_real_t gyro = raw > IPC_REAL(32767.0) ? IPC_REAL(32767.0) : (raw < IPC_REAL(-32768.0) ? IPC_REAL(-32768.0) : raw);
+    const ipc_real_t gyro = raw > IPC_REAL(32767.0) ? IPC_REAL(32767.0)
+                            : (raw < IPC_REAL(-32768.0) ? IPC_REAL(-32768.0) : (raw == raw ? raw : IPC_REAL(0.0)));
     const ipc_real_t phi = WIP_GAMMA * (x->q[1] - x->q[0]);
-    const int32_t counts = (int32_t)IPC_FLOOR(phi * ((ipc_real_t)WIP_ENCODER_COUNTS / IPC_REAL(6.283185307179586)));
+    ipc_real_t c = IPC_FLOOR(phi * ((ipc_real_t)WIP_ENCODER_COUNTS / IPC_REAL(6.283185307179586)));
+    if (!(IPC_FABS(c) < two31)) {
+        if (!isfinite(c)) {
+            c = IPC_REAL(0.0);                              /* NaN or +-inf */
+        } else {
+            c -= two32 * IPC_FLOOR(c / two32);              /* exact (Sterbenz): [0, 2^32) */
+            if (c >= two31) {
+                c -= two32;                                 /* exact: [-2^31, 0) */
+            }
+        }
+    }
     out->gyro = (int16_t)gyro;
-    out->encoder[0] = counts;
-    out->encoder[1] = counts;
+    out->encoder[0] = (int32_t)c;
+    out->encoder[1] = (int32_t)c;
 }

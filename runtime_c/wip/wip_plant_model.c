@@ -210,7 +210,10 @@ void wip_plant_model_init(wip_plant_model_t *m, const wip_model_params_t *params
 {
     m->params = *params;
     (void)wip_model_prepare(params, &m->model);   /* once per parameter set; NaN model if invalid */
-    m->motor_lag = motor_lag > IPC_REAL(0.0) ? motor_lag : IPC_REAL(0.0);
+    /* a lag shorter than the plant's step is not resolved by it, and its explicit (RK4, Euler on the seat) step
+     * diverges below dt / 2: such a lag (and a negative or NaN one) is none (found by the fuzzer: NaN states
+     * from motor_lag = a denormal) */
+    m->motor_lag = motor_lag >= WIP_DT_PLANT ? motor_lag : IPC_REAL(0.0);
     m->seat = 0;
     m->gyro_bias = IPC_REAL(0.0);
     m->gyro_noise = IPC_REAL(0.0);

@@ -49,20 +49,23 @@ typedef struct {
     ipc_real_t peak_friction;    /**< its max since reset (with slip: at most mu) */
 } wip_plant_model_t;
 
-/** Set the true parameters and the lag (>= 0); the state is set by the stand-up loop.
- *  Check params with wip_model_prepare first: invalid ones give NaN dynamics. */
+/** Set the true parameters and the lag [s] (< WIP_DT_PLANT, negative or NaN: none; +inf: the torque never
+ *  acts); the state is set by the stand-up loop.  Check params with wip_model_prepare first: invalid ones give
+ *  NaN dynamics (no trap, no undefined behaviour).  Every pointer argument of this header must be non-NULL (not
+ *  checked). */
 void wip_plant_model_init(wip_plant_model_t *m, const wip_model_params_t *params, ipc_real_t motor_lag);
 
 /** The robot rests on a seat at psi_0 until the motor torque lifts the body off it. */
 void wip_plant_model_set_seat(wip_plant_model_t *m, int seat);
 
-/** Gyro bias [rad/s] and white noise [rad/s rms, >= 0] with a seed (reproducible). */
+/** Gyro bias [rad/s] and white noise [rad/s rms, >= 0; negative or NaN: none] with a seed (reproducible). */
 void wip_plant_model_set_gyro(wip_plant_model_t *m, ipc_real_t bias, ipc_real_t noise, uint32_t seed);
 
 /** A push at time t [s]: psi' jumps by dpsi [rad/s] (an impulse on the body about the axle). */
 void wip_plant_model_set_push(wip_plant_model_t *m, ipc_real_t t, ipc_real_t dpsi);
 
-/** Floor friction mu (> 0: the wheel slips beyond mu F_n; 0: off) and the motors' voltage limit (0/1). */
+/** Floor friction mu (> 0: the wheel slips beyond mu F_n; 0, negative or NaN: off) and the motors' voltage
+ *  limit (0/1). */
 void wip_plant_model_set_floor(wip_plant_model_t *m, ipc_real_t mu, int voltage_limit);
 
 /** The plant interface of wip_standup_run_with() for this model. */

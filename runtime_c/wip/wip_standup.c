@@ -69,7 +69,10 @@ int wip_standup_run_config(const wip_plant_ops_t *plant, const wip_controller_co
 static int run(const wip_plant_ops_t *plant, wip_standup_sample_t *s, ipc_real_t psi_0, ipc_real_t t_end,
                wip_standup_sink_t sink, void *user)
 {
-    if (plant == NULL || sink == NULL || !(t_end >= IPC_REAL(0.0))) {
+    /* t_end bounded: (uint32_t) of t_end / WIP_PERIOD beyond 2^32 (or of +inf) is undefined behaviour (C99
+     * 6.3.1.4; found by the fuzzer with -fsanitize=float-cast-overflow) */
+    if (plant == NULL || plant->reset == NULL || plant->advance == NULL || plant->observe == NULL || sink == NULL
+        || !(t_end >= IPC_REAL(0.0)) || !(t_end <= WIP_STANDUP_T_END_MAX)) {
         return WIP_ERR_ARGUMENT;
     }
     const uint32_t steps = (uint32_t)(t_end / WIP_PERIOD + IPC_REAL(0.5));

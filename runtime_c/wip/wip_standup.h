@@ -36,10 +36,15 @@ typedef struct {
     void (*sense)(void *plant, wip_sensors_t *out);
 } wip_plant_ops_t;
 
+/** The longest run [s]: round(t_end / WIP_PERIOD) + 1 control instants must fit a uint32_t counter. */
+#define WIP_STANDUP_T_END_MAX IPC_REAL(1.0e6)
+
 /**
  * Run a stand-up from the seated angle psi_0 [rad], trajectory of the given
  * order, over [0, t_end] s; calls sink at every control instant.
- * @return WIP_OK, WIP_ERR_ARGUMENT on bad arguments, or the controller's status
+ * @return WIP_OK, WIP_ERR_ARGUMENT on bad arguments (wip_controller_init rejects psi_0, t_f or order; sink, plant or
+ *         one of its reset, advance, observe NULL; t_end not in [0, WIP_STANDUP_T_END_MAX], NaN included): then the sink is never called;
+ *         or the controller's status.  The same for the _with and _config variants.
  */
 int wip_standup_run(ipc_real_t psi_0, ipc_real_t t_f, int order, ipc_real_t t_end,
                     wip_standup_sink_t sink, void *user);

@@ -101,6 +101,9 @@ void fz_biped_kernels(fz_t *f);
 void fz_biped_loop(fz_t *f, int steps);
 void fz_biped_full(fz_t *f);
 void fz_biped_full_model(fz_t *f, const ipc_real_t q[9], const ipc_real_t dq[9], int mod);
+void fz_dpcart(fz_t *f);
+/** The plant and sensor model; with runs != 0 also the plant model and short stand-up runs. */
+void fz_wip_sim(fz_t *f, int runs);
 /** Random feasible and infeasible gaits for about `cycles` cycles (the long run). */
 void fz_biped_long_run(fz_t *f, long cycles);
 

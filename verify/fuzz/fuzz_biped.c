@@ -618,6 +618,37 @@ void fz_biped_loop(fz_t *f, int steps)
                     }
                 }
             }
+            if (what == 3) {
+                /* NULL arguments on a live stage (session 9): documented errors, nothing changes */
+                biped_comp_output_t on;
+                FZ_CALL(f, biped_comp_plan);
+                FZ_CHECK(f, biped_comp_plan(&a, NULL, 1, gait_cyc, 1) != BIPED_OK
+                                && biped_comp_plan(&a, gait_curr, 1, NULL, 1) != BIPED_OK && state_equal(&before, &a),
+                         "biped_comp_plan: a NULL gait is an error and changes nothing");
+                FZ_CHECK(f, !init_ok || latched_div
+                                || (biped_comp_plan(&a, NULL, 1, gait_cyc, 1) == BIPED_ERR_ARGUMENT
+                                    && biped_comp_plan(&a, gait_curr, 0, gait_cyc, 1) == BIPED_ERR_ARGUMENT
+                                    && biped_comp_plan(&a, gait_curr, 1, gait_cyc, 0) == BIPED_ERR_ARGUMENT),
+                         "biped_comp_plan: a NULL gait or n = 0 is BIPED_ERR_ARGUMENT");
+                memset(&on, 0x5A, sizeof on);
+                FZ_CALL(f, biped_comp_step);
+                rc_a = biped_comp_step(&a, NULL, &on);
+                FZ_CHECK(f, rc_a != BIPED_OK && state_equal(&before, &a), "biped_comp_step: in NULL is an error, state unchanged");
+                check_step_output(f, &a, &on, rc_a);
+                FZ_CALL(f, biped_comp_step);
+                FZ_CHECK(f, biped_comp_step(&a, &in, NULL) == BIPED_ERR_ARGUMENT && state_equal(&before, &a),
+                         "biped_comp_step: out NULL is BIPED_ERR_ARGUMENT, nothing written");
+                {
+                    static biped_comp_t d;
+                    fz_garbage(f, &d, sizeof d);
+                    FZ_CALL(f, biped_comp_init);
+                    FZ_CHECK(f, biped_comp_init(&d, mode, NULL) == BIPED_ERR_ARGUMENT && d.fault == BIPED_ERR_ARGUMENT,
+                             "biped_comp_init: cfg NULL is BIPED_ERR_ARGUMENT, latched");
+                    FZ_CALL(f, biped_comp_step);
+                    memset(&on, 0x5A, sizeof on);
+                    FZ_CHECK(f, biped_comp_step(&d, &in, &on) == BIPED_ERR_ARGUMENT, "biped_comp_step after init(cfg NULL)");
+                }
+            }
             FZ_CALL(f, biped_comp_step);
             rc_a = biped_comp_step(&a, &in, &oa);
             FZ_CALL(f, biped_comp_step);

@@ -17,13 +17,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0;
     }
     fz_init_bytes(&f, data + 1, size - 1);
-    switch (data[0] % 7u) {
+    switch (data[0] % 9u) {
     case 0: fz_wip_kernels(&f); break;
     case 1: fz_wip_double_motor(&f); break;
     case 2: fz_biped_kernels(&f); break;
     case 3: fz_wip_controller(&f, 64); break;
     case 4: fz_biped_loop(&f, 64); break;
     case 5: fz_biped_full(&f); break;
+    case 6: fz_dpcart(&f); break;
+    case 7: fz_wip_sim(&f, 1); break;
     default: fz_wip_kernels(&f); fz_biped_kernels(&f); break;
     }
     return 0;

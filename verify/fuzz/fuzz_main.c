@@ -3,10 +3,11 @@
  *
  *   fuzz [--seed N] [--rounds N | --seconds S] [--long-cycles N] [--quiet]
  *
- * A round calls each WIP, BIPED and BIPED full-model kernel once with new values; every 16th
- * round also runs a controller (200 steps, twin over garbage and zeros) and
- * a BIPED stage (200 cycles, twin).  --long-cycles runs the BIPED loop under
- * random feasible gaits and infeasible requests for that many cycles.
+ * A round calls each WIP, BIPED, BIPED full-model and dpcart kernel and the WIP plant and sensor model
+ * once with new values; every 16th round also runs a controller (200 steps, twin over garbage and
+ * zeros), a BIPED stage (200 cycles, twin) and short stand-ups on the nominal and a hostile plant model.
+ * --long-cycles runs the BIPED loop under random feasible gaits and infeasible requests for that
+ * many cycles.
  * Exit 0: no contract violated (the sanitizers abort on their own reports).
  */
 #include <stdio.h>
@@ -54,6 +55,8 @@ int main(int argc, char **argv)
             fz_wip_double_motor(&f);
             fz_biped_kernels(&f);
             fz_biped_full(&f);
+            fz_dpcart(&f);
+            fz_wip_sim(&f, (r & 15u) == 0u);
             if ((r & 15u) == 0u) {
                 fz_wip_controller(&f, 200);
                 fz_biped_loop(&f, 200);

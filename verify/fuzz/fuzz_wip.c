@@ -413,6 +413,17 @@ void fz_wip_controller(fz_t *f, int steps)
         const int known = cfg.trajectory == 5 || cfg.trajectory == 6 || cfg.trajectory == WIP_TRAJECTORY_EXACT;
         FZ_CHECK(f, (sl == WIP_ERR_ARGUMENT) == (!known || !isfinite(t_f)),
                  "wip_controller_limits: WIP_ERR_ARGUMENT exactly for an unknown trajectory or a non-finite t_f");
+        FZ_CALL(f, wip_controller_limits);
+        FZ_CHECK(f, wip_controller_limits(psi_seat, t_f, cfg.trajectory, NULL) == sl,
+                 "wip_controller_limits: binding may be NULL, the same status");
+    }
+    {
+        wip_controller_t d;
+        fz_garbage(f, &d, sizeof d);
+        FZ_CALL(f, wip_controller_init_config);
+        FZ_CHECK(f, wip_controller_init_config(&d, NULL) == WIP_ERR_ARGUMENT && wip_controller_init_config(NULL, &cfg)
+                                                                                    == WIP_ERR_ARGUMENT,
+                 "wip_controller_init_config: cfg or ctl NULL is WIP_ERR_ARGUMENT");
     }
     if (use_config) {
         FZ_CALL(f, wip_controller_init_config);

@@ -17,21 +17,57 @@ import pytest
 from verify.tests.conftest import ROOT, build_target
 
 PRECISIONS = ("double", "float")
-HEADERS = ["generated/{p}/wip/wip_dynamics.h", "generated/{p}/wip/wip_dynamics_params.h",
-           "generated/{p}/wip/wip_trajectory.h", "generated/{p}/wip/wip_exact.h", "runtime_c/wip/wip_stop.h",
-           "generated/{p}/biped/biped_kernels.h",
-           "generated/{p}/biped_full/biped_full.h", "generated/{p}/biped_full/biped_full_model.h",
-           "runtime_c/wip/wip_controller.h", "runtime_c/biped/biped_comp.h"]
+# Every public header: generated/<p>/*.h, generated/<p>/*/*.h and runtime_c/*/*.h (a new module's header is in
+# by itself, so its functions must be fuzzed before this test passes).
+HEADER_GLOBS = ("generated/{p}/*.h", "generated/{p}/*/*.h", "runtime_c/*/*.h")
+# Declared here, defined elsewhere: not the project's code to fuzz.
+NOT_OURS = {
+    "runtime_c/wip/wip_hw.h": "the hardware interface the firmware implements (firmware/example/board_hil.c)",
+}
 XFAIL_NAME = re.compile(r"^issue9(-item[0-9])?/H[0-9]+:[a-z0-9_]+:[a-z0-9_-]+$", re.I)
+_DECL = re.compile(r"^[ \t]*(?:static[ \t]+)?(?:inline[ \t]+|IPC_INLINE[ \t]+)?(?:const[ \t]+)?[A-Za-z_][A-Za-z_0-9]*"
+                   r"[ \t*]+([a-z_][a-z_0-9]*)[ \t]*\([^;{)]*(?:\)[^;{]*)?[;{]", re.M)
+
+
+def headers(precision):
+    out = []
+    for g in HEADER_GLOBS:
+        out += sorted(p for p in ROOT.glob(g.format(p=precision)) if str(p.relative_to(ROOT)) not in NOT_OURS)
+    return out
+
+
+def declared_functions(path):
+    """Every function a header declares or defines (prototypes and static inline definitions), comments and
+    preprocessor lines removed."""
+    text = re.sub(r"/\*.*?\*/", "", path.read_text(), flags=re.S)
+    text = re.sub(r"//[^\n]*", "", text)
+    text = re.sub(r"^[ \t]*#(?:[^\n]*\\\n)*[^\n]*", "", text, flags=re.M)
+    text = re.sub(r"^[ \t]*typedef[^;]*;", "", text, flags=re.M)      # function-pointer typedefs are no functions
+    return {n for n in _DECL.findall(text) if n not in ("if", "while", "for", "switch", "return", "sizeof")}
 
 
 def public_functions(precision):
     names = set()
-    for h in HEADERS:
-        text = (ROOT / h.format(p=precision)).read_text()
-        text = re.sub(r"/\*.*?\*/", "", text, flags=re.S)
-        names.update(re.findall(r"^(?:void|int|int32_t)\s+([a-z_0-9]+)\s*\(", text, flags=re.M))
+    for h in headers(precision):
+        names |= declared_functions(h)
     return names
+
+
+def test_header_scan_finds_every_kind_of_declaration(tmp_path):
+    """The scan sees prototypes of any return type, multi-line parameter lists, static inline definitions and
+    function-pointer-free typedef'd results, and not the macros, comments or typedefs around them."""
+    h = tmp_path / "x.h"
+    h.write_text("/* void not_me(void); */\n#define NOT_A_FN(x) (x)\n#define LONG \\\n  int nor_me(void);\n"
+                 "typedef struct { int a; } x_t;\nint32_t a_fn(const double q[3],\n    double out[2]);\n"
+                 "x_t b_fn(x_t *m);\nstatic inline void c_fn(double *o) { *o = 1.0; }\nIPC_INLINE int d_fn(void) { return 0; }\n"
+                 "const char *e_fn(void);\nvoid (*not_fn_ptr)(void);\n")
+    assert declared_functions(h) == {"a_fn", "b_fn", "c_fn", "d_fn", "e_fn"}
+    # and on the real headers: the session-8 list of ten headers is a strict subset of what is scanned now
+    found = public_functions("double")
+    for n in ("wip_inverse_dynamics_unchecked", "biped_comp_pose_next", "dpcart_linearize", "wip_plant_sense",
+              "wip_standup_run_config", "wip_plant_model_ops", "wip_nominal_plant_ops", "biped_full_leg_ik"):
+        assert n in found, n
+    assert not found & {"wip_hw_read_gyro", "wip_hw_read_encoder", "wip_hw_set_motor_voltage"}
 
 
 def run(cmd, timeout=300):

@@ -107,6 +107,21 @@ $(FW)/m4f/$(1)/biped_la.elf: $(FW)/m4f/$(1)/obj/biped_main_la.o $(FW)/m4f/$(1)/o
 	  -Wl,--gc-sections -Wl,--wrap=biped_comp_step -Wl,--wrap=biped_comp_pose_next -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -lm -o $$@
 endef
 $(foreach p,$(PRECISIONS),$(eval $(call FW_BIPED_PROG,$(p))))
+
+# The full model's share of the look-ahead loop (firmware/qemu/biped_full_main.c): leg IK and the reaction
+# by backward differences, each call counted (M4F; the model of generated/<p>/biped_full).
+define FW_BIPED_FULL_PROG
+$(FW)/m4f/$(1)/obj/biped_full_main.o: firmware/qemu/biped_full_main.c $(FW_QEMU_HDR) $(BIPED_FULL_GEN) $(COMMON_GEN) | $(FW)/m4f/$(1)/obj/.dir
+	$$(FW_CC) $(FW_ARCH_m4f) $(FW_CFLAGS) -Igenerated/$(1) -Igenerated/$(1)/biped_full -Ifirmware/qemu -c $$< -o $$@
+$(FW)/m4f/$(1)/obj/biped_full_model.o: generated/$(1)/biped_full/biped_full_model.c $(BIPED_FULL_GEN) $(COMMON_GEN) | $(FW)/m4f/$(1)/obj/.dir
+	$$(FW_CC) $(FW_ARCH_m4f) $(FW_CFLAGS) -Igenerated/$(1) -Igenerated/$(1)/biped_full -c $$< -o $$@
+$(FW)/m4f/$(1)/obj/biped_full.o: generated/$(1)/biped_full/biped_full.c $(BIPED_FULL_GEN) $(COMMON_GEN) | $(FW)/m4f/$(1)/obj/.dir
+	$$(FW_CC) $(FW_ARCH_m4f) $(FW_CFLAGS) -Igenerated/$(1) -Igenerated/$(1)/biped_full -c $$< -o $$@
+$(FW)/m4f/$(1)/biped_full.elf: $(addprefix $(FW)/m4f/$(1)/obj/,biped_full_main.o biped_full_model.o biped_full.o startup.o fw_markers.o) $(FW_LD_m4f) firmware/qemu/common.ld
+	$$(FW_CC) $(FW_ARCH_m4f) --specs=rdimon.specs -nostartfiles -Lfirmware/qemu -T$(FW_LD_m4f) \
+	  -Wl,--gc-sections -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -lm -o $$@
+endef
+$(foreach p,$(PRECISIONS),$(eval $(call FW_BIPED_FULL_PROG,$(p))))
 FW_ELFS :=
 $(foreach t,$(FW_TARGETS),$(foreach p,$(PRECISIONS),$(eval $(call FW_BUILD_RULES,$(t),$(p)))))
 .SECONDARY: $(foreach t,$(FW_TARGETS),$(foreach p,$(PRECISIONS),$(FW_OBJS_$(t)_$(p)) $(FW)/$(t)/$(p)/obj/standup_main.o $(FW)/$(t)/$(p)/obj/step_bench_main.o))
@@ -269,6 +284,19 @@ endef
 FW_BIPED_OUT :=
 # "": the paper's paths (sim_biped); _la: the look-ahead loop's (sim_biped --lookahead)
 $(foreach p,$(PRECISIONS),$(eval $(call FW_BIPED_RUN,$(p),)) $(eval $(call FW_BIPED_RUN,$(p),_la)))
+# _full: the full model's share of the look-ahead loop (no CSV; exit 0 = every IK solved, reactions finite)
+define FW_BIPED_FULL_RUN
+$(FW)/biped/m4f_full_$(1).counts: $(FW)/m4f/$(1)/biped_full.elf $(FW)/insn_count.so
+	@mkdir -p $$(@D)
+	@b=$$$$($(FW_NM) $$< | awk '$$$$3=="fw_marker_begin"{print "0x"$$$$1}'); \
+	 e=$$$$($(FW_NM) $$< | awk '$$$$3=="fw_marker_end"{print "0x"$$$$1}'); \
+	 timeout $(FW_TIMEOUT) $(QEMU_ARM) -M $(FW_BOARD_m4f) $(QEMU_FLAGS) \
+	   -plugin $(FW)/insn_count.so,begin=$$$$b,end=$$$$e,out=$$@.tmp -kernel $$<; rc=$$$$?; \
+	  if [ $$$$rc -ne 0 ]; then echo "firmware-run: BIPED full model m4f $(1) failed (exit $$$$rc)"; exit 1; fi; \
+	  mv $$@.tmp $$@
+FW_BIPED_OUT += $(FW)/biped/m4f_full_$(1).counts
+endef
+$(foreach p,$(PRECISIONS),$(eval $(call FW_BIPED_FULL_RUN,$(p))))
 
 $(FW)/biped.md: $(FW_BIPED_OUT) $(foreach p,$(PRECISIONS),$(BUILD)/runs/$(p)/biped_scenario.csv $(BUILD)/runs/$(p)/biped_scenario_lookahead.csv) verify/firmware/biped.py | $(VENV_STAMP)
 	@$(PY) -m verify.firmware.biped --fw $(FW)/biped --host $(BUILD)/runs --out $@ || { rm -f $@; exit 1; }

@@ -97,6 +97,66 @@ def compare(fw: Path, host: Path) -> list[dict]:
     return rows
 
 
+# The full model's calls of one look-ahead cycle of sim_biped_run (runtime_c/biped/sim_biped_run.c run_lookahead):
+# gait_pose on alpha_0 at k+1 (FF) and on alpha_2 at k and k+1 (FB), two legs each; reaction_central on alpha_0
+# (FF) and on alpha_2 (FB), each biped_full_ground_reaction_bd forward and backward.
+FULL_PER_CYCLE = {"leg_ik": 6, "ground_reaction_bd": 4}
+
+
+def read_full_counts(path: Path) -> dict:
+    """firmware/qemu/biped_full_main.c: 4 leg IK, then per sample 2 leg IK and 2 ground_reaction_bd."""
+    lines = Path(path).read_text().splitlines()
+    counts = np.array([int(x) for x in lines if x.strip().isdigit()], dtype=np.int64)
+    summary = [x for x in lines if x.startswith("total")]
+    if not summary or int(summary[0].split()[5]) != 0:
+        raise ValueError(f"{path}: plugin summary missing or unmatched markers")
+    cal, rest = counts[:16], counts[16:]
+    if np.any(cal != cal[0]) or len(rest) < 8 or (len(rest) - 4) % 4:
+        raise ValueError(f"{path}: bad calibration or call count")
+    rest = rest - cal[0]
+    groups = rest[4:].reshape(-1, 4)
+    return {"leg_ik": np.concatenate([rest[:4], groups[:, :2].ravel()]), "ground_reaction_bd": groups[:, 2:].ravel(),
+            "calibration": int(cal[0])}
+
+
+def full_cycle(fw: Path, rows: list[dict]) -> list[dict]:
+    """The look-ahead loop's whole cycle on the M4F: its two stages (rows) and the full model's calls."""
+    out = []
+    for p in ("float", "double"):
+        path = Path(fw) / f"m4f_full_{p}.counts"
+        la = next((r for r in rows if r["precision"] == p and "pose_next" in r and "ff" in r), None)
+        if not path.exists() or la is None:
+            out.append({"precision": p, "problems": [f"missing {path}" if not path.exists() else "no look-ahead row"]})
+            continue
+        c = read_full_counts(path)
+        r = {"precision": p, "problems": [], "ff": la["ff"]["mean"], "fb": la["fb"]["mean"]}
+        for k, n in FULL_PER_CYCLE.items():
+            r[k] = {"min": int(c[k].min()), "mean": float(c[k].mean()), "max": int(c[k].max()), "per_cycle": n}
+        r["full_model"] = sum(r[k]["mean"] * n for k, n in FULL_PER_CYCLE.items())
+        r["cycle"] = r["ff"] + r["fb"] + r["full_model"]
+        out.append(r)
+    return out
+
+
+def markdown_full(full: list[dict]) -> str:
+    lines = ["", "### The look-ahead loop's whole cycle (sim_biped_run --lookahead 1's calls per 5 ms cycle)", "",
+             "Mean instructions: the two stages above plus the full model of `generated/<p>/biped_full` "
+             "(firmware/qemu/biped_full_main.c, each call counted over 64 running poses): the legs' inverse "
+             f"kinematics x {FULL_PER_CYCLE['leg_ik']} (alpha_0 at k+1, alpha_2 at k and k+1, two legs each) and "
+             f"`biped_full_ground_reaction_bd` x {FULL_PER_CYCLE['ground_reaction_bd']} (the reaction by central "
+             "differences on alpha_0 and on alpha_2, forward and backward).  Not counted: reading the gait.", "",
+             "| precision | FF stage | FB stage | leg IK per call min / mean / max | ground_reaction_bd per call "
+             "min / mean / max | full model per cycle | whole cycle |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in full:
+        if r["problems"]:
+            lines.append(f"| {r['precision']} | FAIL: {'; '.join(r['problems'])} | | | | | |")
+            continue
+        st = {k: f"{r[k]['min']:,} / {r[k]['mean']:,.0f} / {r[k]['max']:,}" for k in FULL_PER_CYCLE}
+        lines.append(f"| {r['precision']} | {r['ff']:,.0f} | {r['fb']:,.0f} | {st['leg_ik']} | {st['ground_reaction_bd']} | "
+                     f"{r['full_model']:,.0f} | {r['cycle']:,.0f} |")
+    return "\n".join(lines) + "\n"
+
+
 def markdown(rows: list[dict]) -> str:
     lines = ["## BIPED compensation on the emulated Cortex-M4F (sim_biped on QEMU mps2-an386)", "",
              "Max |target - host| / max(1, max |host|) over all columns and cycles; tolerance 2 x the "
@@ -126,11 +186,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path("build/firmware/biped.md"))
     a = ap.parse_args(argv)
     rows = compare(a.fw, a.host)
-    text = markdown(rows)
+    full = full_cycle(a.fw, rows)
+    text = markdown(rows) + markdown_full(full)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(text)
-    a.out.with_suffix(".json").write_text(json.dumps(rows, indent=1))
-    if any(r["problems"] for r in rows):
+    a.out.with_suffix(".json").write_text(json.dumps({"stages": rows, "full_cycle": full}, indent=1))
+    if any(r["problems"] for r in rows + full):
         print(text)
         return 1
     return 0

@@ -245,6 +245,14 @@ def test_biped_loop_on_emulated_m4f_matches_host():
         subprocess.run([str(build_target("build/double/sim_biped")), "--lookahead", "--fb-K-int", "0", "--out",
                         str(no_pi)], check=True)
         h0 = FB.read_csv(no_pi)
+    # the look-ahead loop's whole cycle: its stages plus the full model's leg IK and reactions, each call counted
+    full = {r["precision"]: r for r in FB.full_cycle(FW / "biped", all_rows)}
+    for p in ("float", "double"):
+        r = full[p]
+        assert not r["problems"], (p, r["problems"])
+        assert 0 < r["leg_ik"]["min"] <= r["leg_ik"]["max"] < r["ground_reaction_bd"]["min"]
+        assert r["cycle"] == pytest.approx(r["ff"] + r["fb"] + 6 * r["leg_ik"]["mean"] + 4 * r["ground_reaction_bd"]["mean"])
+    assert full["double"]["cycle"] > 10 * full["float"]["cycle"]      # soft double on the single-precision FPU
     for p in ("float", "double"):
         t = FB.read_csv(FW / "biped" / f"m4f_la_{p}.csv")
         diff = float(np.max(np.abs(t["fb_M_pend"] - h0["fb_M_pend"])) / max(1.0, float(np.max(np.abs(h0["fb_M_pend"])))))

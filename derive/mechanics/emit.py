@@ -37,7 +37,6 @@ def _flat(rows):
 def robot_functions(pm: PlanarModel, precision: Precision) -> list:
     d = pm.desc
     p = d.name
-    gv = pm.gravity_subs
     qa = Arg("q", pm.q, "m, rad", f"generalized coordinates ({', '.join(d.coords)})", array=True)
     dqa = Arg("dq", pm.dq, "m/s, rad/s", "q'", array=True)
     ddqa = Arg("ddq", pm.ddq, "m/s^2, rad/s^2", "q''", array=True)
@@ -113,12 +112,13 @@ def robot_functions(pm: PlanarModel, precision: Precision) -> list:
                                        array=True)],
                                   [Arg("Q", list(pm.B * sp.Matrix(pm.u)), "N, N m", "B u", array=True)],
                                   precision, CT))
-    idx = pm.inverse_dynamics().subs(gv)
+    j_defs, Dq, Ddq = recursive.id_jacobians(pm)      # forward mode through the Newton-Euler intermediates
     fns.append(build_function(f"{p}_id_jacobians", "Jacobians of the inverse dynamics (for the linearization).",
                               "d(M q'' + h)/dq, dh/dq'", [qa, dqa, ddqa],
-                              [Arg("Dq", list(idx.jacobian(pm.q)), "-", "d(M q'' + h)/dq, row-major", array=True),
-                               Arg("Ddq", list(idx.jacobian(pm.dq)), "-", "dh/dq', row-major", array=True)],
-                              precision, CT))
+                              [Arg("Dq", Dq, "-", "d(M q'' + h)/dq, row-major", array=True),
+                               Arg("Ddq", Ddq, "-", "dh/dq', row-major", array=True)],
+                              precision, CT, notes=["Derivatives of the recursive Newton-Euler pass (link by link)."],
+                              intermediates=j_defs))
     return fns
 
 

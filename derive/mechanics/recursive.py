@@ -65,6 +65,7 @@ class Chain:
     # coordinate -> ("prismatic", e) | ("revolute", p) | ("wheel", r, p): the world axis e it moves along,
     # or the point p it rotates about (a wheel also travels r per radian); for the backward pass
     axes: dict = field(default_factory=dict)
+    root_pos: tuple = (ZERO, ZERO)   # root_relative: where the root frame's origin is (from the origin)
 
     def name(self, label: str, e):
         """A symbol for ``e`` (numbers and plain symbols stay as they are)."""
@@ -144,6 +145,7 @@ def chain(pm: PlanarModel, origin=(ZERO, ZERO), gravity: bool = True, root_relat
                 ax = ch.axes[coord]
                 if ax[0] != "prismatic":
                     ch.axes[coord] = (*ax[:-1], (ax[-1][0] - pos[0], ax[-1][1] - pos[1]))
+            ch.root_pos = pos
             pos = (ZERO, ZERO)
         frames[b] = Frame(th, c, s, w, al, pos, acc, vel)
     del frames["world"]
@@ -363,3 +365,198 @@ def momentum(pm: PlanarModel, xP, zP):
     L = sum(pm.mass[b.name] * _cross(ch.com_pos[b.name], ch.com_vel[b.name])
             + pm.inertia[b.name] * ch.frames[b.name].w for b in pm.desc.bodies)
     return used(ch.defs, [px, pz, L]), (px, pz, L)
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1]
+
+
+def _analytic(pm: PlanarModel) -> bool:
+    """Whether id_jacobians' closed forms apply: revolute joints (relative, or on a non-turning parent) and
+    prismatic ones along world axes (above every revolute: a floating base, a cart)."""
+    for j in pm.desc.joints:
+        turning = j.parent != "world" and not _world_fixed(pm, j.parent)
+        for i, t in enumerate(j.types):
+            if t == "wheel" or (t == "revolute" and (i != len(j.types) - 1 or (j.absolute and turning))):
+                return False
+            if t.startswith("prismatic") and (turning or "revolute" in j.types[:i]):
+                return False
+    return True
+
+
+def _world_fixed(pm: PlanarModel, body: str) -> bool:
+    """Whether ``body`` never turns: every joint from it to the world is prismatic."""
+    by_child = {j.child: j for j in pm.desc.joints}
+    while body != "world":
+        j = by_child[body]
+        if any(not t.startswith("prismatic") for t in j.types):
+            return False
+        body = j.parent
+    return True
+
+
+def id_jacobians(pm: PlanarModel):
+    """(intermediates, Dq, Ddq): Dq = d(M q'' + h)/dq and Ddq = dh/dq' (= d(M q'' + h)/dq'), row-major,
+    by the planar closed forms of the derivatives of recursive Newton-Euler (the analytic RNEA derivatives
+    of Carpentier & Mansard 2018 in the plane).
+
+    With Q_j = sum_{S_j} m (c - p_j) x' c'' + I theta''  (revolute j about p_j, a x' v = a_z v_x - a_x v_z)
+    and Q_j = e_j . sum_{S_j} m c''  (prismatic j along the world axis e_j), c'' including g as in
+    inverse_dynamics: a change dq_k of a revolute coordinate turns its subtree S_k rigidly about p_k,
+    so c - p_k and c'' - p_k'' turn with it (the plane's rotations commute) and p_k'' does not;
+    a change dq_k' adds 2 R90(c' - p_k') to every c'' of S_k (Coriolis; R90(a) = (a_z, -a_x)).
+    As R90(a) x' b = -a . b and a x' R90(b) = a . b, every entry is a dot product of subtree sums:
+      S_j in S_k:   dQ_j/dq_k = -C_j . a_k                    dQ_j/dq_k' = 2 (H_j - C_j . v_k)
+      S_k in S_j:   dQ_j/dq_k = (p_k - p_j) . G_k - C_k . a_k  dQ_j/dq_k' = 2 (H_k - C_k . v_k + (p_k - p_j) . Pi_k)
+      prismatic j:  dQ_j/dq_k = e_j . R90(G_k)                dQ_j/dq_k' = 2 e_j . R90(Pi_k)
+    with, over S_k, C_k = sum m (c - p_k), G_k = sum m (c'' - a_k), H_k = sum m (c - p_k) . c',
+    Pi_k = sum m (c' - v_k); a_k, v_k the acceleration and velocity of p_k; 0 between branches.  A
+    prismatic coordinate translates its subtree and changes no acceleration: its columns are 0.  The
+    rotors' M_rotor q'' and the damping are differentiated as planar.py derives them.  Other trees
+    (a wheel, an absolute joint on a turning parent) are differentiated in forward mode instead."""
+    if not _analytic(pm):
+        return _id_jacobians_forward(pm)
+    ch = chain(pm, root_relative=True)
+    # velocities relative to the translating base: every entry has c' only as c' - v_k or Pi_k
+    slide = {pm.dq[i]: ZERO for i, c in enumerate(pm.desc.coords) if ch.axes[c][0] == "prismatic"}
+    ch.defs = [(s, e.xreplace(slide)) for s, e in ch.defs]
+    joints = list(pm.desc.joints)
+    kids = {b.name: [j for j in joints if j.parent == b.name] for b in pm.desc.bodies}
+
+    def mul(m, x):
+        return x if m == 1 else m * x
+
+    known = {e: s for s, e in ch.defs}     # a frame vector the chain already named
+
+    def vec(v):
+        return tuple(known.get(sp.sympify(e), sp.sympify(e)) for e in v)
+
+    def rel(f, r):
+        """Acceleration and velocity of the frame vector r of frame f relative to f's origin."""
+        w2 = f.w ** 2
+        return (f.al * r[1] - w2 * r[0], -f.al * r[0] - w2 * r[1]), (f.w * r[1], -f.w * r[0])
+
+    # sums of each body's subtree about its frame origin p (no cancellation of what the parents add:
+    # gravity and the parents' motion drop out of G, the position from the root out of C):
+    # m, C = sum m (c - p), G = sum m (c'' - p''), Pi = sum m (c' - p'), K = sum m (c - p) . (c' - p')
+    sub = {}
+    for j in reversed(joints):
+        b = j.child
+        f = ch.frames[b]
+        m = pm.mass[b]
+        r = vec(f.world(pm.com_offsets[b]))
+        ra, rv = rel(f, r)
+        C = [mul(m, r[0]), mul(m, r[1])]
+        G = [mul(m, ra[0]), mul(m, ra[1])]
+        Pi = [mul(m, rv[0]), mul(m, rv[1])]
+        K = ZERO                             # r . R90(r) = 0
+        for l in kids[b]:
+            ml, Cl, Gl, Pil, Kl = sub[l.child]
+            fl = ch.frames[l.child]
+            if all(t == "revolute" for t in l.types):
+                d = vec(f.world(pm.origins[l.name]))
+                da, dv = rel(f, d)
+            else:                            # a prismatic joint on a non-turning parent
+                d = tuple(x - y for x, y in zip(fl.pos, f.pos))
+                da = tuple(x - y for x, y in zip(fl.acc, f.acc))
+                dv = tuple(x - y for x, y in zip(fl.vel, f.vel))
+            C = [C[i] + Cl[i] + mul(ml, d[i]) for i in (0, 1)]
+            G = [G[i] + Gl[i] + mul(ml, da[i]) for i in (0, 1)]
+            Pi = [Pi[i] + Pil[i] + mul(ml, dv[i]) for i in (0, 1)]
+            K = K + Kl + _dot(Cl, dv) + _dot(d, Pil) + mul(ml, _dot(d, dv))
+            m = m + ml
+        sub[b] = [m, [ch.name(f"Cx_{b}", C[0]), ch.name(f"Cz_{b}", C[1])],
+                  [ch.name(f"Gx_{b}", G[0]), ch.name(f"Gz_{b}", G[1])],
+                  [ch.name(f"Pix_{b}", Pi[0]), ch.name(f"Piz_{b}", Pi[1])], ch.name(f"K_{b}", K)]
+    by_child = {j.child: j for j in joints}
+
+    def below(b, top):
+        """Whether body b is in the subtree of body top."""
+        while b != "world":
+            if b == top:
+                return True
+            b = by_child[b].parent
+        return False
+
+    rev = {}       # revolute coordinate -> its body, pivot p and the sums of its subtree (docstring)
+    for j in joints:
+        coord, b = j.coords[-1], j.child
+        if j.types[-1] != "revolute":
+            continue
+        f = ch.frames[b]
+        p, a_k = f.pos, f.acc
+        v_k = [sp.sympify(e).xreplace(slide) for e in f.vel]
+        m, C, G, Pi, K = sub[b]
+        Pi2 = [ch.name(f"Pi2x_{coord}", 2 * Pi[0]), ch.name(f"Pi2z_{coord}", 2 * Pi[1])]
+        K2 = ch.name(f"K2_{coord}", 2 * K)
+        v2 = [ch.name(f"v2x_{coord}", 2 * v_k[0]), ch.name(f"v2z_{coord}", 2 * v_k[1])]
+        kappa = ch.name(f"kappa_{coord}", K2 + _dot(C, v2))             # 2 sum m (c - p) . c'
+        beta = ch.name(f"beta_{coord}", _dot(p, G) - _dot(C, a_k))      # dQ_j/dq_k = beta - p_j . G
+        gamma = ch.name(f"gamma_{coord}", K2 + _dot(p, Pi2))             # dQ_j/dq_k' = gamma - p_j . Pi2
+        rev[coord] = dict(body=b, p=p, C=C, G=G, Pi2=Pi2, H2=kappa, a=a_k, v2=v2, beta=beta, gamma=gamma)
+    n = pm.n
+    coords = pm.desc.coords
+    Dq = [[ZERO] * n for _ in range(n)]
+    Ddq = [[ZERO] * n for _ in range(n)]
+    where = {c: (j, i) for j in joints for i, c in enumerate(j.coords)}
+    for r, cj in enumerate(coords):
+        for col, ck in enumerate(coords):
+            if ck not in rev:
+                continue                    # a translation: no acceleration changes
+            k = rev[ck]
+            jt, i = where[cj]
+            bj, bk = jt.child, k["body"]
+            if cj in rev:
+                jj = rev[cj]
+                if below(bj, bk):           # S_j in S_k
+                    Dq[r][col] = -_dot(jj["C"], k["a"])
+                    Ddq[r][col] = jj["H2"] - _dot(jj["C"], k["v2"])
+                elif below(bk, bj):         # S_k inside S_j
+                    Dq[r][col] = k["beta"] - _dot(jj["p"], k["G"])
+                    Ddq[r][col] = k["gamma"] - _dot(jj["p"], k["Pi2"])
+            elif below(bk, bj):             # prismatic j above revolute k: e_j . R90(.)
+                x = jt.types[i] == "prismatic_x"
+                Dq[r][col] = k["G"][1] if x else -k["G"][0]
+                Ddq[r][col] = k["Pi2"][1] if x else -k["Pi2"][0]
+    extra = pm.M_rotor * sp.Matrix(pm.ddq) + pm.subs_gravity(pm.h_damping)
+    Dq = [Dq[i][c] + sp.diff(extra[i], pm.q[c]) for i in range(n) for c in range(n)]
+    Ddq = [Ddq[i][c] + sp.diff(extra[i], pm.dq[c]) for i in range(n) for c in range(n)]
+    return used(ch.defs, Dq + Ddq), Dq, Ddq
+
+
+def _id_jacobians_forward(pm: PlanarModel):
+    """id_jacobians for any tree (wheels, absolute joints, prismatic joints in a turning frame): forward-mode
+    differentiation of inverse_dynamics' intermediates, link by link; each intermediate's derivative
+    along q_k or q_k' is named once, from its operands' (zero where q_k does not reach)."""
+    defs, Q = inverse_dynamics(pm)
+    trig = {e: s for s, e in defs if isinstance(e, (sp.cos, sp.sin))}
+    vars_ = list(pm.q) + list(pm.dq)
+    D = {}
+    out = list(defs)               # then the derivatives (d cos needs the sin defined after it)
+    seen = {}
+
+    def deriv(e, v):
+        tot = ZERO
+        for f in sorted(e.free_symbols, key=str):
+            df = ONE if f == v else D.get((f, v), ZERO)
+            if df != 0:
+                tot += sp.diff(e, f).xreplace(trig) * df
+        return tot
+
+    for s, e in defs:
+        for v in vars_:
+            d = deriv(e, v)
+            if d != 0:
+                if not (d.is_Number or d.is_Symbol):
+                    if d in seen:
+                        d = seen[d]
+                    else:
+                        sym = sp.Symbol(f"_d{v}{s}", real=True)
+                        out.append((sym, d))
+                        seen[d] = d = sym
+                D[(s, v)] = d
+    n = pm.n
+    J = [[deriv(sp.sympify(o), v) for v in vars_] for o in Q]
+    Dq = [J[i][k] for i in range(n) for k in range(n)]
+    Ddq = [J[i][n + k] for i in range(n) for k in range(n)]
+    return used(out, Dq + Ddq), Dq, Ddq

@@ -146,6 +146,7 @@ void dpcart_actuation(const ipc_real_t u[2], ipc_real_t Q[3]);
 /**
  * Jacobians of the inverse dynamics (for the linearization).
  * Paper: d(M q'' + h)/dq, dh/dq'.
+ * Derivatives of the recursive Newton-Euler pass (link by link).
  *
  * @param[in]  q[3] generalized coordinates (x, theta_1, theta_2) [m, rad]
  * @param[in]  dq[3] q' [m/s, rad/s]
@@ -153,7 +154,7 @@ void dpcart_actuation(const ipc_real_t u[2], ipc_real_t Q[3]);
  * @param[out] Dq[9] d(M q'' + h)/dq, row-major [-]
  * @param[out] Ddq[9] dh/dq', row-major [-]
  *
- * Total ops: 147
+ * Total ops: 95
  */
 void dpcart_id_jacobians(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t ddq[3], ipc_real_t Dq[9], ipc_real_t Ddq[9]);
 

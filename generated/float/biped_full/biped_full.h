@@ -163,6 +163,7 @@ void biped_full_actuation(const ipc_real_t u[6], ipc_real_t Q[9]);
 /**
  * Jacobians of the inverse dynamics (for the linearization).
  * Paper: d(M q'' + h)/dq, dh/dq'.
+ * Derivatives of the recursive Newton-Euler pass (link by link).
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[in]  dq[9] q' [m/s, rad/s]
@@ -170,7 +171,7 @@ void biped_full_actuation(const ipc_real_t u[6], ipc_real_t Q[9]);
  * @param[out] Dq[81] d(M q'' + h)/dq, row-major [-]
  * @param[out] Ddq[81] dh/dq', row-major [-]
  *
- * Total ops: 1139
+ * Total ops: 498
  */
 void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t ddq[9], ipc_real_t Dq[81], ipc_real_t Ddq[81]);
 

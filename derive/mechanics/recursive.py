@@ -17,13 +17,15 @@ parent's (recursive forward kinematics, the forward pass of Newton-Euler):
 A prismatic coordinate along a frame axis e adds q e to p and
 q'' e + 2 q' w e_perp + q (alpha e_perp - w^2 e) to p''; a wheel rolling on z = 0
 adds r q to x and r q'' to x''.  Two choices make the sums of the ground
-reaction cheap: positions are taken relative to a point P from the root on (the
-world origin sits at -P), and the root accelerates upward at g (the equivalence
-principle), so every p'' already is p'' + g e_z.
+reaction cheap: positions are taken from the root frame's origin o (the hip), and
+the root accelerates upward at g (the equivalence principle), so every p'' already
+is p'' + g e_z.
 
 Ground reaction from these (Newton-Euler on the whole body, as planar.py's):
   F_x = sum m x_c'',  F_z = sum m (z_c'' + g),
-  M_P = sum m [(z_c - z_P)(x_c'') - (x_c - x_P)(z_c'' + g)] + I theta''.
+  M_P = sum m [(z_c - z_o)(x_c'') - (x_c - x_o)(z_c'' + g)] + I theta''
+        + (z_o - z_P) F_x - (x_o - x_P) F_z.
+Derivatives of inverse dynamics (id_jacobians) in closed form from the same chain.
 """
 from __future__ import annotations
 
@@ -157,16 +159,24 @@ def chain(pm: PlanarModel, origin=(ZERO, ZERO), gravity: bool = True, root_relat
 
 
 def ground_reaction(pm: PlanarModel, xP, zP):
-    """(intermediates, (F_x, F_z, M_P)) of the ground reaction (same quantity as PlanarModel.ground_reaction)."""
-    ch = chain(pm, origin=(-xP, -zP))
-    Fx = Fz = Mp = 0
+    """(intermediates, (F_x, F_z, M_P)) of the ground reaction (same quantity as PlanarModel.ground_reaction).
+
+    The moment is taken about the root frame's origin (the hip), with positions from it, and moved to P
+    once: M_P = N_o + (o - P) x' F.  Summed about P instead, every link's z x'' - x z'' is a difference
+    of products of the hip's height above P with accelerations near g, and one such rounding in float
+    (times the torso's mass) was 1.7e-7 of the output at the bench's swing point; about the hip only
+    the final move is at that scale (4.6e-8 there; the same statistics on random states)."""
+    ch = chain(pm, origin=(-xP, -zP), root_relative=True)
+    Fx = Fz = N = 0
     for bd in pm.desc.bodies:
         x, z = ch.com_pos[bd.name]
         ax, az = ch.com_acc[bd.name]
         m = pm.mass[bd.name]
         Fx += m * ax
         Fz += m * az
-        Mp += m * (z * ax - x * az) + pm.inertia[bd.name] * ch.frames[bd.name].al
+        N += m * (z * ax - x * az) + pm.inertia[bd.name] * ch.frames[bd.name].al
+    Fx, Fz = ch.name("Fx", Fx), ch.name("Fz", Fz)
+    Mp = N + ch.root_pos[1] * Fx - ch.root_pos[0] * Fz       # the moment about the root, moved to P once
     return used(ch.defs, [Fx, Fz, Mp]), (Fx, Fz, Mp)
 
 

@@ -852,8 +852,6 @@ IPC_INLINE void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real
     const ipc_real_t _k_s_thigh_0 = sinf(_k_th_thigh_0);
     const ipc_real_t _k_rx_o_shank_0 = -0.3f*_k_s_thigh_0;
     const ipc_real_t _k_rz_o_shank_0 = -0.3f*_k_c_thigh_0;
-    const ipc_real_t _k_x_o_shank_0 = _k_rx_o_shank_0 + _k_x_x_b;
-    const ipc_real_t _k_z_o_shank_0 = _k_rz_o_shank_0 + _k_z_z_b;
     const ipc_real_t _k_ax_o_shank_0 = _k_al_thigh_0*_k_rz_o_shank_0 - _k_rx_o_shank_0*_tmp0 + ddq[0];
     const ipc_real_t _k_az_o_shank_0 = -_k_al_thigh_0*_k_rx_o_shank_0 - _k_rz_o_shank_0*_tmp0 - _tmp1;
     const ipc_real_t _tmp3 = -_k_az_o_shank_0;
@@ -865,8 +863,8 @@ IPC_INLINE void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real
     const ipc_real_t _k_s_shank_0 = sinf(_k_th_shank_0);
     const ipc_real_t _k_rx_o_foot_0 = -0.3f*_k_s_shank_0;
     const ipc_real_t _k_rz_o_foot_0 = -0.3f*_k_c_shank_0;
-    const ipc_real_t _k_x_o_foot_0 = _k_rx_o_foot_0 + _k_x_o_shank_0;
-    const ipc_real_t _k_z_o_foot_0 = _k_rz_o_foot_0 + _k_z_o_shank_0;
+    const ipc_real_t _k_x_o_foot_0 = _k_rx_o_foot_0 + _k_rx_o_shank_0;
+    const ipc_real_t _k_z_o_foot_0 = _k_rz_o_foot_0 + _k_rz_o_shank_0;
     const ipc_real_t _k_ax_o_foot_0 = _k_al_shank_0*_k_rz_o_foot_0 + _k_ax_o_shank_0 - _k_rx_o_foot_0*_tmp2;
     const ipc_real_t _k_az_o_foot_0 = -_k_al_shank_0*_k_rx_o_foot_0 - _k_rz_o_foot_0*_tmp2 - _tmp3;
     const ipc_real_t _k_th_foot_0 = _k_th_shank_0 + q[5];
@@ -884,8 +882,6 @@ IPC_INLINE void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real
     const ipc_real_t _k_s_thigh_1 = sinf(_k_th_thigh_1);
     const ipc_real_t _k_rx_o_shank_1 = -0.3f*_k_s_thigh_1;
     const ipc_real_t _k_rz_o_shank_1 = -0.3f*_k_c_thigh_1;
-    const ipc_real_t _k_x_o_shank_1 = _k_rx_o_shank_1 + _k_x_x_b;
-    const ipc_real_t _k_z_o_shank_1 = _k_rz_o_shank_1 + _k_z_z_b;
     const ipc_real_t _k_ax_o_shank_1 = _k_al_thigh_1*_k_rz_o_shank_1 - _k_rx_o_shank_1*_tmp4 + ddq[0];
     const ipc_real_t _k_az_o_shank_1 = -_k_al_thigh_1*_k_rx_o_shank_1 - _k_rz_o_shank_1*_tmp4 - _tmp1;
     const ipc_real_t _tmp6 = -_k_az_o_shank_1;
@@ -898,8 +894,8 @@ IPC_INLINE void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real
     const ipc_real_t _k_s_shank_1 = sinf(_k_th_shank_1);
     const ipc_real_t _k_rx_o_foot_1 = -0.3f*_k_s_shank_1;
     const ipc_real_t _k_rz_o_foot_1 = -0.3f*_k_c_shank_1;
-    const ipc_real_t _k_x_o_foot_1 = _k_rx_o_foot_1 + _k_x_o_shank_1;
-    const ipc_real_t _k_z_o_foot_1 = _k_rz_o_foot_1 + _k_z_o_shank_1;
+    const ipc_real_t _k_x_o_foot_1 = _k_rx_o_foot_1 + _k_rx_o_shank_1;
+    const ipc_real_t _k_z_o_foot_1 = _k_rz_o_foot_1 + _k_rz_o_shank_1;
     const ipc_real_t _k_ax_o_foot_1 = _k_al_shank_1*_k_rz_o_foot_1 + _k_ax_o_shank_1 - _k_rx_o_foot_1*_tmp5;
     const ipc_real_t _k_az_o_foot_1 = -_k_al_shank_1*_k_rx_o_foot_1 - _k_rz_o_foot_1*_tmp5 - _tmp6;
     const ipc_real_t _k_th_foot_1 = _k_th_shank_1 + q[8];
@@ -911,21 +907,17 @@ IPC_INLINE void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real
     const ipc_real_t _k_s_foot_1 = sinf(_k_th_foot_1);
     const ipc_real_t _k_rx_torso = 0.02f*_k_c_torso + 0.25f*_k_s_torso;
     const ipc_real_t _k_rz_torso = 0.25f*_k_c_torso - 0.02f*_k_s_torso;
-    const ipc_real_t _k_x_torso = _k_rx_torso + _k_x_x_b;
-    const ipc_real_t _k_z_torso = _k_rz_torso + _k_z_z_b;
     const ipc_real_t _k_ax_torso = -_k_rx_torso*_tmp7 + _k_rz_torso*ddq[2] + ddq[0];
     const ipc_real_t _k_az_torso = -_k_rx_torso*ddq[2] - _k_rz_torso*_tmp7 - _tmp1;
-    const ipc_real_t _g12 = _k_ax_torso*_k_z_torso - _k_az_torso*_k_x_torso;
+    const ipc_real_t _g12 = _k_ax_torso*_k_rz_torso - _k_az_torso*_k_rx_torso;
     const ipc_real_t _k_rx_thigh_0 = -0.12f*_k_s_thigh_0;
     const ipc_real_t _k_rz_thigh_0 = -0.12f*_k_c_thigh_0;
-    const ipc_real_t _k_x_thigh_0 = _k_rx_thigh_0 + _k_x_x_b;
-    const ipc_real_t _k_z_thigh_0 = _k_rz_thigh_0 + _k_z_z_b;
     const ipc_real_t _k_ax_thigh_0 = _k_al_thigh_0*_k_rz_thigh_0 - _k_rx_thigh_0*_tmp0 + ddq[0];
     const ipc_real_t _k_az_thigh_0 = -_k_al_thigh_0*_k_rx_thigh_0 - _k_rz_thigh_0*_tmp0 - _tmp1;
     const ipc_real_t _k_rx_shank_0 = -0.12f*_k_s_shank_0;
     const ipc_real_t _k_rz_shank_0 = -0.12f*_k_c_shank_0;
-    const ipc_real_t _k_x_shank_0 = _k_rx_shank_0 + _k_x_o_shank_0;
-    const ipc_real_t _k_z_shank_0 = _k_rz_shank_0 + _k_z_o_shank_0;
+    const ipc_real_t _k_x_shank_0 = _k_rx_o_shank_0 + _k_rx_shank_0;
+    const ipc_real_t _k_z_shank_0 = _k_rz_o_shank_0 + _k_rz_shank_0;
     const ipc_real_t _k_ax_shank_0 = _k_al_shank_0*_k_rz_shank_0 + _k_ax_o_shank_0 - _k_rx_shank_0*_tmp2;
     const ipc_real_t _k_az_shank_0 = -_k_al_shank_0*_k_rx_shank_0 - _k_rz_shank_0*_tmp2 - _tmp3;
     const ipc_real_t _k_rx_foot_0 = 0.03f*_k_c_foot_0 - 0.04f*_k_s_foot_0;
@@ -936,17 +928,15 @@ IPC_INLINE void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real
     const ipc_real_t _k_az_foot_0 = -_k_al_foot_0*_k_rx_foot_0 + _k_az_o_foot_0 - _k_rz_foot_0*_tmp8;
     const ipc_real_t _k_rx_thigh_1 = -0.12f*_k_s_thigh_1;
     const ipc_real_t _k_rz_thigh_1 = -0.12f*_k_c_thigh_1;
-    const ipc_real_t _k_x_thigh_1 = _k_rx_thigh_1 + _k_x_x_b;
-    const ipc_real_t _k_z_thigh_1 = _k_rz_thigh_1 + _k_z_z_b;
     const ipc_real_t _k_ax_thigh_1 = _k_al_thigh_1*_k_rz_thigh_1 - _k_rx_thigh_1*_tmp4 + ddq[0];
     const ipc_real_t _g2 = _k_ax_thigh_0 + _k_ax_thigh_1;
     const ipc_real_t _k_az_thigh_1 = -_k_al_thigh_1*_k_rx_thigh_1 - _k_rz_thigh_1*_tmp4 - _tmp1;
     const ipc_real_t _g5 = _k_az_thigh_0 + _k_az_thigh_1;
-    const ipc_real_t _g11 = _k_ax_thigh_0*_k_z_thigh_0 + _k_ax_thigh_1*_k_z_thigh_1 - _k_az_thigh_0*_k_x_thigh_0 - _k_az_thigh_1*_k_x_thigh_1;
+    const ipc_real_t _g11 = _k_ax_thigh_0*_k_rz_thigh_0 + _k_ax_thigh_1*_k_rz_thigh_1 - _k_az_thigh_0*_k_rx_thigh_0 - _k_az_thigh_1*_k_rx_thigh_1;
     const ipc_real_t _k_rx_shank_1 = -0.12f*_k_s_shank_1;
     const ipc_real_t _k_rz_shank_1 = -0.12f*_k_c_shank_1;
-    const ipc_real_t _k_x_shank_1 = _k_rx_shank_1 + _k_x_o_shank_1;
-    const ipc_real_t _k_z_shank_1 = _k_rz_shank_1 + _k_z_o_shank_1;
+    const ipc_real_t _k_x_shank_1 = _k_rx_o_shank_1 + _k_rx_shank_1;
+    const ipc_real_t _k_z_shank_1 = _k_rz_o_shank_1 + _k_rz_shank_1;
     const ipc_real_t _k_ax_shank_1 = _k_al_shank_1*_k_rz_shank_1 + _k_ax_o_shank_1 - _k_rx_shank_1*_tmp5;
     const ipc_real_t _g1 = _k_ax_shank_0 + _k_ax_shank_1;
     const ipc_real_t _k_az_shank_1 = -_k_al_shank_1*_k_rx_shank_1 - _k_rz_shank_1*_tmp5 - _tmp6;
@@ -961,9 +951,11 @@ IPC_INLINE void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real
     const ipc_real_t _k_az_foot_1 = -_k_al_foot_1*_k_rx_foot_1 + _k_az_o_foot_1 - _k_rz_foot_1*_tmp9;
     const ipc_real_t _g3 = _k_az_foot_0 + _k_az_foot_1;
     const ipc_real_t _g9 = _k_ax_foot_0*_k_z_foot_0 + _k_ax_foot_1*_k_z_foot_1 - _k_az_foot_0*_k_x_foot_0 - _k_az_foot_1*_k_x_foot_1;
-    out[0] = 1.0f*_g0 + 3.0f*_g1 + 4.5f*_g2 + 33.0f*_k_ax_torso;
-    out[1] = 1.0f*_g3 + 3.0f*_g4 + 4.5f*_g5 + 33.0f*_k_az_torso;
-    out[2] = 3.0f*_g10 + 4.5f*_g11 + 33.0f*_g12 + 0.025f*_g6 + 0.0045f*_g7 + 0.04f*_g8 + 1.0f*_g9 + 1.25f*ddq[2];
+    const ipc_real_t _k_Fx = 1.0f*_g0 + 3.0f*_g1 + 4.5f*_g2 + 33.0f*_k_ax_torso;
+    const ipc_real_t _k_Fz = 1.0f*_g3 + 3.0f*_g4 + 4.5f*_g5 + 33.0f*_k_az_torso;
+    out[0] = _k_Fx;
+    out[1] = _k_Fz;
+    out[2] = 3.0f*_g10 + 4.5f*_g11 + 33.0f*_g12 + 0.025f*_g6 + 0.0045f*_g7 + 0.04f*_g8 + 1.0f*_g9 + _k_Fx*_k_z_z_b - _k_Fz*_k_x_x_b + 1.25f*ddq[2];
 }
 
 IPC_INLINE void biped_full_actuation(const ipc_real_t u[6], ipc_real_t Q[9])

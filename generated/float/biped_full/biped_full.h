@@ -145,7 +145,7 @@ void biped_full_momentum(const ipc_real_t q[9], const ipc_real_t dq[9], const ip
  * @param[in]  z_P z of the point P [m]
  * @param[out] out[3] (F_x, F_z, M_P): force and moment the floor exerts on the robot [N, N, N m]
  *
- * Total ops: 278
+ * Total ops: 272
  */
 void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t ddq[9], const ipc_real_t x_P, const ipc_real_t z_P, ipc_real_t out[3]);
 

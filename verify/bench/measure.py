@@ -71,14 +71,26 @@ class Result:
     m4f_note: str = ""
     warnings: int = 0
     gen_s: float = 0.0
-    err_random: float = float("nan")
-    err_special: float = float("nan")
+    err_random: float = float("nan")     # max of kernels.error over the first seed's random states
+    err_special: float = float("nan")    # ... over the special points
+    # The same over every seed of kernels.SEEDS (first = err_random), and its geometric mean.
+    err_seeds: list = field(default_factory=list)
+    err_gmean: float = float("nan")
+    # kernels.scaled_error (error in units of u x condition): each seed's max over its random states
+    # (scaled_seeds), their median (scaled_random: what the goal judges), the max over all of them, and
+    # the max over the special points.
+    scaled_random: float = float("nan")
+    scaled_max: float = float("nan")
+    scaled_special: float = float("nan")
+    scaled_seeds: list = field(default_factory=list)
 
 
-def states_header(k: KN.Kernel, precision: str, rand: np.ndarray, special: np.ndarray) -> str:
+def states_header(k: KN.Kernel, precision: str, rand: np.ndarray, special: np.ndarray, extra=()) -> str:
+    """The states as a C table: the random ones (BENCH_NRANDOM, counted by callgrind), the special
+    points, then ``extra`` (the other seeds' random states: dumped for accuracy, never counted)."""
     ct = "float" if precision == "float" else "double"
     suf = "f" if precision == "float" else ""
-    rows = np.vstack([rand, special])
+    rows = np.vstack([rand, special, *extra])
 
     def lit(v):
         v = float(np.float32(v)) if precision == "float" else float(v)
@@ -173,13 +185,37 @@ def compilers(cpp: bool) -> dict[str, str]:
     return found
 
 
+def accuracy(res: Result, k: KN.Kernel, ys: list, rand, special, extra=()) -> None:
+    """Fill the accuracy fields of ``res`` from the outputs ``ys`` at the rows (rand, special, *extra);
+    keeps the per-state figures in res.per_state (not saved) for docs/bench_accuracy.md's analysis."""
+    rows = np.vstack([rand, special, *extra])
+    xr = np.float32(rows).astype(float) if res.precision == "float" else rows
+    refs = [KN.reference(k.name, x) for x in xr]
+    sens = KN.sensitivity_memo(k.name, rows)
+    u = KN.UNIT_ROUNDOFF[res.precision]
+    rel = np.array([KN.error(y, r) for y, r in zip(ys, refs)])
+    scaled = np.array([KN.scaled_error(y, r, s, u) for y, r, s in zip(ys, refs, sens)])
+    n, m = len(rand), len(special)
+    seeds = [slice(0, n)] + [slice(n + m + i * n, n + m + (i + 1) * n) for i in range(len(extra))]
+    res.err_random, res.err_special = float(np.max(rel[:n])), float(np.max(rel[n:n + m]))
+    res.err_seeds = [float(np.max(rel[s])) for s in seeds]
+    res.err_gmean = float(np.exp(np.mean(np.log(np.maximum(res.err_seeds, 1e-300)))))
+    res.scaled_seeds = [float(np.max(scaled[s])) for s in seeds]
+    res.scaled_random, res.scaled_max = float(np.median(res.scaled_seeds)), max(res.scaled_seeds)
+    res.scaled_special = float(np.max(scaled[n:n + m]))
+    res.per_state = {"rows": xr, "ys": np.asarray(ys, float), "refs": np.asarray(refs, float), "sens": sens,
+                     "rel": rel, "scaled": scaled, "seeds": seeds}
+
+
 def measure(res: Result, src: str, cpp: bool, fn: str, inc: list, k: KN.Kernel, rand, special,
-            workdir: Path) -> Result:
+            workdir: Path, extra=(), accuracy_only: bool = False) -> Result:
+    """Everything of one (tool, kernel, mode, precision); ``accuracy_only``: gcc build and the accuracy
+    fields only (verify/bench/sweep.py), no callgrind, clang, warnings or M4F."""
     ext = ".cc" if cpp else ".c"
     workdir.mkdir(parents=True, exist_ok=True)
     unit = workdir / f"unit{ext}"
     unit.write_text(src)
-    (workdir / "states.h").write_text(states_header(k, res.precision, rand, special))
+    (workdir / "states.h").write_text(states_header(k, res.precision, rand, special, extra))
     main = workdir / f"main{ext}"
     main.write_text(f'#include "unit{ext}"\n#include "states.h"\n' + DRIVER)
     incs = [f"-I{p}" for p in inc] + [f"-I{workdir}"]
@@ -188,7 +224,9 @@ def measure(res: Result, src: str, cpp: bool, fn: str, inc: list, k: KN.Kernel, 
     res.flops = sum(count_flops(expanded, f) for f in ([fn] if isinstance(fn, str) else fn))
     # Warnings under the project's flags (the tool's unit alone, gcc).
     cc = compilers(cpp)
-    if "gcc" in cc:
+    if accuracy_only:
+        cc = {"gcc": cc["gcc"]}
+    if "gcc" in cc and not accuracy_only:
         w = subprocess.run([cc["gcc"], *std, *WARN, "-O2", *incs, "-c", str(unit), "-o", os.devnull],
                            capture_output=True, text=True)
         res.warnings = w.stderr.count("warning:")
@@ -202,18 +240,15 @@ def measure(res: Result, src: str, cpp: bool, fn: str, inc: list, k: KN.Kernel, 
         if b.returncode != 0:
             res.reason += f" {name}: build failed"
             continue
-        own, libm = callgrind(exe)
-        res.own[name], res.libm[name] = own / len(rand), libm / len(rand)
+        if not accuracy_only:
+            own, libm = callgrind(exe)
+            res.own[name], res.libm[name] = own / len(rand), libm / len(rand)
         if name == "gcc":
             dump = subprocess.run([str(exe), "dump"], check=True, capture_output=True, text=True).stdout
             ys = [[float(v) for v in line.split()] for line in dump.splitlines()]
-            rows = np.vstack([rand, special])
-            errs = []
-            for x, y in zip(rows, ys):
-                xr = np.float32(x).astype(float) if res.precision == "float" else x
-                errs.append(KN.error(y, KN.reference(k.name, xr)))
-            res.err_random = max(errs[:len(rand)])
-            res.err_special = max(errs[len(rand):])
+            accuracy(res, k, ys, rand, special, extra)
+    if accuracy_only:
+        return res
     # Cortex-M4F: .text of the unit, and any double operation it needs.
     arm = shutil.which("arm-none-eabi-g++" if cpp else "arm-none-eabi-gcc")
     if arm:

@@ -17,12 +17,14 @@ ORDER = ("ours", *TL.UNCHECKED, "hand", *TL.PEERS, *TL.CONTRACT)
 
 
 def run(tools=ORDER, kernels=None, precisions=PRECISIONS, generated: Path = ROOT / "generated",
-        work: Path = ROOT / "build" / "bench" / "peers", n_random: int = KN.N_RANDOM, log=print) -> list[Result]:
+        work: Path = ROOT / "build" / "bench" / "peers", n_random: int = KN.N_RANDOM, log=print,
+        modes=None, accuracy_only: bool = False) -> list[Result]:
     results = []
     ks = [KN.BY_NAME[n] for n in (kernels or [k.name for k in KN.KERNELS])]
     for k in ks:
-        rand, special = KN.states(k.name, n_random)
-        for mode in k.modes:
+        rand, special = KN.states(k.name, n_random, KN.SEEDS[0])
+        extra = [KN.states(k.name, n_random, seed)[0] for seed in KN.SEEDS[1:k.n_seeds]]
+        for mode in (m for m in k.modes if not modes or m in modes):
             for prec in precisions:
                 for tool in tools:
                     res = Result(tool, k.name, mode, prec)
@@ -37,12 +39,18 @@ def run(tools=ORDER, kernels=None, precisions=PRECISIONS, generated: Path = ROOT
                         res.ok, res.reason = False, str(e)
                         results.append(res)
                         continue
-                    measure(res, src, cpp, fn, inc, k, rand, special, work / f"{k.name}_{mode}_{prec}_{tool}")
+                    measure(res, src, cpp, fn, inc, k, rand, special, work / f"{k.name}_{mode}_{prec}_{tool}",
+                            extra, accuracy_only)
                     results.append(res)
-                    if res.ok:
+                    if res.ok and accuracy_only:
+                        log(f"bench: {k.name:4s} {mode:8s} {prec:6s} {tool:11s} err {res.err_random:.1e} "
+                            f"gmean {res.err_gmean:.1e} scaled {res.scaled_random:.2f}/{res.scaled_max:.2f}/"
+                            f"{res.scaled_special:.2f}")
+                    elif res.ok:
                         log(f"bench: {k.name:4s} {mode:8s} {prec:6s} {tool:11s} own gcc "
                             f"{res.own.get('gcc', math.nan):7.1f} clang {res.own.get('clang', math.nan):7.1f} "
-                            f"libm {res.libm.get('gcc', math.nan):6.1f} err {res.err_random:.1e}/{res.err_special:.1e}")
+                            f"libm {res.libm.get('gcc', math.nan):6.1f} err {res.err_random:.1e}/{res.err_special:.1e} "
+                            f"gmean {res.err_gmean:.1e} scaled {res.scaled_random:.2f}/{res.scaled_special:.2f}")
                     else:
                         log(f"bench: {k.name:4s} {mode:8s} {prec:6s} {tool:11s} n/a: {res.reason}")
     return results
@@ -60,11 +68,24 @@ def table(results: list[Result]) -> str:
              "own(gcc) / hand's own(gcc); flops = + - * / and math calls in the tool's source; M4F = .text "
              "bytes of the kernel on Cortex-M4F (-O2, hard float) and the double operations it needs "
              "(float: any is a defect); warn = warnings under the project's flags; gen = generation seconds; "
-             "err = largest error relative to the state's largest |output| vs mpmath (40 digits), random "
-             "states / special points (domain edges, w2 = 0, +-1e-300, the series edge).", "",
+             "err random / special = issue 11's figure, unchanged: the largest error relative to the state's "
+             "largest |output| vs mpmath (40 digits) over the 1000 random states of the first seed / the special "
+             "points (domain edges, w2 = 0, +-1e-300, the series edge); err gmean = geometric mean over the "
+             f"{len(KN.SEEDS)} seeds {KN.SEEDS[0]}-{KN.SEEDS[-1]} of each seed's err random (gr, zoh: the first "
+             "seed only).  Near a zero of an output (tau_w of (21) crosses zero in the domain) these are set by "
+             "the one state closest to it and rank chance (docs/bench_accuracy.md), so the goal judges on "
+             "err/(u kappa) = max over a seed's states and the outputs of |y - ref| / (u (sum |x df/dx| + "
+             "sum |p df/dp| + |ref|)), u = 2^-53 / 2^-24: the error in units of what rounding the inputs and "
+             "parameters once costs (about 1: as good as any order of evaluation; more: more roundings on the "
+             "large terms); random: the median over the seeds of that max / the max over all seeds; special: "
+             "the special points.  gr: the reference is the numpy planar model in double, so its "
+             "double err is agreement between two double computations, not distance to the exact value; its "
+             "kappa omits the parameters.", "",
              "| function | mode | prec | tool | own gcc | own clang | libm | x peer | x hand | flops | M4F .text "
-             "| double ops (M4F) | warn | gen [s] | err random | err special |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| double ops (M4F) | warn | gen [s] | err random | err special | err gmean | err/(u kappa) random "
+             "| err/(u kappa) special |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- "
+             "| --- | --- |"]
     groups = {}
     for r in results:
         groups.setdefault((r.kernel, r.mode, r.precision), []).append(r)
@@ -76,14 +97,15 @@ def table(results: list[Result]) -> str:
             if not r.ok and r.tool in TL.CONTRACT + TL.UNCHECKED:
                 continue
             if not r.ok:
-                lines.append(f"| {kern} | {mode} | {prec} | {r.tool} | n/a: {r.reason} |" + " |" * 11)
+                lines.append(f"| {kern} | {mode} | {prec} | {r.tool} | n/a: {r.reason} |" + " |" * 14)
                 continue
             g = r.own.get("gcc", math.nan)
             lines.append(
                 f"| {kern} | {mode} | {prec} | {r.tool} | {_fmt(g)} | {_fmt(r.own.get('clang'))} | "
                 f"{_fmt(r.libm.get('gcc'))} | {_fmt(g / best, '.2f')} | {_fmt(g / hand if hand else None, '.2f')} | "
                 f"{r.flops} | {_fmt(r.text_m4f, 'd') if r.text_m4f else 'n/a: ' + r.m4f_note} | {' '.join(r.double_m4f) or 'none'} | {r.warnings} | "
-                f"{r.gen_s:.2f} | {r.err_random:.1e} | {r.err_special:.1e} |")
+                f"{r.gen_s:.2f} | {r.err_random:.1e} | {r.err_special:.1e} | {r.err_gmean:.1e} | "
+                f"{r.scaled_random:.2f} / {r.scaled_max:.2f} | {r.scaled_special:.2f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -121,14 +143,41 @@ def goals(results: list[Result]) -> str:
             if c and c.ok:
                 msgs.append(f"{t} (a peer with the same checks as ours) {c.own['gcc']:.1f}: ours "
                             f"{'below' if g < c.own['gcc'] else 'NOT below'}")
-        best_err = min((r.err_random for r in peers), default=math.nan)
-        msgs.append(f"err {o.err_random:.1e} vs best peer {best_err:.1e}")
+        msgs.append(accuracy_goal(o, peers, prec))
         if prec == "float":
             sizes = [r.text_m4f for r in peers if r.text_m4f]
             msgs.append(f"M4F double ops: {' '.join(o.double_m4f) or 'none'}; .text {o.text_m4f} vs best peer "
                         f"{min(sizes) if sizes else 'n/a'}")
         out.append(f"- {kern} {mode} {prec}: " + "; ".join(msgs))
     return "\n".join(out) + "\n"
+
+
+# err/(u kappa) of ours may exceed the best peer's by this factor and still count as "as accurate": the
+# spread of the statistic for the same code (docs/bench_accuracy.md: the median of five seeds' maxima
+# against that of the other five differs by up to about this much).
+ACCURACY_TOLERANCE = 1.10
+
+
+def accuracy_goal(o: Result, peers: list[Result], prec: str) -> str:
+    """"As accurate as the best peer", judged on err/(u kappa) (median over the seeds of each seed's max):
+    a float build of a peer that
+    links double operations on Cortex-M4F (PyDy and CasADi compute in double there) is listed but is not
+    the yardstick of a float build.  err random (one seed) and err gmean are given alongside."""
+    fair = [r for r in peers if prec == "double" or not r.double_m4f]
+    best = min(fair, key=lambda r: r.scaled_random, default=None)
+    if best is None:
+        return "accuracy: no peer"
+    ok = o.scaled_random <= ACCURACY_TOLERANCE * best.scaled_random
+    text = (f"accuracy {'OK' if ok else 'behind'}: err/(u kappa) {o.scaled_random:.2f} vs best peer {best.tool} "
+            f"{best.scaled_random:.2f} (median of {len(o.scaled_seeds)} seeds' max; OK <= {ACCURACY_TOLERANCE:.2f} x)")
+    skipped = [r for r in peers if r not in fair]
+    if skipped:
+        dbl = min(skipped, key=lambda r: r.scaled_random)
+        text += f" [{dbl.tool}, computing in double, {dbl.scaled_random:.2f}]"
+    b1 = min(peers, key=lambda r: r.err_random)
+    bg = min(peers, key=lambda r: r.err_gmean)
+    return (text + f"; err random {o.err_random:.1e} vs best peer {b1.tool} {b1.err_random:.1e}; "
+            f"err gmean {o.err_gmean:.1e} vs best peer {bg.tool} {bg.err_gmean:.1e}")
 
 
 def chart(results: list[Result], path: Path) -> Path | None:

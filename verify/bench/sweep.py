@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -86,9 +87,11 @@ def main(argv=None) -> int:
     ap.add_argument("--tools", nargs="*", default=["ours", "hand", *TL.PEERS])
     ap.add_argument("--modes", nargs="*")
     ap.add_argument("--precisions", nargs="*", default=list(peers.PRECISIONS))
+    ap.add_argument("--generated", type=Path, default=peers.ROOT / "generated",
+                    help="folder of the emitted C measured as 'ours' (default: generated/)")
     a = ap.parse_args(argv)
     results = peers.run(tools=a.tools, kernels=a.kernels, precisions=a.precisions, modes=a.modes,
-                        accuracy_only=True, work=peers.ROOT / "build" / "bench" / "sweep",
+                        accuracy_only=True, work=peers.ROOT / "build" / "bench" / "sweep", generated=a.generated,
                         log=lambda m: print(m, file=sys.stderr))
     print(report(results))
     return 0

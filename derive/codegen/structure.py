@@ -133,7 +133,14 @@ def solve_linear(M: sp.Matrix, b: Sequence[sp.Expr], prefix: str = "_m",
     adj = E.adjugate()
     if n == 2 and variables is not None:
         state = set(variables)
-        for j in (1, 0):
+        order = (1, 0)
+        if (all(sp.sympify(M[j, j]).is_Number for j in (0, 1)) and abs(M[0, 0]) > abs(M[1, 1])
+                and sp.simplify(M[0, 1] - M[1, 0]) == 0):
+            # Accuracy: x_j inherits x_i's error times |M[j, i] / M[j, j]|; with M symmetric, back-
+            # substitute the unknown of the larger diagonal entry (WIP folded: d12 / d11 ~ 0.2 against
+            # d12 / d22 ~ 1.25).  Same operations either way.
+            order = (0, 1)
+        for j in order:
             if not (sp.sympify(M[j, j]).free_symbols & state) and M[j, j] != 0:
                 i = 1 - j
                 xi = sp.Symbol(f"{prefix}x{i}", real=True)

@@ -60,11 +60,19 @@ class CFunction:
     stores: list[str] = field(default_factory=list)   # output writes after the checks
     guard_docs: dict = field(default_factory=dict)     # guard condition -> its meaning, for the docstring
     on_error: list[str] = field(default_factory=list)  # statements run before every error return
+    # What the C tests after the body, in order: (C condition that is an error, the status expression
+    # returned).  The checks above, except that the finite check can share one branch with the last
+    # late guard (see late_branches); empty: one branch per check.
+    branches: list[tuple[str, str]] = field(default_factory=list)
 
     @property
     def errors(self) -> list[tuple[str, str]]:
         """(status, when) of every error return, for the docstring."""
         return [(st, self.guard_docs.get(cond, cond)) for cond, st in self.guards] + [(st, doc) for _, st, doc in self.checks]
+
+    @property
+    def check_branches(self) -> list[tuple[str, str]]:
+        return self.branches or [(cond, st) for cond, st, _ in self.checks]
 
     @property
     def return_type(self) -> str:
@@ -93,19 +101,51 @@ def _symbol_names(inputs: list[Arg]) -> dict:
     return names
 
 
-def finite_condition(values: Sequence[str], zero: str) -> str:
-    """C condition that is true when one of ``values`` is NaN or infinite.
+NOT_FINITE = "_nf"   # the local that is 0 when every output is finite and NaN otherwise
 
-    ``x - x`` is 0 for finite x and NaN for inf and NaN, and the NaNs survive
-    the sum: one subtraction per value, one addition per extra value and one
-    comparison, no libm call, no branch per value.  The comparison is ``<=``,
-    not ``==``: both are false for NaN and true for 0, but an ordered ``<=``
-    is one compare and one branch on x86 and ARM, ``==`` two (the unordered
-    case needs its own).  (Compilers keep it unless told that no value is
-    ever infinite or NaN: not under -ffast-math.)
+
+def finite_sum(values: Sequence[str]) -> str:
+    """C expression that is +0 when every one of ``values`` is finite and NaN otherwise.
+
+    ``x - x`` is +0 for finite x and NaN for inf and NaN, and the NaNs survive
+    the sum: one subtraction per value, one addition per extra value, no libm
+    call, no branch per value.  (Compilers keep it unless told that no value
+    is ever infinite or NaN: not under -ffast-math.)
     """
-    total = " + ".join(f"({v} - {v})" for v in values)
-    return f"!({total} <= {zero})"
+    if len(values) == 1:
+        return f"{values[0]} - {values[0]}"
+    return " + ".join(f"({v} - {v})" for v in values)
+
+
+def finite_condition(values: Sequence[str]) -> tuple[str, str]:
+    """(definition of the local NOT_FINITE, C condition that is true when one of ``values`` is NaN or inf).
+
+    The condition is the self-compare ``_nf != _nf`` (true only for NaN): one
+    compare of a register with itself and one branch on x86 (ucomisd, jp)
+    and ARM, with no zero constant to load; ``!(_nf <= 0)`` needs the zero
+    in a register on x86.
+    """
+    return f"{NOT_FINITE} = {finite_sum(values)}", f"{NOT_FINITE} != {NOT_FINITE}"
+
+
+def late_branches(guards: Sequence[tuple[str, str, str, str, str]],
+                  finite_status: str | None) -> list[tuple[str, str]]:
+    """The branches after the body: late guards ``(cond, lhs, op, rhs, status)`` (``cond`` the C error
+    condition, ``!(lhs op rhs)``), then, with ``finite_status``, the finite check on NOT_FINITE.
+
+    The finite check joins the LAST guard in one compare: ``!(lhs + _nf op rhs)``.  _nf is +0 or
+    NaN, and lhs + (+0) compares as lhs exactly (also -0 and inf), so the joined relation holds
+    exactly when the guard holds and every output is finite; the status is then chosen on the cold
+    path (``cond ? status : finite_status``: the guard's first, as before).  One compare and one
+    branch on the hot path instead of two.  The earlier guards keep their own branches (their
+    statuses come first)."""
+    out = [(cond, st) for cond, _, _, _, st in guards]
+    if finite_status is None:
+        return out
+    if not guards:
+        return out + [(f"{NOT_FINITE} != {NOT_FINITE}", finite_status)]
+    cond, lhs, op, rhs, st = guards[-1]
+    return out[:-1] + [(f"!({lhs} + {NOT_FINITE} {op} {rhs})", f"{cond} ? {st} : {finite_status}")]
 
 
 class CAbs(sp.Function):
@@ -204,7 +244,7 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
         names[sym] = str(sym)
     for t, _ in defs:
         names[t] = str(t)
-    printer = CPrinter(precision, names)
+    printer = CPrinter(precision, names, evaluation_order=True)
     body = [f"const {ctype} {t} = {printer.doprint(e)};" for t, e in defs]
     targets = [f"{a.name}->{a.fields[i]}" if a.struct else f"{a.name}[{i}]" if a.array else f"*{a.name}"
                for a in outputs for i in range(a.size)]
@@ -217,19 +257,26 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
             body.append(f"const {ctype} _out{k} = {printer.doprint(e)};")
             stores.append(f"{tg} = _out{k};")
     checks = []
+    parts = []
+    add = sp.printing.precedence.PRECEDENCE["Add"]
     for k, (c, st) in enumerate(late):
         lhs, rhs = reduced[n_out + 2 * k], reduced[n_out + 2 * k + 1]
         rel = type(c)(lhs, rhs, evaluate=False)
-        checks.append((f"!({printer.doprint(rel)})", st, f"!({CPrinter(precision, names).doprint(c)})"))
-    if finite_status and n_out:
-        checks.append((finite_condition([f"_out{k}" for k in range(n_out)], precision.literal(0.0)),
-                       finite_status, "an output is not finite (NaN or inf; outputs unwritten)"))
+        cond = f"!({printer.doprint(rel)})"
+        checks.append((cond, st, f"!({CPrinter(precision, names).doprint(c)})"))
+        parts.append((cond, printer.parenthesize(lhs, add), rel.rel_op, printer.parenthesize(rhs, add), st))
+    finite = finite_status if finite_status and n_out else None
+    if finite:
+        nf_def, nf_cond = finite_condition([f"_out{k}" for k in range(n_out)])
+        body.append(f"const {ctype} {nf_def};")
+        checks.append((nf_cond, finite_status, "an output is not finite (NaN or inf; outputs unwritten)"))
+    branches = late_branches(parts, finite)
     ops = sum(sp.count_ops(e) for _, e in defs) + sum(sp.count_ops(e) for e in reduced)
     return CFunction(name, summary, equation, inputs, outputs, body, int(ops), ctype, list(notes),
                      guards=list(early), guard_docs=early_docs, status_type=status[0] if status else None,
                      ok_status=status[1] if status else "",
                      prelude=[f"const {ctype} {sym} = {c};" for sym, c in prelude],
-                     checks=checks, stores=stores, on_error=list(on_error))
+                     checks=checks, stores=stores, on_error=list(on_error), branches=branches)
 
 
 def checked(core: CFunction, name: str, summary: str, precision: Precision, guards: Sequence[tuple],
@@ -245,11 +292,12 @@ def checked(core: CFunction, name: str, summary: str, precision: Precision, guar
         raise ValueError(f"{name}: the core must return void with scalar outputs")
     outs = [f"_out{k}" for k in range(len(core.outputs))]
     args = [a.name for a in core.inputs] + [f"&{o}" for o in outs]
-    body = [f"{core.ctype} {o};" for o in outs] + [f"{core.name}({', '.join(args)});"]
+    nf_def, nf_cond = finite_condition(outs)
+    body = ([f"{core.ctype} {o};" for o in outs] + [f"{core.name}({', '.join(args)});"]
+            + [f"const {core.ctype} {nf_def};"])
     early = [(g[0], g[1]) for g in guards]
     docs = {g[0]: g[2] for g in guards if len(g) > 2}
-    checks = [(finite_condition(outs, precision.literal(0.0)), finite_status,
-               "an output is not finite (NaN or inf; outputs unwritten)")]
+    checks = [(nf_cond, finite_status, "an output is not finite (NaN or inf; outputs unwritten)")]
     stores = [f"*{a.name} = {o};" for a, o in zip(core.outputs, outs)]
     return CFunction(name, summary, core.equation, list(core.inputs), list(core.outputs), body, core.ops,
                      core.ctype, list(notes), guards=early, guard_docs=docs, status_type=status[0],

@@ -164,3 +164,25 @@ def test_valid_params_kernels_unchanged(lib):
         assert st1 == st2 == OK
         tol = 1e-12 if lib.precision == "double" else 1e-4
         assert a[0] == pytest.approx(b[0], rel=tol, abs=tol)
+
+
+@pytest.mark.parametrize("name, n_args", [("wip_inverse_dynamics_params", 3), ("wip_constraint_params", 2)])
+def test_params_joined_branch_keeps_the_status_order(lib, name, n_args):
+    """The run-time domain test and the finite check share one branch on the hot path
+    (cfunction.late_branches: !(den + _nf >= floor)); the status is chosen after it as before:
+    WIP_ERR_DOMAIN where the denominator is below its floor (also with a NaN or infinite rate, also
+    for a NaN psi), WIP_ERR_NUMERIC only inside the domain, WIP_OK otherwise."""
+    mp = lib.model_params(R.load_params())
+    p = R.load_params()
+    beta = p.M_g * p.r_w * p.l_g
+    edge = math.acos((0.05 * (p.alpha + abs(beta)) - p.alpha) / beta)   # alpha + beta cos(edge) = the floor
+    outside = [NAN, INF, -INF, edge + 0.05, -(edge + 0.05), math.pi]
+    for rate in (0.1, NAN, INF):
+        for psi in outside:
+            st, out = call(lib, name, mp, psi, *([rate] * n_args))
+            assert_error_unwritten(st, out, DOMAIN)
+        st, out = call(lib, name, mp, 0.3, *([rate] * n_args))
+        if math.isfinite(rate):
+            assert st == OK and math.isfinite(out[0])
+        else:
+            assert_error_unwritten(st, out, NUM)

@@ -29,7 +29,7 @@ IPC_INLINE void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, c
     const ipc_real_t _tmp2 = (_tmp1*_tmp1);
     const ipc_real_t _tmp3 = 2*_tmp2;
     const ipc_real_t _tmp4 = _tmp3 + 1;
-    const ipc_real_t _tmp5 = 2*_tmp1*sqrt(_tmp2 + 1);
+    const ipc_real_t _tmp5 = 2*sqrt(_tmp2 + 1)*_tmp1;
     const ipc_real_t _tmp6 = _tmp5/_tmp0;
     A[0] = _tmp4;
     A[1] = _tmp6;
@@ -46,7 +46,7 @@ IPC_INLINE void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt
     const ipc_real_t _tmp2 = sin(_tmp1);
     const ipc_real_t _tmp3 = 2*(_tmp2*_tmp2);
     const ipc_real_t _tmp4 = 1 - _tmp3;
-    const ipc_real_t _tmp5 = 2*_tmp2*cos(_tmp1)/_tmp0;
+    const ipc_real_t _tmp5 = 2*cos(_tmp1)*_tmp2/_tmp0;
     A[0] = _tmp4;
     A[1] = _tmp5;
     A[2] = _tmp5*w2;
@@ -68,7 +68,7 @@ IPC_INLINE void biped_pend_force(const ipc_real_t x_pend, const ipc_real_t ddz_p
 IPC_INLINE void biped_wheel_step(const ipc_real_t wheel[2], const ipc_real_t M_wheel, const ipc_real_t I_wheel, const ipc_real_t dt, ipc_real_t wheel_next[2])
 {
     const ipc_real_t _tmp0 = M_wheel/I_wheel;
-    wheel_next[0] = (0.5)*_tmp0*(dt*dt) + dt*wheel[1] + wheel[0];
+    wheel_next[0] = (0.5)*(dt*dt)*_tmp0 + dt*wheel[1] + wheel[0];
     wheel_next[1] = _tmp0*dt + wheel[1];
 }
 

@@ -1433,7 +1433,7 @@ IPC_INLINE void biped_full_id_jacobians(const ipc_real_t q[9], const ipc_real_t 
     Ddq[17] = 2.0*_g90;
     Ddq[18] = 0;
     Ddq[19] = 0;
-    Ddq[20] = 0.1296*_g91 + _tmp267 + _tmp272 + dq[2]*(2*_tmp164*(-_tmp160 - _tmp162) - 2*_tmp180*_tmp261);
+    Ddq[20] = 0.1296*_g91 + _tmp267 + _tmp272 + dq[2]*(2*(-_tmp160 - _tmp162)*_tmp164 - 2*_tmp180*_tmp261);
     Ddq[21] = _tmp273;
     Ddq[22] = _tmp277;
     Ddq[23] = _tmp279;

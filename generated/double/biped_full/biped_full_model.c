@@ -163,7 +163,7 @@ IPC_INLINE void biped_full_ground_reaction_bd(const ipc_real_t q_km2[9], const i
     const ipc_real_t _g38 = _tmp34*_tmp75*(_s1 - 0.02*_tmp32 + 0.25*_tmp33) - (_tmp76 + 9.81)*(_s0 + 0.25*_tmp32 + 0.02*_tmp33);
     out[0] = 1.0*_g14 + 3.0*_g15 + 4.5*_g16 + 33.0*_tmp34*_tmp75;
     out[1] = 1.0*_g25 + 3.0*_g26 + 4.5*_g27 + 33.0*_tmp76 + 490.5;
-    out[2] = 0.025*_g32 + 0.0045*_g33 + 0.04*_g34 + 1.0*_g35 + 3.0*_g36 + 4.5*_g37 + 33.0*_g38 + 1.25*_tmp34*(q_km2[2] - 2*q_km1[2] + q_k[2]);
+    out[2] = 0.025*_g32 + 0.0045*_g33 + 0.04*_g34 + 1.0*_g35 + 3.0*_g36 + 4.5*_g37 + 33.0*_g38 + 1.25*(q_km2[2] - 2*q_km1[2] + q_k[2])*_tmp34;
 }
 
 IPC_INLINE void biped_full_pseudo_angular_momentum(const ipc_real_t q[9], ipc_real_t *L_pseudo)

@@ -279,7 +279,7 @@ IPC_INLINE void dpcart_id_jacobians(const ipc_real_t q[3], const ipc_real_t dq[3
     const ipc_real_t _g16 = _tmp1*_tmp25 - _tmp26*_tmp4;
     const ipc_real_t _g17 = -_g0*_tmp4 - _g4*_tmp1;
     Dq[0] = 0;
-    Dq[1] = 0.06*_g1 - 0.125*_tmp10*(dq[1]*dq[1]) + 0.3*_tmp17 + _tmp27*ddq[1];
+    Dq[1] = 0.06*_g1 - 0.125*(dq[1]*dq[1])*_tmp10 + 0.3*_tmp17 + _tmp27*ddq[1];
     Dq[2] = 0.06*_g2;
     Dq[3] = 0;
     Dq[4] = -2.69775*_tmp10 + _tmp14*_tmp23 + _tmp27*ddq[0] + _tmp28;

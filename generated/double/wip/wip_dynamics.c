@@ -15,7 +15,7 @@ IPC_INLINE void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[
     const ipc_real_t _s0 = 0.01*_g0 - tau_w;
     const ipc_real_t _m01 = 0.0216*cos(q[0]) - 0.0036;
     const ipc_real_t _mb0 = _s0 + 4.23792*_tmp0;
-    const ipc_real_t _mb1 = -_s0 + 0.0216*_tmp0*(dq[0]*dq[0]);
+    const ipc_real_t _mb1 = -_s0 + 0.0216*(dq[0]*dq[0])*_tmp0;
     const ipc_real_t _minv = 1.0/((0.001230336 - (_m01*_m01)));
     const ipc_real_t _mx0 = _minv*(-_m01*_mb1 + 0.014400000000000001*_mb0);
     const ipc_real_t _g1 = -_m01*_mx0 + _mb1;
@@ -29,7 +29,7 @@ IPC_INLINE void wip_inverse_dynamics_unchecked(const ipc_real_t psi, const ipc_r
     const ipc_real_t _d12 = _tmp0 - 0.0036;
     const ipc_real_t _v = 0.01*(dpsi - dtheta_w);
     const ipc_real_t _den = _tmp0 + 0.0108;
-    *tau_w = -_v + (ddpsi*((_d12*_d12) - 0.001230336) + (-0.0216*_d12*(dpsi*dpsi) + 0.061026048000000006)*sin(psi))/_den;
+    *tau_w = -_v + (ddpsi*((_d12*_d12) - 0.001230336) + (-0.0216*(dpsi*dpsi)*_d12 + 0.061026048000000006)*sin(psi))/_den;
 }
 
 IPC_INLINE int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w)
@@ -39,7 +39,8 @@ IPC_INLINE int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi,
     }
     ipc_real_t _out0;
     wip_inverse_dynamics_unchecked(psi, dpsi, dtheta_w, ddpsi, &_out0);
-    if (!((_out0 - _out0) <= 0.0)) {
+    const ipc_real_t _nf = _out0 - _out0;
+    if (_nf != _nf) {
         return WIP_ERR_NUMERIC;
     }
     *tau_w = _out0;
@@ -53,7 +54,8 @@ IPC_INLINE int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const
     }
     const ipc_real_t _tmp0 = 0.0216*cos(psi);
     const ipc_real_t _out0 = (-ddpsi*(_tmp0 + 0.08184) + (0.0216*(dpsi*dpsi) + 4.23792)*sin(psi))/(_tmp0 + 0.0108);
-    if (!((_out0 - _out0) <= 0.0)) {
+    const ipc_real_t _nf = _out0 - _out0;
+    if (_nf != _nf) {
         return WIP_ERR_NUMERIC;
     }
     *ddtheta_w = _out0;

@@ -83,7 +83,8 @@ IPC_INLINE int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *mode
     const ipc_real_t _out25 = (0.5)*mp->M_g;
     const ipc_real_t _out26 = (0.5)*_tmp4;
     const ipc_real_t _out27 = (0.5)*_tmp12;
-    if (!((_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2) + (_out3 - _out3) + (_out4 - _out4) + (_out5 - _out5) + (_out6 - _out6) + (_out7 - _out7) + (_out8 - _out8) + (_out9 - _out9) + (_out10 - _out10) + (_out11 - _out11) + (_out12 - _out12) + (_out13 - _out13) + (_out14 - _out14) + (_out15 - _out15) + (_out16 - _out16) + (_out17 - _out17) + (_out18 - _out18) + (_out19 - _out19) + (_out20 - _out20) + (_out21 - _out21) + (_out22 - _out22) + (_out23 - _out23) + (_out24 - _out24) + (_out25 - _out25) + (_out26 - _out26) + (_out27 - _out27) <= 0.0)) {
+    const ipc_real_t _nf = (_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2) + (_out3 - _out3) + (_out4 - _out4) + (_out5 - _out5) + (_out6 - _out6) + (_out7 - _out7) + (_out8 - _out8) + (_out9 - _out9) + (_out10 - _out10) + (_out11 - _out11) + (_out12 - _out12) + (_out13 - _out13) + (_out14 - _out14) + (_out15 - _out15) + (_out16 - _out16) + (_out17 - _out17) + (_out18 - _out18) + (_out19 - _out19) + (_out20 - _out20) + (_out21 - _out21) + (_out22 - _out22) + (_out23 - _out23) + (_out24 - _out24) + (_out25 - _out25) + (_out26 - _out26) + (_out27 - _out27);
+    if (_nf != _nf) {
         model->c0 = (ipc_real_t)NAN;
         model->c1 = (ipc_real_t)NAN;
         model->c2 = (ipc_real_t)NAN;
@@ -166,11 +167,9 @@ IPC_INLINE int wip_inverse_dynamics_params(const wip_model_t *model, const ipc_r
     const ipc_real_t _d12 = -model->c2 + _tmp0;
     const ipc_real_t _v = model->c4*(dpsi - dtheta_w);
     const ipc_real_t _out0 = -_v + (ddpsi*(-model->c6 + (_d12*_d12)) + (-model->c1*_d12*(dpsi*dpsi) + model->c9)*sin(psi))/_tmp1;
-    if (!(_tmp1 >= model->c10)) {
-        return WIP_ERR_DOMAIN;
-    }
-    if (!((_out0 - _out0) <= 0.0)) {
-        return WIP_ERR_NUMERIC;
+    const ipc_real_t _nf = _out0 - _out0;
+    if (!(_tmp1 + _nf >= model->c10)) {
+        return !(_tmp1 >= model->c10) ? WIP_ERR_DOMAIN : WIP_ERR_NUMERIC;
     }
     *tau_w = _out0;
     return WIP_OK;
@@ -181,11 +180,9 @@ IPC_INLINE int wip_constraint_params(const wip_model_t *model, const ipc_real_t 
     const ipc_real_t _tmp0 = model->c1*cos(psi);
     const ipc_real_t _tmp1 = model->c8 + _tmp0;
     const ipc_real_t _out0 = (-ddpsi*(model->c11 + _tmp0) + (model->c1*(dpsi*dpsi) + model->c5)*sin(psi))/_tmp1;
-    if (!(_tmp1 >= model->c10)) {
-        return WIP_ERR_DOMAIN;
-    }
-    if (!((_out0 - _out0) <= 0.0)) {
-        return WIP_ERR_NUMERIC;
+    const ipc_real_t _nf = _out0 - _out0;
+    if (!(_tmp1 + _nf >= model->c10)) {
+        return !(_tmp1 >= model->c10) ? WIP_ERR_DOMAIN : WIP_ERR_NUMERIC;
     }
     *ddtheta_w = _out0;
     return WIP_OK;

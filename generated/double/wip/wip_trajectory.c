@@ -17,7 +17,8 @@ IPC_INLINE int wip_trajectory_order5(const ipc_real_t t, const ipc_real_t psi_0,
     const ipc_real_t _out0 = psi_0*((s*s*s)*(s*(15 - 6*s) - 10) + 1);
     const ipc_real_t _out1 = psi_0*(s*s)*(s*(60 - 30*s) - 30)/t_f;
     const ipc_real_t _out2 = psi_0*s*(s*(180 - 120*s) - 60)/(t_f*t_f);
-    if (!((_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2) <= 0.0)) {
+    const ipc_real_t _nf = (_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2);
+    if (_nf != _nf) {
         return WIP_ERR_NUMERIC;
     }
     psi[0] = _out0;
@@ -35,7 +36,8 @@ IPC_INLINE int wip_trajectory_order6(const ipc_real_t t, const ipc_real_t psi_0,
     const ipc_real_t _out0 = psi_0*((s*s*s)*(s*(s*(70*s - 216) + 225) - 80) + 1);
     const ipc_real_t _out1 = psi_0*(s*s)*(s*(s*(420*s - 1080) + 900) - 240)/t_f;
     const ipc_real_t _out2 = psi_0*s*(s*(s*(2100*s - 4320) + 2700) - 480)/(t_f*t_f);
-    if (!((_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2) <= 0.0)) {
+    const ipc_real_t _nf = (_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2);
+    if (_nf != _nf) {
         return WIP_ERR_NUMERIC;
     }
     psi[0] = _out0;

@@ -163,7 +163,7 @@ IPC_INLINE void biped_full_ground_reaction_bd(const ipc_real_t q_km2[9], const i
     const ipc_real_t _g38 = _tmp34*_tmp75*(_s1 - 0.02f*_tmp32 + 0.25f*_tmp33) - (_tmp76 + 9.81f)*(_s0 + 0.25f*_tmp32 + 0.02f*_tmp33);
     out[0] = 1.0f*_g14 + 3.0f*_g15 + 4.5f*_g16 + 33.0f*_tmp34*_tmp75;
     out[1] = 1.0f*_g25 + 3.0f*_g26 + 4.5f*_g27 + 33.0f*_tmp76 + 490.5f;
-    out[2] = 0.025f*_g32 + 0.0045f*_g33 + 0.04f*_g34 + 1.0f*_g35 + 3.0f*_g36 + 4.5f*_g37 + 33.0f*_g38 + 1.25f*_tmp34*(q_km2[2] - 2*q_km1[2] + q_k[2]);
+    out[2] = 0.025f*_g32 + 0.0045f*_g33 + 0.04f*_g34 + 1.0f*_g35 + 3.0f*_g36 + 4.5f*_g37 + 33.0f*_g38 + 1.25f*(q_km2[2] - 2*q_km1[2] + q_k[2])*_tmp34;
 }
 
 IPC_INLINE void biped_full_pseudo_angular_momentum(const ipc_real_t q[9], ipc_real_t *L_pseudo)

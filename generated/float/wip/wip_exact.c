@@ -18,7 +18,8 @@ IPC_INLINE int wip_trajectory_exact(const ipc_real_t t, const ipc_real_t psi_0, 
     const ipc_real_t _out0 = psi_0*((s*s*s)*(lam*(s*(s*(420 - 140*s) - 420) + 140) + s*(s*(70*s - 216) + 225) - 80) + 1);
     const ipc_real_t _out1 = psi_0*(s*s)*(420*lam + s*(-1680*lam + s*(2100*lam + s*(420 - _tmp0) - 1080) + 900) - 240)/t_f;
     const ipc_real_t _out2 = psi_0*s*(_tmp0 + s*(-5040*lam + s*(8400*lam + s*(2100 - 4200*lam) - 4320) + 2700) - 480)/(t_f*t_f);
-    if (!((_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2) <= 0.0f)) {
+    const ipc_real_t _nf = (_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2);
+    if (_nf != _nf) {
         return WIP_ERR_NUMERIC;
     }
     psi[0] = _out0;

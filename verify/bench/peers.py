@@ -13,7 +13,7 @@ from .measure import Result, measure
 ROOT = Path(__file__).resolve().parents[2]
 
 PRECISIONS = ("double", "float")
-ORDER = ("ours", *TL.UNCHECKED, "hand", *TL.PEERS, *TL.CONTRACT)
+ORDER = ("ours", *TL.UNCHECKED, "hand", *TL.HAND_UNCHECKED, *TL.PEERS, *TL.CONTRACT)
 
 
 def run(tools=ORDER, kernels=None, precisions=PRECISIONS, generated: Path = ROOT / "generated",
@@ -57,7 +57,8 @@ def table(results: list[Result]) -> str:
     lines = ["## Peer comparison: instructions per call, size, accuracy", "",
              "own / libm = callgrind Ir per call inside `bench_kernel` over the random states (x86-64, -O2; the "
              "tool's code / shared libm), gcc and clang; x peer = own(gcc) / best peer's own(gcc); x hand = "
-             "own(gcc) / hand's own(gcc); flops = + - * / and math calls in the tool's source; M4F = .text "
+             "own(gcc) / hand's own(gcc) (rows ours-unchecked and hand-unchecked: / hand-unchecked's, the "
+             "floor that checks nothing); flops = + - * / and math calls in the tool's source; M4F = .text "
              "bytes of the kernel on Cortex-M4F (-O2, hard float) and the double operations it needs "
              "(float: any is a defect); warn = warnings under the project's flags; gen = generation seconds; "
              "err = largest error relative to the state's largest |output| vs mpmath (40 digits), random "
@@ -72,16 +73,18 @@ def table(results: list[Result]) -> str:
         peers = [r.own["gcc"] for r in rs if r.ok and r.tool in TL.PEERS and "gcc" in r.own]
         best = min(peers) if peers else math.nan
         hand = next((r.own.get("gcc") for r in rs if r.tool == "hand" and r.ok), None)
+        hand_u = next((r.own.get("gcc") for r in rs if r.tool in TL.HAND_UNCHECKED and r.ok), None)
         for r in rs:
-            if not r.ok and r.tool in TL.CONTRACT + TL.UNCHECKED:
+            if not r.ok and r.tool in TL.CONTRACT + TL.UNCHECKED + TL.HAND_UNCHECKED:
                 continue
             if not r.ok:
                 lines.append(f"| {kern} | {mode} | {prec} | {r.tool} | n/a: {r.reason} |" + " |" * 11)
                 continue
             g = r.own.get("gcc", math.nan)
+            floor = hand_u if r.tool in TL.UNCHECKED + TL.HAND_UNCHECKED and hand_u else hand
             lines.append(
                 f"| {kern} | {mode} | {prec} | {r.tool} | {_fmt(g)} | {_fmt(r.own.get('clang'))} | "
-                f"{_fmt(r.libm.get('gcc'))} | {_fmt(g / best, '.2f')} | {_fmt(g / hand if hand else None, '.2f')} | "
+                f"{_fmt(r.libm.get('gcc'))} | {_fmt(g / best, '.2f')} | {_fmt(g / floor if floor else None, '.2f')} | "
                 f"{r.flops} | {_fmt(r.text_m4f, 'd') if r.text_m4f else 'n/a: ' + r.m4f_note} | {' '.join(r.double_m4f) or 'none'} | {r.warnings} | "
                 f"{r.gen_s:.2f} | {r.err_random:.1e} | {r.err_special:.1e} |")
     return "\n".join(lines) + "\n"
@@ -109,13 +112,17 @@ def goals(results: list[Result]) -> str:
             else:
                 msgs.append(f"{'OK' if g < best_peer and g <= 1.10 * h else 'behind'}: "
                             f"< every peer and <= 1.10 x hand {h:.1f} ({g / h:.2f})")
+        hu = next((rs[t] for t in TL.HAND_UNCHECKED if t in rs and rs[t].ok), None)
         for t in TL.UNCHECKED:
             u = rs.get(t)
             if u and u.ok:
                 ug = u.own["gcc"]
                 msgs.append(f"{t} (the unchecked core generated/ ships; the peers check nothing) {ug:.1f}: "
-                            f"{'OK' if ug < best_peer else 'behind'}: < every peer"
-                            + (f" ({ug / hand.own['gcc']:.2f} x hand, which checks)" if hand and hand.ok else ""))
+                            f"{'OK' if ug < best_peer and (not hu or ug <= 1.10 * hu.own['gcc']) else 'behind'}: "
+                            "< every peer"
+                            + (f" and <= 1.10 x {hu.tool} {hu.own['gcc']:.1f}, the floor that checks nothing "
+                               f"({ug / hu.own['gcc']:.2f})" if hu else "")
+                            + (f"; {ug / hand.own['gcc']:.2f} x hand, which checks" if hand and hand.ok else ""))
         for t in TL.CONTRACT:
             c = rs.get(t)
             if c and c.ok:
@@ -149,7 +156,7 @@ def chart(results: list[Result], path: Path) -> Path | None:
     for ax, ((kern, mode), rs) in zip(axes[0], groups.items()):
         rs = sorted(rs, key=lambda r: ORDER.index(r.tool))
         ax.bar(range(len(rs)), [r.own["gcc"] for r in rs],
-               color=["tab:red" if r.tool == "ours" else "tab:gray" if r.tool == "hand" else "tab:blue" for r in rs])
+               color=["tab:red" if r.tool == "ours" else "tab:gray" if r.tool in ("hand", *TL.HAND_UNCHECKED) else "tab:blue" for r in rs])
         ax.set_xticks(range(len(rs)), [r.tool for r in rs], rotation=70, fontsize=7)
         ax.set_title(f"{kern} ({mode})", fontsize=9)
         ax.set_ylabel("own instructions per call (gcc -O2)", fontsize=7)

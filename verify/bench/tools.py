@@ -423,6 +423,17 @@ def hand(k: KN.Kernel, mode: str, precision: str):
     return src, False, "bench_kernel", 0.0, []
 
 
+def hand_unchecked(k: KN.Kernel, mode: str, precision: str):
+    """The hand floor of an unchecked core (hand/<kernel>_unchecked.c): the row ours-unchecked is
+    measured against (x hand), since the floor of the checked function checks what the core does not."""
+    if mode not in k.core or not (HAND / f"{k.name}_unchecked.c").exists():
+        raise NotApplicable("no unchecked core")
+    consts = hand_constants(precision)
+    src = (_prologue(precision) + consts + f"#define BENCH_{mode.upper()} 1\n"
+           + f'#include "{HAND / f"{k.name}_unchecked.c"}"\n')
+    return src, False, "bench_kernel", 0.0, []
+
+
 def hand_constants(precision: str) -> str:
     """The folded constants of params/wip.toml for the hand versions (Kimura (19)-(20) shorthands)."""
     p = KN.plant()
@@ -470,6 +481,7 @@ TOOLS = {
     "ours": None,    # set up by the runner with the generated/ folder
     "ours-unchecked": None,
     "hand": hand,
+    "hand-unchecked": hand_unchecked,
     "sympy": lambda k, m, p: sympy_ccode(k, m, p, False),
     "sympy+cse": lambda k, m, p: sympy_ccode(k, m, p, True),
     "sympy+cse+guards": lambda k, m, p: sympy_ccode(k, m, p, True, guards=True),
@@ -482,6 +494,8 @@ PEERS = ("sympy", "sympy+cse", "casadi", "casadi+cse", "symforce", "pydy")
 # Ours without the checks (the unchecked core generated/ ships, where there is one): like with like
 # against the peers, which check nothing; the row "ours" is the checked public function.
 UNCHECKED = ("ours-unchecked",)
+# Its floor: hand-minimized C that checks nothing either (the x hand of the rows in UNCHECKED).
+HAND_UNCHECKED = ("hand-unchecked",)
 # Not a peer of the goals (the issue compares the tools as they come): SymPy + cse with ours' checks of
 # (21) added by hand, to show what the guarded API costs a peer (table rows only).
 CONTRACT = ("sympy+cse+guards",)

@@ -1,7 +1,8 @@
 """Hostile parameter files (session 9): EVERY params/*.toml, every key, hostile values.
 
 Each numeric entry of every file in turn gets NaN, +-inf, a huge (1e300, 1e10) and a tiny (1e-300) value and a
-string; every string entry a number; every mass a negative value; every entry is removed in turn; each file also
+string; every string entry a number; every mass a negative value; every positive number its negative (an error
+or a sign the schema allows); every entry is removed in turn; each file also
 gets an unknown key, a non-UTF-8 byte, no content and broken TOML.  The file's own loader (the checks the
 generator and the gait tool run before any derivation) must answer a bad value with a ParamError whose one line
 names the file, the key, the value and what is allowed -- never another exception; a removed entry is either
@@ -180,6 +181,26 @@ def test_removed_entries_are_named_or_optional(tmp_path, name):
             assert "\n" not in msg and str(p) in msg and "key '" in msg, msg
             missing += 1
     assert missing >= 5, missing
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_negated_entries_are_named_or_allowed(tmp_path, name):
+    """Every positive number negated in turn (a negative where a positive is required): a one-line ParamError
+    naming the key and the value, or a sign the schema allows; never another exception."""
+    d = tomllib.loads((ROOT / "params" / name).read_text())
+    load = loader(name)
+    refused = 0
+    for path, v in list(leaves(d)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
+            continue
+        p = setup_folder(tmp_path, name, dump(mutated(d, path, -v)))
+        try:
+            load(p)
+        except ParamError as e:
+            msg = str(e)
+            assert "\n" not in msg and str(p) in msg and _leaf_name(path) in msg and repr(-v) in msg, msg
+            refused += 1
+    assert refused >= 3, refused
 
 
 @pytest.mark.parametrize("name", FILES)

@@ -46,11 +46,12 @@ def report(results) -> str:
         o = rs.get("ours")
         peer = {t: r for t, r in rs.items() if t in TL.PEERS}
         lines.append("| tool | err seed " + " | ".join(str(s) for s in KN.SEEDS[:len(o.err_seeds)])
-                     + " | gmean | median | scaled max | scaled median over seeds |")
+                     + " | gmean | median | scaled: median of the seeds' max | scaled: max over all |")
+        lines.append("| --- " * (len(o.err_seeds) + 5) + "|")
         for t, r in rs.items():
             lines.append(f"| {t} | " + " | ".join(f"{e:.1e}" for e in r.err_seeds)
                          + f" | {r.err_gmean:.2e} | {np.median(r.err_seeds):.2e} | {r.scaled_random:.2f} | "
-                         f"{np.median(r.scaled_seeds):.2f} |")
+                         f"{r.scaled_max:.2f} |")
         if o and peer:
             ranks = []
             for i in range(len(o.err_seeds)):
@@ -62,9 +63,10 @@ def report(results) -> str:
                 sranks.append(vals.index(o.scaled_seeds[i]) + 1)
             lines.append(f"- rank of ours by the per-seed scaled max: {sranks}")
             half = len(o.scaled_seeds) // 2
-            split = {t: np.median(r.scaled_seeds[:half]) / np.median(r.scaled_seeds[half:]) for t, r in rs.items()}
-            lines.append("- scaled, median of the seeds' max, first half of the seeds / second half: "
-                         + ", ".join(f"{t} {v:.2f}" for t, v in split.items()))
+            if half:
+                split = {t: np.median(r.scaled_seeds[:half]) / np.median(r.scaled_seeds[half:]) for t, r in rs.items()}
+                lines.append("- scaled, median of the seeds' max, first half of the seeds / second half: "
+                             + ", ".join(f"{t} {v:.2f}" for t, v in split.items()))
             lines.append("- per-seed scaled max: " + "; ".join(
                 f"{t} " + " ".join(f"{v:.2f}" for v in r.scaled_seeds) for t, r in rs.items()))
             best = min(peer.values(), key=lambda r: r.err_random)

@@ -102,18 +102,28 @@ def prepare_function(precision: Precision, derived: DerivedSet):
         conds.append(f"({c}) && ({f} - {f} == {zero})" if c else f"({f} - {f} == {zero})")
     struct = Arg("mp", list(m.PARAMETERS), "SI", "physical parameters (Kimura Table 2)", struct="wip_model_params_t")
     fields = derived.field_expressions()
-    out = Arg("model", [e for _, e in fields], "SI", "derived constants for the _params kernels",
+    # Each constant in double-word arithmetic, rounded once (DerivedSet.compensated): once per set, free per call.
+    prelude, values, ops = derived.compensated(precision, lambda sym: f"mp->{sym}")
+    out = Arg("model", values, "SI", "derived constants for the _params kernels",
               struct="wip_model_t", fields=[s.name[1:] for s, _ in fields])
-    return build_function(
+    fn = build_function(
         "wip_model_prepare", "Check a run-time parameter set once and compute the constants the _params kernels use.",
         "Kimura Table 2 (the robot description of params/wip.toml), (19)-(21)", [struct], [out], precision, "ipc_real_t",
         notes=["Call once per parameter set (not per step).  Rejects what the generator rejects in",
                "params/wip.toml: a field that is NaN, infinite or outside its range; and a set whose",
-               "derived constants overflow.  On error every field of *model is NaN.  Ranges:",
+               "derived constants overflow.  On error every field of *model is NaN.",
+               "Accuracy: every field is evaluated in double-word arithmetic (Dekker's error-free",
+               "two-sum and two-product, plain operations, no fma) and rounded once to the nearest",
+               "value of the type of its expression's exact value in the given parameters (1 ulp",
+               "off only within about 2^-20 ulp of a midpoint); a value beyond 1e300 (double) or",
+               "8e34 (float) is not split and rounds as plain code does.  Needs IEEE arithmetic",
+               "without -ffast-math (which would cancel the corrections: plain rounding).  Ranges:",
                *[f"  {k}: {v.allowed()}" for k, v in schema.items()]],
         guards=[("!(" + " && ".join(conds) + ")", "WIP_ERR_ARGUMENT", "a field is out of range or not finite")],
-        status=(STATUS, OK), finite_status="WIP_ERR_ARGUMENT",
+        status=(STATUS, OK), finite_status="WIP_ERR_ARGUMENT", prelude=prelude,
         on_error=[f"model->{s.name[1:]} = (ipc_real_t)NAN;" for s, _ in fields])
+    fn.ops += ops     # the prelude is raw C, which build_function does not count
+    return fn
 
 
 def state_jacobians(robot=None) -> tuple[list, list]:

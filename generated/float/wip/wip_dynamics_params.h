@@ -66,7 +66,13 @@ typedef struct {
  * Paper: Kimura Table 2 (the robot description of params/wip.toml), (19)-(21).
  * Call once per parameter set (not per step).  Rejects what the generator rejects in
  * params/wip.toml: a field that is NaN, infinite or outside its range; and a set whose
- * derived constants overflow.  On error every field of *model is NaN.  Ranges:
+ * derived constants overflow.  On error every field of *model is NaN.
+ * Accuracy: every field is evaluated in double-word arithmetic (Dekker's error-free
+ * two-sum and two-product, plain operations, no fma) and rounded once to the nearest
+ * value of the type of its expression's exact value in the given parameters (1 ulp
+ * off only within about 2^-20 ulp of a midpoint); a value beyond 1e300 (double) or
+ * 8e34 (float) is not split and rounds as plain code does.  Needs IEEE arithmetic
+ * without -ffast-math (which would cancel the corrections: plain rounding).  Ranges:
  *   M_g: a finite number > 0 [kg]
  *   m_w: a finite number > 0 [kg]
  *   l_g: a finite number > 0 [m]
@@ -83,7 +89,7 @@ typedef struct {
  * @return WIP_OK, WIP_ERR_ARGUMENT if a field is out of range or not finite, WIP_ERR_ARGUMENT if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 32
+ * Total ops: 661
  */
 int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *model);
 

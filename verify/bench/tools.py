@@ -73,7 +73,7 @@ def ours(k: KN.Kernel, mode: str, precision: str, generated: Path, core: bool = 
     mod = _module_of(base)
     cfile = generated / precision / mod / f"{base}.c"
     text = cfile.read_text()
-    fn = call.split("(")[0].replace("(void)", "").strip()
+    fn = call.replace("(void)", "").split("(")[0].strip()   # "(void)f(...)": the name after the cast
     if not re.search(rf"\b{fn}\(", text):
         raise NotApplicable(f"{fn} not in {cfile.name}")
     struct = "wip_model_t" if mode == "runtime" else None

@@ -66,10 +66,11 @@ def robot_functions(pm: PlanarModel, precision: Precision) -> list:
                                              f"(x, z) of {', '.join(pm.points)}", array=True)], precision, CT))
     e_defs, e_out = recursive.energy(pm)
     mm_defs, mm_out = recursive.mass_matrix(pm)             # composite rigid bodies, child to parent
-    id_defs, id_out = recursive.inverse_dynamics(pm)       # parent to child, then child to parent
+    id_defs, id_out = recursive.inverse_dynamics(pm, relative_root=True)   # parent to child, then back
     rest = {a: 0 for a in pm.ddq}
-    bias_defs = [(s, e.xreplace(rest)) for s, e in id_defs]
-    bias_out = [sp.sympify(e).xreplace(rest) for e in id_out]
+    b_defs, b_out = recursive.inverse_dynamics(pm)          # g through the chain: fewer instructions here
+    bias_defs = [(s, e.xreplace(rest)) for s, e in b_defs]
+    bias_out = [sp.sympify(e).xreplace(rest) for e in b_out]
     fns += [
         build_function(f"{p}_mass_matrix", "Mass matrix M(q).", "Euler-Lagrange: d/dt dT/dq' = M q'' + ...",
                        [qa], [Arg("M", list(mm_out), "kg, kg m, kg m^2", "M, row-major", array=True)],

@@ -180,7 +180,7 @@ def ground_reaction(pm: PlanarModel, xP, zP):
     return used(ch.defs, [Fx, Fz, Mp]), (Fx, Fz, Mp)
 
 
-def inverse_dynamics(pm: PlanarModel):
+def inverse_dynamics(pm: PlanarModel, relative_root: bool = False):
     """(intermediates, Q) with Q = M q'' + h, by recursive Newton-Euler (same quantity as
     PlanarModel.inverse_dynamics, gravity folded as there).
 
@@ -194,13 +194,32 @@ def inverse_dynamics(pm: PlanarModel):
     A joint with an absolute pitch does not turn with its parent: its subtree passes up only its force,
     applied at the joint point (N -> z_p F_x - x_p F_z).  The rotors (Kimura (7): M_rotor q'') and the
     viscous damping h_damping are added as planar.py derives them.  Positions and moments are taken
-    from the root body's frame origin (Q does not depend on the point; this one keeps N small)."""
-    ch = chain(pm, root_relative=True)
+    from the root body's frame origin (Q does not depend on the point; this one keeps N small).
+
+    ``relative_root``: the chain carries the accelerations relative to a root that translates along the
+    world axes (a floating base, a cart: _root_translation), each CoM adds the root's (x'', z'' + g)
+    once, and the root's own rows take e . (sum m c''_rel + m_total (x'', z'' + g)).  Carried through
+    the chain, g + z'' is rounded at every link at its own scale and the F_z row sums these roundings
+    times the masses; in float over 5000 states of the biped (mean / 99th percentile of the error
+    relative to the largest |Q|) 6.3e-8 / 2.5e-7 -> 4.4e-8 / 2.2e-7, the expanded form's 4.4e-8 / 2.3e-7,
+    at the same instructions (607 -> 602 double, 595 -> 602 float).  Not taken for the bias (q'' = 0):
+    there it costs 414 -> 481 instructions (double) for 4.9e-8 -> 2.1e-8."""
+    if relative_root:
+        ch = chain(pm, gravity=False, root_relative=True)
+        a0, slide = _root_translation(pm)
+        ch.defs = [(s, e.xreplace(slide)) for s, e in ch.defs]
+    else:
+        ch = chain(pm, root_relative=True)
     W = {}
+    Frel = [ZERO, ZERO]
     for bd in pm.desc.bodies:
         x, z = ch.com_pos[bd.name]
         ax, az = ch.com_acc[bd.name]
         m = pm.mass[bd.name]
+        if relative_root:
+            ax, az = (sp.sympify(a).xreplace(slide) for a in (ax, az))
+            Frel = [Frel[0] + m * ax, Frel[1] + m * az]
+            ax, az = ch.name(f"Ax_{bd.name}", ax + a0[0]), ch.name(f"Az_{bd.name}", az + a0[1])
         W[bd.name] = [m * ax, m * az, m * (z * ax - x * az) + pm.inertia[bd.name] * ch.frames[bd.name].al]
     Q = {}
     for j in reversed(pm.desc.joints):
@@ -208,7 +227,10 @@ def inverse_dynamics(pm: PlanarModel):
         for coord in j.coords:
             ax = ch.axes[coord]
             if ax[0] == "prismatic":
-                Q[coord] = ax[1][0] * Fx + ax[1][1] * Fz
+                if relative_root and j.parent == "world":
+                    Q[coord] = sum(e * (f + pm.m_total * a) for e, f, a in zip(ax[1], Frel, a0))
+                else:
+                    Q[coord] = ax[1][0] * Fx + ax[1][1] * Fz
             else:
                 p = ax[-1]
                 Q[coord] = N - p[1] * Fx + p[0] * Fz + (ax[1] * Fx if ax[0] == "wheel" else 0)
@@ -221,6 +243,22 @@ def inverse_dynamics(pm: PlanarModel):
     extra = pm.M_rotor * sp.Matrix(pm.ddq) + pm.subs_gravity(pm.h_damping)
     Q = [Q[c] + extra[i] for i, c in enumerate(pm.desc.coords)]
     return used(ch.defs, Q), Q
+
+
+def _root_translation(pm: PlanarModel):
+    """(a_0, slide): the acceleration (x'', z'' + g) of a root that only translates along the world axes
+    before it turns (a floating base, a cart), and the substitution {its q'': 0} that leaves in a chain
+    without gravity only the accelerations relative to it; (0, g) and {} for other roots (a wheel)."""
+    a0, slide = [ZERO, pm.subs_gravity(pm.g)], {}
+    roots = [j for j in pm.desc.joints if j.parent == "world"]
+    if len(roots) == 1:
+        for t, c in zip(roots[0].types, roots[0].coords):
+            if not t.startswith("prismatic"):
+                break
+            dd = pm.ddq[pm.desc.coords.index(c)]
+            slide[dd] = ZERO
+            a0[0 if t == "prismatic_x" else 1] += dd
+    return a0, slide
 
 
 def used(defs, outputs):

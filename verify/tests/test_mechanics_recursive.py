@@ -96,18 +96,20 @@ def test_ground_reaction_equals_expanded(runtime):
 @pytest.mark.parametrize("robot,runtime", [("wip", False), ("wip", True), ("dpcart", False),
                                            ("dpcart", True), ("biped_full", False), ("biped_full", True)])
 def test_inverse_dynamics_equals_euler_lagrange(robot, runtime):
-    """Recursive Newton-Euler against M q'' + h of the Lagrangian (rotors and damping included)."""
+    """Recursive Newton-Euler against M q'' + h of the Lagrangian (rotors and damping included), with g
+    through the chain and with the accelerations relative to the root (relative_root)."""
     pm = planar.model(_desc(robot), runtime)
-    defs, Q = recursive.inverse_dynamics(pm)
     ref = pm.inverse_dynamics()
     prm = {s: v for s, v, _, _ in pm.params}
-    rng = np.random.default_rng(11)
-    for _ in range(4):
-        st = {**_state(pm, rng), **prm, pm.g: pm.desc.gravity}
-        vals = _evaluate(defs, st)
-        got = [_num(e, vals) for e in Q]
-        want = [_num(e, st) for e in ref]
-        assert got == pytest.approx(want, rel=1e-11, abs=1e-9)
+    for relative_root in (False, True):
+        defs, Q = recursive.inverse_dynamics(pm, relative_root=relative_root)
+        rng = np.random.default_rng(11)
+        for _ in range(4):
+            st = {**_state(pm, rng), **prm, pm.g: pm.desc.gravity}
+            vals = _evaluate(defs, st)
+            got = [_num(e, vals) for e in Q]
+            want = [_num(e, st) for e in ref]
+            assert got == pytest.approx(want, rel=1e-11, abs=1e-9)
 
 
 @pytest.mark.parametrize("robot,runtime", [("wip", False), ("wip", True), ("dpcart", False),

@@ -125,13 +125,13 @@ IPC_INLINE void dpcart_bias(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_r
 IPC_INLINE void dpcart_inverse_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t ddq[3], ipc_real_t Q[3])
 {
     const ipc_real_t _tmp0 = (dq[1]*dq[1]);
-    const ipc_real_t _g2 = ddq[1] + dq[1];
+    const ipc_real_t _g3 = ddq[1] + dq[1];
     const ipc_real_t _k_c_link_1 = cos(q[1]);
     const ipc_real_t _k_s_link_1 = sin(q[1]);
     const ipc_real_t _k_rx_o_link_2 = 0.5*_k_s_link_1;
     const ipc_real_t _k_rz_o_link_2 = 0.5*_k_c_link_1;
-    const ipc_real_t _k_ax_o_link_2 = -_k_rx_o_link_2*_tmp0 + _k_rz_o_link_2*ddq[1] + ddq[0];
-    const ipc_real_t _k_az_o_link_2 = -_k_rx_o_link_2*ddq[1] - _k_rz_o_link_2*_tmp0 + 9.81;
+    const ipc_real_t _k_ax_o_link_2 = -_k_rx_o_link_2*_tmp0 + _k_rz_o_link_2*ddq[1];
+    const ipc_real_t _k_az_o_link_2 = -_k_rx_o_link_2*ddq[1] - _k_rz_o_link_2*_tmp0;
     const ipc_real_t _k_th_link_2 = q[1] + q[2];
     const ipc_real_t _k_w_link_2 = dq[1] + dq[2];
     const ipc_real_t _tmp1 = (_k_w_link_2*_k_w_link_2);
@@ -140,24 +140,27 @@ IPC_INLINE void dpcart_inverse_dynamics(const ipc_real_t q[3], const ipc_real_t 
     const ipc_real_t _k_s_link_2 = sin(_k_th_link_2);
     const ipc_real_t _k_rx_link_1 = 0.25*_k_s_link_1;
     const ipc_real_t _k_rz_link_1 = 0.25*_k_c_link_1;
-    const ipc_real_t _k_ax_link_1 = -_k_rx_link_1*_tmp0 + _k_rz_link_1*ddq[1] + ddq[0];
-    const ipc_real_t _k_az_link_1 = -_k_rx_link_1*ddq[1] - _k_rz_link_1*_tmp0 + 9.81;
-    const ipc_real_t _g1 = _k_ax_link_1*_k_rz_link_1 - _k_az_link_1*_k_rx_link_1;
+    const ipc_real_t _k_ax_link_1 = -_k_rx_link_1*_tmp0 + _k_rz_link_1*ddq[1];
+    const ipc_real_t _g2 = _k_ax_link_1 + dq[0];
+    const ipc_real_t _k_az_link_1 = -_k_rx_link_1*ddq[1] - _k_rz_link_1*_tmp0;
     const ipc_real_t _k_rx_link_2 = 0.2*_k_s_link_2;
     const ipc_real_t _k_rz_link_2 = 0.2*_k_c_link_2;
     const ipc_real_t _k_x_link_2 = _k_rx_link_2 + _k_rx_o_link_2;
     const ipc_real_t _k_z_link_2 = _k_rz_link_2 + _k_rz_o_link_2;
     const ipc_real_t _k_ax_link_2 = _k_al_link_2*_k_rz_link_2 + _k_ax_o_link_2 - _k_rx_link_2*_tmp1;
     const ipc_real_t _k_az_link_2 = -_k_al_link_2*_k_rx_link_2 + _k_az_o_link_2 - _k_rz_link_2*_tmp1;
-    const ipc_real_t _g0 = _k_ax_link_2*_k_z_link_2 - _k_az_link_2*_k_x_link_2;
-    const ipc_real_t _k_Fx_link_2 = 0.3*_k_ax_link_2;
-    const ipc_real_t _k_Fz_link_2 = 0.3*_k_az_link_2;
+    const ipc_real_t _k_Ax_link_1 = _k_ax_link_1 + ddq[0];
+    const ipc_real_t _k_Az_link_1 = _k_az_link_1 + 9.81;
+    const ipc_real_t _g1 = _k_Ax_link_1*_k_rz_link_1 - _k_Az_link_1*_k_rx_link_1;
+    const ipc_real_t _k_Ax_link_2 = _k_ax_link_2 + ddq[0];
+    const ipc_real_t _k_Az_link_2 = _k_az_link_2 + 9.81;
+    const ipc_real_t _g0 = _k_Ax_link_2*_k_z_link_2 - _k_Az_link_2*_k_x_link_2;
+    const ipc_real_t _k_Fx_link_2 = 0.3*_k_Ax_link_2;
+    const ipc_real_t _k_Fz_link_2 = 0.3*_k_Az_link_2;
     const ipc_real_t _k_N_link_2 = 0.3*_g0 + 0.004*_k_al_link_2;
-    const ipc_real_t _k_Fx_link_1 = _k_Fx_link_2 + 0.5*_k_ax_link_1;
     const ipc_real_t _k_N_link_1 = 0.5*_g1 + _k_N_link_2 + 0.0104*ddq[1];
-    const ipc_real_t _k_Fx_cart = _k_Fx_link_1 + 1.5*ddq[0];
-    Q[0] = _k_Fx_cart + 0.5*dq[0];
-    Q[1] = 0.002*_g2 + _k_N_link_1;
+    Q[0] = 0.5*_g2 + 0.3*_k_ax_link_2 + 2.3*ddq[0];
+    Q[1] = 0.002*_g3 + _k_N_link_1;
     Q[2] = -_k_Fx_link_2*_k_rz_o_link_2 + _k_Fz_link_2*_k_rx_o_link_2 + _k_N_link_2 + 0.001*dq[2];
 }
 

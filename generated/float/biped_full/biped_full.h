@@ -102,7 +102,7 @@ void biped_full_bias(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t h
  * @param[in]  ddq[9] q'' [m/s^2, rad/s^2]
  * @param[out] Q[9] generalized forces [N, N m]
  *
- * Total ops: 294
+ * Total ops: 308
  */
 void biped_full_inverse_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t ddq[9], ipc_real_t Q[9]);
 

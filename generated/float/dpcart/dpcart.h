@@ -102,7 +102,7 @@ void dpcart_bias(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t h[3])
  * @param[in]  ddq[3] q'' [m/s^2, rad/s^2]
  * @param[out] Q[3] generalized forces [N, N m]
  *
- * Total ops: 71
+ * Total ops: 73
  */
 void dpcart_inverse_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t ddq[3], ipc_real_t Q[3]);
 

@@ -189,11 +189,16 @@ def files(desc: Description, precision: Precision, folder: str | None = None,
     p = desc.name
     fns = _one_line(robot_functions(pm, precision))
     private = _one_line(mass_solve_functions(pm, precision))   # static in the .c: the template's solver
+    _, Dq, Ddq = recursive.id_jacobians(pm)
+    n = pm.n
+    zero_cols = [c for c in range(2 * n)      # columns of (Dq | Ddq) that are 0 for every state: no solve
+                 if all(sp.sympify((Dq if c < n else Ddq)[i * n + c % n]) == 0 for i in range(n))]
     ctx = {"precision": precision, "nf": pm.n + len(sparse.pattern(sparse.coordinate_parents(desc))), "source": "derive/mechanics/planar.py", "p": p, "P": p.upper(),
            "n": pm.n, "nu": len(pm.u), "functions": fns, "private": private, "coords": desc.coords,
            "floating": desc.floating, "robot": desc, "lit": precision.literal, "runtime": runtime,
            "typedefs": params_typedef(pm, precision) if runtime else [],
-           "prm_decl": f"const {p}_params_t *prm, " if runtime else "", "prm": "prm, " if runtime else ""}
+           "prm_decl": f"const {p}_params_t *prm, " if runtime else "", "prm": "prm, " if runtime else "",
+           "zero_cols": zero_cols}
     d = f"{precision.name}/{folder or p}"
     return [EmittedFile(f"{d}/{p}.h", "mechanics/robot.h.jinja", {**ctx, "guard": f"{p.upper()}_H"}),
             EmittedFile(f"{d}/{p}.c", "mechanics/robot.c.jinja", {**ctx, "header": f"{p}.h"})]

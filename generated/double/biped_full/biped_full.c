@@ -1708,6 +1708,9 @@ int32_t biped_full_linearize(const ipc_real_t q[9], const ipc_real_t dq[9], cons
     for (j = 0; j < 18; ++j) {
         ipc_real_t *D = j < 9 ? Dq : Ddq;
         const int c = j < 9 ? j : j - 9;
+        if (j == 0 || j == 1 || j == 9 || j == 10) {
+            continue;   /* 0 in every state (a translation changes no force): M^-1 0 = 0 */
+        }
         for (i = 0; i < 9; ++i) {
             col[i] = -D[i * 9 + c];
         }

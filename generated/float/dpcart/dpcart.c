@@ -441,6 +441,9 @@ int32_t dpcart_linearize(const ipc_real_t q[3], const ipc_real_t dq[3], const ip
     for (j = 0; j < 6; ++j) {
         ipc_real_t *D = j < 3 ? Dq : Ddq;
         const int c = j < 3 ? j : j - 3;
+        if (j == 0) {
+            continue;   /* 0 in every state (a translation changes no force): M^-1 0 = 0 */
+        }
         for (i = 0; i < 3; ++i) {
             col[i] = -D[i * 3 + c];
         }

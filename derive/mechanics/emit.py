@@ -66,10 +66,11 @@ def robot_functions(pm: PlanarModel, precision: Precision) -> list:
                                              f"(x, z) of {', '.join(pm.points)}", array=True)], precision, CT))
     e_defs, e_out = recursive.energy(pm)
     mm_defs, mm_out = recursive.mass_matrix(pm)             # composite rigid bodies, child to parent
-    id_defs, id_out = recursive.inverse_dynamics(pm)       # parent to child, then child to parent
+    id_defs, id_out = recursive.inverse_dynamics(pm, relative_root=True)   # parent to child, then back
     rest = {a: 0 for a in pm.ddq}
-    bias_defs = [(s, e.xreplace(rest)) for s, e in id_defs]
-    bias_out = [sp.sympify(e).xreplace(rest) for e in id_out]
+    b_defs, b_out = recursive.inverse_dynamics(pm)          # g through the chain: fewer instructions here
+    bias_defs = [(s, e.xreplace(rest)) for s, e in b_defs]
+    bias_out = [sp.sympify(e).xreplace(rest) for e in b_out]
     fns += [
         build_function(f"{p}_mass_matrix", "Mass matrix M(q).", "Euler-Lagrange: d/dt dT/dq' = M q'' + ...",
                        [qa], [Arg("M", list(mm_out), "kg, kg m, kg m^2", "M, row-major", array=True)],
@@ -188,11 +189,16 @@ def files(desc: Description, precision: Precision, folder: str | None = None,
     p = desc.name
     fns = _one_line(robot_functions(pm, precision))
     private = _one_line(mass_solve_functions(pm, precision))   # static in the .c: the template's solver
+    _, Dq, Ddq = recursive.id_jacobians(pm)
+    n = pm.n
+    zero_cols = [c for c in range(2 * n)      # columns of (Dq | Ddq) that are 0 for every state: no solve
+                 if all(sp.sympify((Dq if c < n else Ddq)[i * n + c % n]) == 0 for i in range(n))]
     ctx = {"precision": precision, "nf": pm.n + len(sparse.pattern(sparse.coordinate_parents(desc))), "source": "derive/mechanics/planar.py", "p": p, "P": p.upper(),
            "n": pm.n, "nu": len(pm.u), "functions": fns, "private": private, "coords": desc.coords,
            "floating": desc.floating, "robot": desc, "lit": precision.literal, "runtime": runtime,
            "typedefs": params_typedef(pm, precision) if runtime else [],
-           "prm_decl": f"const {p}_params_t *prm, " if runtime else "", "prm": "prm, " if runtime else ""}
+           "prm_decl": f"const {p}_params_t *prm, " if runtime else "", "prm": "prm, " if runtime else "",
+           "zero_cols": zero_cols}
     d = f"{precision.name}/{folder or p}"
     return [EmittedFile(f"{d}/{p}.h", "mechanics/robot.h.jinja", {**ctx, "guard": f"{p.upper()}_H"}),
             EmittedFile(f"{d}/{p}.c", "mechanics/robot.c.jinja", {**ctx, "header": f"{p}.h"})]

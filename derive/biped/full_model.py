@@ -35,6 +35,7 @@ import numpy as np
 import sympy as sp
 
 from ..mechanics import description, planar
+from ..params import ParamError
 
 ROOT = Path(__file__).resolve().parents[2]
 DESCRIPTION = ROOT / "params" / "biped_full.toml"
@@ -104,6 +105,7 @@ def symbolic(path: str = str(DESCRIPTION)) -> Symbolic:
 @lru_cache(maxsize=4)
 def _symbolic(path: str, content: bytes) -> Symbolic:
     desc = description.load(path)
+    _require_biped(desc)
     pm = planar.model(desc)
     L1, L2 = leg_lengths(desc)
     coms = [pm.coms[b] for b in LINKS]
@@ -120,6 +122,20 @@ def _symbolic(path: str, content: bytes) -> Symbolic:
     xP, zP = sp.symbols("x_P z_P", real=True)
     ground = tuple(pm.subs_gravity(e) for e in pm.ground_reaction(xP, zP))
     return Symbolic(pm, L1, L2, coms, pitch, cog, feet, C_full, pseudo, xP, zP, ground)
+
+
+def _require_biped(desc) -> None:
+    """The parts the full model's API and constants name (LINKS, each foot's sole point): a
+    ParamError naming the file and key instead of a KeyError deep in a derivation."""
+    bodies = {b.name: b for b in desc.bodies}
+    for name in LINKS:
+        if name not in bodies:
+            raise ParamError(f"{desc.path}: key 'body.{name}': missing; allowed: the seven-link biped's bodies "
+                             + ", ".join(LINKS))
+    for i in LEGS:
+        if "sole" not in bodies[f"foot_{i}"].points:
+            raise ParamError(f"{desc.path}: key 'body.foot_{i}.points.sole': missing; allowed: a point "
+                             "[x, z] [m] in the foot's frame where the sole meets the floor below the ankle")
 
 
 def backward_difference_ground(S: Symbolic, q0, q1, q2, dt, xP, zP):

@@ -7,6 +7,8 @@ input symbols, eliminates common subexpressions and prints the body with a
 """
 from __future__ import annotations
 
+import re
+
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -271,6 +273,13 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
         body.append(f"const {ctype} {nf_def};")
         checks.append((nf_cond, finite_status, "an output is not finite (NaN or inf; outputs unwritten)"))
     branches = late_branches(parts, finite)
+    # An input the outputs do not depend on (Kimura (21)'s theta_w' with no axle viscosity,
+    # params damping = 0): named void so the user's -Werror=unused-parameter build still compiles.
+    used = set().union(*(e.free_symbols for _, e in defs), *(e.free_symbols for e in reduced))
+    raw_c = " ".join([c for _, c in prelude] + [g for g, _ in early] + list(on_error))
+    used_c = " ".join(names.get(x, str(x)) for x in used) + " " + raw_c
+    unused = [a.name for a in inputs if not re.search(rf"\b{re.escape(a.name)}\b", used_c)]
+    body = [f"(void){n};" for n in unused] + body
     ops = sum(sp.count_ops(e) for _, e in defs) + sum(sp.count_ops(e) for e in reduced)
     return CFunction(name, summary, equation, inputs, outputs, body, int(ops), ctype, list(notes),
                      guards=list(early), guard_docs=early_docs, status_type=status[0] if status else None,

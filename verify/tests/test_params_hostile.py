@@ -256,3 +256,17 @@ def test_gait_tool_exits_2_nothing_written(tmp_path):
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and str(bad) in lines[0] and "inf" in lines[0], r.stderr
     assert tree_hash(out) == before and sorted(p.name for p in out.iterdir()) == ["sentinel.txt"]
+
+
+
+@pytest.mark.parametrize("foot", [0, 1])
+def test_full_model_without_a_sole_point_is_named(tmp_path, foot):
+    """A foot's sole point is optional in a description but the biped full model needs it (its
+    simple-model constants measure h from the sole): the generator names the key, exits 2, writes nothing."""
+    files = {f: (ROOT / "params" / f).read_text() for f in FILES}
+    d = tomllib.loads(files["biped_full.toml"])
+    body = next(b for b in d["body"] if b["name"] == f"foot_{foot}")
+    del body["points"]["sole"]
+    files["biped_full.toml"] = dump(d)
+    assert_generation_rejected(tmp_path, files, "biped_full.toml", f"body.foot_{foot}.points.sole", "missing",
+                               ("biped_full",))

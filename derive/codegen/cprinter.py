@@ -7,6 +7,7 @@ integer powers become multiplications, so a float build compiles under
 """
 from __future__ import annotations
 
+import math
 import struct
 from dataclasses import dataclass
 
@@ -25,8 +26,11 @@ class Precision:
     sympy_type: object
 
     def literal(self, value: float) -> str:
-        """Shortest literal that round-trips to the nearest value of this type."""
+        """Shortest literal that round-trips to the nearest value of this type.  A non-finite value
+        (or one beyond this type's range) has no C99 literal: ValueError, never 'inf' in the C."""
         value = float(value)
+        if not math.isfinite(value) or (self.name == "float" and abs(value) > 3.4028234663852886e38):
+            raise ValueError(f"constant {value!r} has no finite {self.name} literal")
         if self.name == "float":
             value = struct.unpack("f", struct.pack("f", value))[0]
             for digits in range(1, 10):

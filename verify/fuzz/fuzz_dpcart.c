@@ -80,7 +80,7 @@ void fz_dpcart(fz_t *f)
         FZ_CHECK(f, fz_all_finite(M, 9) && fz_all_finite(h, 3) && fz_all_finite(Q, 3) && fz_all_finite(TU, 2)
                         && fz_all_finite(mom, 3) && fz_all_finite(Qa, 3)
                         && fz_all_finite(Dq, 9) && fz_all_finite(Ddq, 9),
-                 "biped_full dynamics: finite for moderate finite inputs");
+                 "dpcart dynamics: finite for moderate finite inputs");
         for (int i = 0; i < 3; ++i) {
             FZ_CHECK(f, M[i * 3 + i] > IPC_REAL(0.0), "dpcart_mass_matrix: positive diagonal");
             for (int j = 0; j < i; ++j) {

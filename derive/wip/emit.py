@@ -167,6 +167,22 @@ def structured_dynamics(values: dict, robot=None) -> dict:
     # they share (sin psi) come out of b d12 - a d22 (common_factors): one product fewer.
     id_defs = [(d12, Mm[0, 1]), (visc, v), (den, (alpha + beta * sp.cos(m.psi)).xreplace(values))]
     tau = ((d12**2 - d11 * d22) * m.ddpsi + b * d12 - a * d22) / den - visc     # Kimura (21)
+    beta_v = sp.sympify(beta).xreplace(values)
+    if values and beta_v.is_Number and beta_v != 0:
+        # Folded: the fraction of (21) is homogeneous of degree 2 in beta (d12 = beta cos psi - delta,
+        # b ~ beta, den = alpha + beta cos psi).  Over beta^2, d12 / beta is cos psi plus a constant (no
+        # product), the beta of b cancels, and den / beta^2 costs the one product beta cos psi cost: one
+        # operation fewer in the source, the same instructions, and one rounding fewer (no beta cos psi)
+        # before the cancellation of d12^2 - d11 d22 (docs/bench_accuracy.md, "Kimura (21) over beta^2").
+        # Divided symbolically, then folded: no 1.0 * cos psi.  Run-time parameters keep (21) as it is:
+        # over beta^2 its constants no longer collect and the domain guard no longer shares den.
+        Ms = m.mass_matrix(robot)
+        _, a_s, b_s = shared_opposite(*m.bias_forces(robot))
+        fold = lambda e_: sp.expand(e_).xreplace(values)   # noqa: E731
+        e = sp.Symbol("_e", real=True)
+        id_defs = [(e, fold(Ms[0, 1] / beta)), (visc, v), (den, fold((alpha + beta * sp.cos(m.psi)) / beta**2))]
+        tau = (((e**2 - fold(Ms[0, 0] * Ms[1, 1] / beta**2)) * m.ddpsi + fold(b_s / beta) * e
+                - fold(a_s * Ms[1, 1] / beta**2)) / den - visc)                   # Kimura (21) over beta^2
     flat = ((Mm[0, 1]**2 - d11 * d22) * m.ddpsi + P[1] * Mm[0, 1] - P[0] * d22) / (Mm[0, 1] + d22)
     gap = tau.xreplace(dict(id_defs)) - flat
     # gap identically 0 (no axle viscosity, c_w = 0: v = 0) or 0 at every probe point

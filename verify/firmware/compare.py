@@ -24,7 +24,8 @@ control step gives the tolerance
 
 the bound of the gyro-quantization term of the host float tests
 (verify/tests/test_wip_closed_loop.py); 1e-6 rad covers the non-flip
-ulp-level part (observed <= 1e-9 in double, <= 5e-7 in float).  The rate
+ulp-level part (observed <= 2e-8 in double, where
+verify/firmware/ulp_envelope.py bounds it tighter, <= 5e-7 in float).  The rate
 estimate is nothing but gyro counts times LSB, so any difference of
 dpsi_est must be a whole number of LSBs, and a rounding-boundary flip is
 exactly one LSB: both checked, so a persistent offset is reported.

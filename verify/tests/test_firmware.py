@@ -17,10 +17,11 @@ import pytest
 
 from verify.firmware import biped as FB
 from verify.firmware import compare as FC
+from verify.firmware import ulp_envelope as UE
 from verify.firmware.io import COLUMNS, read_standup, read_steps
 from verify.firmware.steps import BUDGET_M4F_FLOAT, summarize
 from verify.tests.conftest import ROOT, build_target
-from verify.wip_runs import CASES, ORDERS, read_run
+from verify.wip_runs import CASES, ORDERS, at, read_run
 
 FW = ROOT / "build" / "firmware"
 TOOLS = {"arm": "arm-none-eabi-gcc", "qemu": "qemu-system-arm", "sh": "sh4-linux-gnu-gcc"}
@@ -147,10 +148,63 @@ def test_emulated_standup_matches_host_and_stands_up(emulated):
         assert not r["problems"], (r["target"], r["precision"], r["case"], r["order"], r["problems"])
         assert r["samples"] == r["host_samples"]
         assert abs(r["psi_tf"]) < FC.UPRIGHT
-    # double: no gyro flip seen, differences at rounding level only
-    for r in emulated:
-        if r["precision"] == "double":
-            assert r["max_diff"]["psi"] < 1e-8
+    # double: within the rounding envelope of the run until a sensor reading differs (H21; the derivation,
+    # K and the figures are in verify/firmware/ulp_envelope.py; it replaces a fixed 1e-8 rad)
+    build_target(UE.REPLAY)
+    build_target(UE.REPLAY_LIBM_UP)
+    for target in ("m4f", "m0p"):
+        runs = read_standup(FW / "run" / f"{target}_double.txt")
+        for case, v in CASES.items():
+            for order in ORDERS:
+                host = read_run(ROOT / "build" / "runs" / "double" / f"{case}_order{order}.csv")
+                res = UE.rounding_excess(runs[(case, order)], host, UE.envelope(host, ROOT))
+                assert res["excess"] < 1.0, (target, case, order, res)
+                # a reading flips with probability ~ |d psi'| / LSB per step: < 1e-3 over the stand-up,
+                # whose envelope is below 1e-10 rad
+                assert res["first_reading_difference"] > at(host, v["t_f"]), (target, case, order, res)
+
+
+@needs("arm", "qemu")
+def test_rounding_envelope_is_the_open_loop_growth_and_rejects_what_it_should(emulated):
+    """The double envelope (verify/firmware/ulp_envelope.py) grows at the upright pendulum's open-loop
+    pole, and a difference beyond it is reported: a torque a fixed 1e-13 relative (450 ulp) or
+    1e-15 N m (about 5 ulp) off at every step, a psi twice the tolerance off."""
+    from verify.clib import wip as clib
+    build_target(UE.REPLAY)
+    build_target(UE.REPLAY_LIBM_UP)
+    build_target("build/double/libwip.so")
+    lib = clib.load("double")
+    eps = 1e-6
+    jac = np.zeros((4, 4))
+    for j in range(4):
+        x = np.zeros(4)
+        x[j] = eps
+        hi = [x[2], x[3], *lib.forward_dynamics(x[:2], x[2:], 0.0)]
+        x[j] = -eps
+        lo = [x[2], x[3], *lib.forward_dynamics(x[:2], x[2:], 0.0)]
+        jac[:, j] = (np.array(hi) - np.array(lo)) / (2 * eps)
+    lam = max(np.linalg.eigvals(jac).real)
+    case, order = "experiment", 5
+    host = read_run(ROOT / "build" / "runs" / "double" / f"{case}_order{order}.csv")
+    env = UE.envelope(host, ROOT)
+    t = host["t"]
+    late = t > 1.0
+    rate = np.polyfit(t[late], np.log(env[late]), 1)[0]
+    assert 6.0 < lam < 10.0 and abs(rate - lam) < 0.02 * lam, (rate, lam)     # 7.84 1/s both
+    target = read_standup(FW / "run" / "m4f_double.txt")[(case, order)]
+    assert UE.rounding_excess(target, host, env)["excess"] < 1.0
+
+    def excess(psi):
+        run = dict(target, psi=psi)
+        return UE.rounding_excess(run, host, env)["excess"]
+
+    exe = ROOT / UE.REPLAY
+    assert excess(UE.replay(exe, host["psi"][0], host["tau_w"] * (1 + 1e-13))) > 10.0
+    assert excess(UE.replay(exe, host["psi"][0], host["tau_w"] + 1e-15)) > 1.0
+    k = 2000
+    bumped = target["psi"].copy()
+    bumped[k:] += 2 * (UE.K * env[k:] + np.spacing(np.abs(host["psi"][k:])))
+    assert excess(bumped) >= 1.0
 
 
 @needs("arm", "qemu")

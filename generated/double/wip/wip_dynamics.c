@@ -25,11 +25,11 @@ IPC_INLINE void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[
 
 IPC_INLINE void wip_inverse_dynamics_unchecked(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w)
 {
-    const ipc_real_t _tmp0 = 0.0216*cos(psi);
-    const ipc_real_t _d12 = _tmp0 - 0.0036;
+    const ipc_real_t _tmp0 = cos(psi);
+    const ipc_real_t _e = _tmp0 - 0.16666666666666666;
     const ipc_real_t _v = 0.01*(dpsi - dtheta_w);
-    const ipc_real_t _den = _tmp0 + 0.0108;
-    *tau_w = -_v + (ddpsi*((_d12*_d12) - 0.001230336) + (-0.0216*(dpsi*dpsi)*_d12 + 0.061026048000000006)*sin(psi))/_den;
+    const ipc_real_t _den = 46.2962962962963*_tmp0 + 23.14814814814815;
+    *tau_w = -_v + (ddpsi*((_e*_e) - 2.637037037037037) + (-_e*(dpsi*dpsi) + 130.8)*sin(psi))/_den;
 }
 
 IPC_INLINE int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w)

@@ -40,7 +40,7 @@ void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const i
  * @param[in]  ddpsi desired psi'' (q''* of (18)) [rad/s^2]
  * @param[out] tau_w wheel torque [N m]
  *
- * Total ops: 18
+ * Total ops: 17
  */
 void wip_inverse_dynamics_unchecked(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
 
@@ -59,7 +59,7 @@ void wip_inverse_dynamics_unchecked(const ipc_real_t psi, const ipc_real_t dpsi,
  * @return WIP_OK, WIP_ERR_DOMAIN if !(fabsf(psi) <= WIP_PSI_DOMAIN), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 18
+ * Total ops: 17
  */
 int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
 

@@ -65,6 +65,9 @@ CONTRACTS = {
     "biped_zoh_hyperbolic": ["Domain: w2 > 0, dt > 0, |inv_hm| <= 1e6, w2 dt^2 <= 100: A, B finite",
                              "(beyond, cosh overflows: inf in float from w2 dt^2 ~ 7.8e3).", _OUTSIDE],
     "biped_zoh_trigonometric": ["Domain: w2 < 0, dt > 0, |inv_hm| <= 1e6: A, B finite.", _OUTSIDE],
+    "biped_zoh_series_entries": ["Domain: w2 finite, dt > 0 finite, |w2 dt^2| <= BIPED_Z_SERIES: finite.", _OUTSIDE],
+    "biped_zoh_hyperbolic_entries": ["Domain: w2 > 0, dt > 0, w2 dt^2 <= 100: finite.", _OUTSIDE],
+    "biped_zoh_trigonometric_entries": ["Domain: w2 < 0, dt > 0: finite.", _OUTSIDE],
     "biped_pend_accel": ["Domain: finite inputs, m_pend > 0, h > 0: finite unless the result overflows.", _OUTSIDE],
     "biped_pend_force": ["Domain: finite inputs, m_pend > 0, h > 0: finite unless the result overflows.", _OUTSIDE],
     "biped_wheel_step": ["Domain: finite inputs, I_wheel > 0, dt > 0: finite unless the result overflows.", _OUTSIDE],
@@ -125,6 +128,18 @@ def _kernel_functions(p: BipedParams, precision: Precision) -> list:
             [w2a, dta, ihma],
             [Arg("A", A, "-, s, 1/s, -", "state transition, row-major", array=True),
              Arg("B", B, "m/(N m), 1/(N m s)", "input matrix for M_pend", array=True)],
+            precision, CT, notes=[note]))
+        # The three distinct entries at unit gain, for biped_zoh: A = [C, S, w2 S, C], B = [Bx, S] inv_hm.
+        # The dispatcher's branches then merge three values, not six, and it forms the products after
+        # the merge, as the hand floor does (own instructions per call, gcc -O2: 57 -> 54 double,
+        # 55 -> 54 float; hand 55).
+        A1, B1 = m.zoh_pendulum_exprs(kind, sp.Integer(1))
+        fns.append(build_function(
+            f"biped_zoh_{kind}_entries", "The distinct entries C, S, Bx of (24) at unit gain "
+            "(A = [C, S, w2 S, C], B = [Bx, S] inv_hm), as biped_zoh assembles them.", eq,
+            [w2a, dta],
+            [Arg("C", [A1[0]], "-", "A[0] = A[3]"), Arg("S", [A1[1]], "s", "A[1]"),
+             Arg("Bx", [B1[0]], "s^2", "B[0] / inv_hm")],
             precision, CT, notes=[note]))
     xa = Arg("x_pend", [m.x_pend], "m", "pendulum position")
     zda = Arg("ddz_pend", [m.ddz_pend], "m/s^2", "pendulum vertical acceleration z_pend''")

@@ -92,10 +92,17 @@ def ours(k: KN.Kernel, mode: str, precision: str, generated: Path, core: bool = 
            + (f"    const {struct} *P = (const {struct} *)(const void *)p;\n" if struct else "    (void)p;\n")
            + f"    {call};\n}}\n")
     inc = [generated / precision, generated / precision / mod, ROOT / "runtime_c" / mod]
-    fns = [fn] + ([f"biped_zoh_{k}" for k in ("series", "hyperbolic", "trigonometric")] if k.name == "zoh" else [])
+    fns = [fn] + (_zoh_callees(text) if k.name == "zoh" else [])
     if not core and re.search(rf"\b{fn}_unchecked\(", text):   # a checked function calls its core: count both
         fns.append(f"{fn}_unchecked")
     return src, False, fns, ours_generation_seconds(fns, mode, precision), inc
+
+
+def _zoh_callees(text: str) -> list[str]:
+    """The forms the biped_zoh dispatcher calls (biped_zoh_<form>, or their _entries): counted with it."""
+    body = text[text.index("void biped_zoh("):]
+    body = body[:body.index("\n}\n")]
+    return sorted(set(re.findall(r"\b(biped_zoh_\w+)\(", body)))
 
 
 def _module_of(base: str) -> str:

@@ -26,7 +26,7 @@
 
 #include "ipc_real.h"
 
-#define FZ_MAX_NAMES 96
+#define FZ_MAX_NAMES 128
 
 typedef struct {
     const char *name;

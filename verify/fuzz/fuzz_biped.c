@@ -15,9 +15,11 @@
 #if IPC_REAL_IS_FLOAT
 #define FZ_MODERATE IPC_REAL(1e6)
 #define FZ_TOL IPC_REAL(2e-5)
+#define FZ_MIN_NORMAL IPC_REAL(1.17549435e-38)
 #else
 #define FZ_MODERATE IPC_REAL(1e12)
 #define FZ_TOL IPC_REAL(1e-11)
+#define FZ_MIN_NORMAL IPC_REAL(2.2250738585072014e-308)
 #endif
 
 static int moderate(ipc_real_t x)
@@ -36,6 +38,22 @@ static int moderate_all(const ipc_real_t *v, int n)
 }
 
 /* ---------------------------------------------------------------- kernels */
+
+/* The entries C, S, Bx of a form (biped_zoh_<form>_entries, what biped_zoh assembles) are its A[0] = A[3],
+ * A[1] and B[0] / inv_hm, and w2 S, S inv_hm its A[2], B[1], to rounding (products in another order; a
+ * subnormal result, e.g. B[0] ~ dt^2 for dt ~ 1e-160, has an absolute ulp of its own). */
+static int zoh_entries_match(const ipc_real_t A[4], const ipc_real_t B[2], ipc_real_t w2, ipc_real_t inv_hm,
+                             ipc_real_t C, ipc_real_t S, ipc_real_t Bx)
+{
+    const ipc_real_t got[6] = {C, S, w2 * S, C, Bx * inv_hm, S * inv_hm};
+    const ipc_real_t ref[6] = {A[0], A[1], A[2], A[3], B[0], B[1]};
+    for (int i = 0; i < 6; ++i) {
+        if (!isfinite(got[i]) || IPC_FABS(got[i] - ref[i]) > FZ_TOL * IPC_FABS(ref[i]) + IPC_REAL(4.0) * FZ_MIN_NORMAL * FZ_TOL) {
+            return 0;
+        }
+    }
+    return 1;
+}
 
 static void fuzz_zoh(fz_t *f)
 {
@@ -62,22 +80,33 @@ static void fuzz_zoh(fz_t *f)
                      "biped_zoh: flight (w2 = 0) gives exactly [[1, dt], [0, 1]]");
         }
     }
-    /* the three forms, each in its own domain */
+    /* the three forms, each in its own domain, and their entries */
     if (isfinite(w2) && isfinite(dt) && dt > IPC_REAL(0.0) && dt <= IPC_REAL(0.1) && moderate(inv_hm)) {
+        ipc_real_t C, S, Bx;
         const ipc_real_t z = w2 * dt * dt;
         if (IPC_FABS(z) <= BIPED_Z_SERIES) {
             FZ_CALL(f, biped_zoh_series);
             biped_zoh_series(w2, dt, inv_hm, A, B);
             FZ_CHECK(f, fz_all_finite(A, 4) && fz_all_finite(B, 2), "biped_zoh_series: finite for |z| <= 1");
+            FZ_CALL(f, biped_zoh_series_entries);
+            biped_zoh_series_entries(w2, dt, &C, &S, &Bx);
+            FZ_CHECK(f, zoh_entries_match(A, B, w2, inv_hm, C, S, Bx), "biped_zoh_series_entries: its form's entries");
         } else if (z > IPC_REAL(0.0) && z <= BIPED_COMP_Z_MAX) {
             FZ_CALL(f, biped_zoh_hyperbolic);
             biped_zoh_hyperbolic(w2, dt, inv_hm, A, B);
             FZ_CHECK(f, fz_all_finite(A, 4) && fz_all_finite(B, 2), "biped_zoh_hyperbolic: finite for 0 < z <= 100");
+            FZ_CALL(f, biped_zoh_hyperbolic_entries);
+            biped_zoh_hyperbolic_entries(w2, dt, &C, &S, &Bx);
+            FZ_CHECK(f, zoh_entries_match(A, B, w2, inv_hm, C, S, Bx), "biped_zoh_hyperbolic_entries: its form's entries");
         } else if (z < IPC_REAL(0.0)) {
             FZ_CALL(f, biped_zoh_trigonometric);
             biped_zoh_trigonometric(w2, dt, inv_hm, A, B);
+            FZ_CALL(f, biped_zoh_trigonometric_entries);
+            biped_zoh_trigonometric_entries(w2, dt, &C, &S, &Bx);
             if (-z <= BIPED_COMP_Z_MAX) {
                 FZ_CHECK(f, fz_all_finite(A, 4) && fz_all_finite(B, 2), "biped_zoh_trigonometric: finite for z < 0");
+                FZ_CHECK(f, zoh_entries_match(A, B, w2, inv_hm, C, S, Bx),
+                         "biped_zoh_trigonometric_entries: its form's entries");
             }
         }
     }

@@ -120,3 +120,28 @@ def test_lambda_product_is_one_periodic_gait_with_flight(precision, tol):
     Ginv = np.array([[1.0, -ref.gamma_p], [1.0, ref.gamma_q]])
     L = Ginv @ ref.phi_cyc @ np.linalg.inv(Ginv)
     assert np.allclose(L, np.diag([ref.lam_p, ref.lam_q]), atol=1e-12 * ref.lam_q)
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_dispatcher_assembles_the_forms(precision):
+    """biped_zoh assembles A, B from its form's entries (biped_zoh_<form>_entries: A = [C, S, w2 S, C],
+    B = [Bx, S] inv_hm): equal to the public form biped_zoh_<form> to a few ulp (the same values,
+    products rounded in another order), on every branch."""
+    from derive.biped.takenaka import Z_SERIES
+    from verify.clib.biped import load
+    ffi, lib = load(precision)
+    real = np.float64 if precision == "double" else np.float32
+    eps = float(np.finfo(real).eps)
+    inv_hm = 0.37                                             # any gain: B is linear in it
+    seen = set()
+    for dt in DTS:
+        for w2 in W2:
+            z = (real(dt) * real(dt)) * real(w2)              # as biped_zoh computes it
+            form = "series" if abs(z) <= real(Z_SERIES) else "hyperbolic" if z > 0 else "trigonometric"
+            seen.add(form)
+            A, B = zoh(precision, w2, dt, inv_hm)
+            A2, B2 = ffi.new("ipc_real_t[4]"), ffi.new("ipc_real_t[2]")
+            getattr(lib, f"biped_zoh_{form}")(w2, dt, inv_hm, A2, B2)
+            got, ref = np.array(A + B), np.array(list(A2) + list(B2))
+            assert np.all(np.abs(got - ref) <= 4 * eps * np.abs(ref)), (precision, form, w2, dt, got, ref)
+    assert seen == {"series", "hyperbolic", "trigonometric"}

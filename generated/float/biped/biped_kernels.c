@@ -22,6 +22,15 @@ IPC_INLINE void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const
     B[1] = _tmp3*inv_hm;
 }
 
+IPC_INLINE void biped_zoh_series_entries(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t *C, ipc_real_t *S, ipc_real_t *Bx)
+{
+    const ipc_real_t _tmp0 = (dt*dt);
+    const ipc_real_t _tmp1 = _tmp0*w2;
+    *C = _tmp1*(_tmp1*((0.0013888889f)*_tmp1 + 0.041666668f) + 0.5f) + 1;
+    *S = dt*(_tmp1*(_tmp1*((0.0001984127f)*_tmp1 + 0.008333334f) + 0.16666667f) + 1);
+    *Bx = _tmp0*(_tmp1*(_tmp1*((2.4801588e-05f)*_tmp1 + 0.0013888889f) + 0.041666668f) + 0.5f);
+}
+
 IPC_INLINE void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t _tmp0 = sqrtf(w2);
@@ -39,6 +48,17 @@ IPC_INLINE void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, c
     B[1] = _tmp6*inv_hm;
 }
 
+IPC_INLINE void biped_zoh_hyperbolic_entries(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t *C, ipc_real_t *S, ipc_real_t *Bx)
+{
+    const ipc_real_t _tmp0 = sqrtf(w2);
+    const ipc_real_t _tmp1 = sinhf((0.5f)*_tmp0*dt);
+    const ipc_real_t _tmp2 = (_tmp1*_tmp1);
+    const ipc_real_t _tmp3 = 2*_tmp2;
+    *C = _tmp3 + 1;
+    *S = 2*sqrtf(_tmp2 + 1)*_tmp1/_tmp0;
+    *Bx = _tmp3/w2;
+}
+
 IPC_INLINE void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t _tmp0 = sqrtf(-w2);
@@ -53,6 +73,17 @@ IPC_INLINE void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt
     A[3] = _tmp4;
     B[0] = -_tmp3*inv_hm/w2;
     B[1] = _tmp5*inv_hm;
+}
+
+IPC_INLINE void biped_zoh_trigonometric_entries(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t *C, ipc_real_t *S, ipc_real_t *Bx)
+{
+    const ipc_real_t _tmp0 = sqrtf(-w2);
+    const ipc_real_t _tmp1 = (0.5f)*_tmp0*dt;
+    const ipc_real_t _tmp2 = sinf(_tmp1);
+    const ipc_real_t _tmp3 = 2*(_tmp2*_tmp2);
+    *C = 1 - _tmp3;
+    *S = 2*cosf(_tmp1)*_tmp2/_tmp0;
+    *Bx = -_tmp3/w2;
 }
 
 IPC_INLINE void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const ipc_real_t M_pend, const ipc_real_t m_pend, const ipc_real_t h, const ipc_real_t g, ipc_real_t *ddx_pend)
@@ -157,11 +188,19 @@ IPC_INLINE void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, const i
 IPC_INLINE void biped_zoh(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2])
 {
     const ipc_real_t z = (dt * dt) * w2;   /* as biped_zoh_series computes it: one product once inlined */
+    ipc_real_t C, S, Bx;
     if (IPC_FABS(z) <= BIPED_Z_SERIES) {
-        biped_zoh_series(w2, dt, inv_hm, A, B);
+        biped_zoh_series_entries(w2, dt, &C, &S, &Bx);
     } else if (z > 0.0f) {
-        biped_zoh_hyperbolic(w2, dt, inv_hm, A, B);
+        biped_zoh_hyperbolic_entries(w2, dt, &C, &S, &Bx);
     } else {
-        biped_zoh_trigonometric(w2, dt, inv_hm, A, B);
+        biped_zoh_trigonometric_entries(w2, dt, &C, &S, &Bx);
     }
+    /* Stored last pair first: gcc then pairs them (x86-64) with one register copy fewer. */
+    B[0] = Bx * inv_hm;
+    B[1] = S * inv_hm;
+    A[2] = w2 * S;
+    A[3] = C;
+    A[0] = C;
+    A[1] = S;
 }

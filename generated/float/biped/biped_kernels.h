@@ -30,6 +30,23 @@
 void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
 
 /**
+ * The distinct entries C, S, Bx of (24) at unit gain (A = [C, S, w2 S, C], B = [Bx, S] inv_hm), as biped_zoh assembles them.
+ * Paper: Takenaka (24), Taylor series in z = w2 dt^2.
+ * For |w2 dt^2| <= 0.001 (incl. w2 = 0, flight); terms to z^3, truncation < 2.5e-17 relative.
+ * Domain: w2 finite, dt > 0 finite, |w2 dt^2| <= BIPED_Z_SERIES: finite.
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ *
+ * @param[in]  w2 (g + z_pend'')/h [1/s^2]
+ * @param[in]  dt sampling period, > 0 [s]
+ * @param[out] C A[0] = A[3] [-]
+ * @param[out] S A[1] [s]
+ * @param[out] Bx B[0] / inv_hm [s^2]
+ *
+ * Total ops: 29
+ */
+void biped_zoh_series_entries(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t *C, ipc_real_t *S, ipc_real_t *Bx);
+
+/**
  * Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.
  * Paper: Takenaka (24), exact form for w2 > 0.
  * Half angle h = sinh(x/2): cosh x = 1 + 2h^2, sinh x = 2h sqrt(1 + h^2), no cancellation, one sinh.  Needs w2 > 0.
@@ -48,6 +65,23 @@ void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t
 void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
 
 /**
+ * The distinct entries C, S, Bx of (24) at unit gain (A = [C, S, w2 S, C], B = [Bx, S] inv_hm), as biped_zoh assembles them.
+ * Paper: Takenaka (24), exact form for w2 > 0.
+ * Half angle h = sinh(x/2): cosh x = 1 + 2h^2, sinh x = 2h sqrt(1 + h^2), no cancellation, one sinh.  Needs w2 > 0.
+ * Domain: w2 > 0, dt > 0, w2 dt^2 <= 100: finite.
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ *
+ * @param[in]  w2 (g + z_pend'')/h [1/s^2]
+ * @param[in]  dt sampling period, > 0 [s]
+ * @param[out] C A[0] = A[3] [-]
+ * @param[out] S A[1] [s]
+ * @param[out] Bx B[0] / inv_hm [s^2]
+ *
+ * Total ops: 15
+ */
+void biped_zoh_hyperbolic_entries(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t *C, ipc_real_t *S, ipc_real_t *Bx);
+
+/**
  * Zero-order-hold A(k), B(k) of the pendulum (3), input M_pend.
  * Paper: Takenaka (24), exact form for w2 < 0.
  * Half angle: cos x = 1 - 2 sin^2(x/2), sin x = 2 sin(x/2) cos(x/2), no cancellation.  Needs w2 < 0.
@@ -63,6 +97,23 @@ void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_re
  * Total ops: 18
  */
 void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t inv_hm, ipc_real_t A[4], ipc_real_t B[2]);
+
+/**
+ * The distinct entries C, S, Bx of (24) at unit gain (A = [C, S, w2 S, C], B = [Bx, S] inv_hm), as biped_zoh assembles them.
+ * Paper: Takenaka (24), exact form for w2 < 0.
+ * Half angle: cos x = 1 - 2 sin^2(x/2), sin x = 2 sin(x/2) cos(x/2), no cancellation.  Needs w2 < 0.
+ * Domain: w2 < 0, dt > 0: finite.
+ * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ *
+ * @param[in]  w2 (g + z_pend'')/h [1/s^2]
+ * @param[in]  dt sampling period, > 0 [s]
+ * @param[out] C A[0] = A[3] [-]
+ * @param[out] S A[1] [s]
+ * @param[out] Bx B[0] / inv_hm [s^2]
+ *
+ * Total ops: 15
+ */
+void biped_zoh_trigonometric_entries(const ipc_real_t w2, const ipc_real_t dt, ipc_real_t *C, ipc_real_t *S, ipc_real_t *Bx);
 
 /**
  * Horizontal acceleration of the compensating pendulum.
@@ -276,8 +327,10 @@ void biped_target_lpf(const ipc_real_t y, const ipc_real_t u, const ipc_real_t a
 
 /**
  * Zero-order-hold A(k), B(k) of the pendulum (3) for any w2: dispatches on
- * z = w2 dt^2 to biped_zoh_series (|z| <= BIPED_Z_SERIES, covers flight
- * w2 = 0), biped_zoh_hyperbolic (z > 0) or biped_zoh_trigonometric (z < 0).
+ * z = w2 dt^2 to the series (|z| <= BIPED_Z_SERIES, covers flight w2 = 0),
+ * hyperbolic (z > 0) or trigonometric (z < 0) form, through their entries
+ * (biped_zoh_<form>_entries: A = [C, S, w2 S, C], B = [Bx, S] inv_hm; equal to
+ * biped_zoh_<form> to rounding).
  * Finite and accurate on both sides of w2 = 0; det A = 1 to rounding.
  * Paper: Takenaka (24).
  * Domain: w2 finite, |inv_hm| <= 1e6, dt > 0 finite, |w2 dt^2| <= 100 (biped_comp

@@ -11,7 +11,9 @@ which the CSE then shares:
   factor_numeric      sums whose terms share a numeric coefficient become
                       ``k * g`` with ``g`` a new intermediate (the sum once)
   solve_linear        x = M^-1 b by the adjugate over named entries, the
-                      determinant from those entries and one reciprocal
+                      determinant from those entries and one reciprocal; a folded
+                      symmetric 2x2: Cramer for one unknown over a determinant
+                      that does not cancel, back substitution for the other
   common_factors      a x + a y + b -> a (x + y) + b in every sum, greedily
   forward_derivatives d outputs / d variables through the intermediates
                       (chain rule, forward mode), so a Jacobian reuses the
@@ -105,6 +107,13 @@ def solve_linear(M: sp.Matrix, b: Sequence[sp.Expr], prefix: str = "_m",
     derived constant of the run-time parameter set), one multiplication fewer than the
     adjugate row, and the two rows no longer have the same shape (which gcc -O2 otherwise
     packs into two-lane vector code with shuffles that cost more than they save).
+
+    Symmetric n = 2 with both diagonal entries numbers (folded parameters): ``_solve_folded_2x2``,
+    for accuracy.  x_i (i: the larger diagonal entry, the WIP's psi'') by Cramer, divided once by a
+    determinant expanded over sin / cos so that its terms do not cancel; x_j by back substitution.
+    WIP folded, err/(u kappa) (docs/bench_accuracy.md), double / float: fd 0.94 / 0.93 -> 0.81 / 0.82
+    (SymPy 0.81 / 0.78), A,B 1.11 / 1.08 -> 1.03 / 0.88 (best fair peer 0.98 / 0.91); own Ir gcc fd
+    48 -> 47, A,B 113 / 109 -> 116 / 112 (hand floor 52, 121 / 117; best peer 59, 136).
     """
     n = M.shape[0]
     if M.shape != (n, n) or n > 3:
@@ -128,18 +137,15 @@ def solve_linear(M: sp.Matrix, b: Sequence[sp.Expr], prefix: str = "_m",
         s = sp.Symbol(f"{prefix}b{i}", real=True)
         defs.append((s, e))
         r.append(s)
+    if (n == 2 and variables is not None and E[1, 0] == E[0, 1]
+            and all(sp.sympify(M[k, k]).is_Number and M[k, k] != 0 for k in (0, 1))):
+        return _solve_folded_2x2(M, b, E, defs, prefix, set(variables))
     inv = sp.Symbol(f"{prefix}inv", real=True)
     defs.append((inv, 1 / E.det(method="berkowitz").expand()))
     adj = E.adjugate()
     if n == 2 and variables is not None:
         state = set(variables)
         order = (1, 0)
-        if (all(sp.sympify(M[j, j]).is_Number for j in (0, 1)) and abs(M[0, 0]) > abs(M[1, 1])
-                and sp.simplify(M[0, 1] - M[1, 0]) == 0):
-            # Accuracy: x_j inherits x_i's error times |M[j, i] / M[j, j]|; with M symmetric, back-
-            # substitute the unknown of the larger diagonal entry (WIP folded: d12 / d11 ~ 0.2 against
-            # d12 / d22 ~ 1.25).  Same operations either way.
-            order = (0, 1)
         for j in order:
             if not (sp.sympify(M[j, j]).free_symbols & state) and M[j, j] != 0:
                 i = 1 - j
@@ -150,6 +156,116 @@ def solve_linear(M: sp.Matrix, b: Sequence[sp.Expr], prefix: str = "_m",
                 out[j] = (r[j] - E[j, i] * xi) / E[j, j]
                 return defs, out
     return defs, [sp.expand(sum(adj[i, j] * r[j] for j in range(n))) * inv for i in range(n)]
+
+
+def _solve_folded_2x2(M: sp.Matrix, b: Sequence[sp.Expr], E: sp.Matrix, defs: Defs, prefix: str,
+                      state: set) -> tuple[Defs, list[sp.Expr]]:
+    """x = M^-1 b for a symmetric 2x2 with a numeric (folded) diagonal, written for accuracy.
+
+    Measured on the compiled WIP fd / A,B of every candidate (docs/bench_accuracy.md, "The forms
+    measured"); the figures are err/(u kappa), median of 10 seeds, double / float:
+
+    - Cramer for x_i, back substitution x_j = (b_j - M[j, i] x_i) / M[j, j] for the other, with i the
+      unknown of the LARGER diagonal entry: x_j gets x_i's error times |M[j, i] / M[j, j]|, which in
+      units of x_j's own size (|x_j| ~ |b| M[i, i] / det) is |M[i, j]| / M[i, i] -- 0.21 for the WIP's
+      psi'' primary, 1.25 for theta_w'' primary.  (theta_w'' primary with the same numerator and
+      det: 0.92 / 0.87, numpy emulation.)
+    - The numerator M[j, j] b_i - M[i, j] b_j with M[j, j] multiplied into the numbers of b_i's own
+      terms (one rounded constant, k_2 d22 = 0.061026048, on the gravity term instead of k_2 and
+      1/d11); the terms of b_i that b_j has negated (motor torque, axle viscosity) stay one sum.
+      With 0.0144 * mb0 unexpanded instead: 1.00 / 1.02 (numpy emulation).
+    - One division by det, no reciprocal (fd: one rounding fewer, one instruction fewer; A,B shares
+      1/det through the CSE): with 1/det and a product 0.88 / 0.82.
+    - det from ``_det_form``: 0.000750816 + 0.00015552 cos psi + (0.0216 sin psi)^2, no cancellation;
+      0.001230336 - d12^2 gives 1.01 / 0.86, Horner in cos 1.01 / 0.88.
+    Taken: fd 0.81 / 0.82, A,B 1.03 / 0.88; the same emulation over 12 other parameter sets (each
+    parameter x 0.3..3) gives the same ranking (mean 1.43 / 1.08 before, 1.25 / 0.84 now, SymPy's
+    1.22 / 0.80), so the form is not fitted to how params/wip.toml's constants happen to round.
+    """
+    i = 0 if abs(M[0, 0]) >= abs(M[1, 1]) else 1      # Cramer for x_i, back substitution for x_j
+    j = 1 - i
+    # The force that acts equal and opposite on both rows (the WIP's motor torque and axle viscosity)
+    # stays one named sum o; M[j, j] is folded into the numbers of the rest of b_i (k_2 d22: one
+    # rounded constant on the gravity term instead of k_2 and 1/d11).
+    t_i = sp.Add.make_args(sp.expand(b[i]))
+    t_j = set(sp.Add.make_args(sp.expand(-b[j])))
+    o = sp.Add(*[t for t in t_i if t in t_j])
+    rest_i, rest_j = sp.expand(b[i]) - o, sp.expand(b[j]) + o
+    defs = [(s, e) for s, e in defs if not str(s).startswith(f"{prefix}b")]
+    mo: sp.Expr = sp.S.Zero
+    if o != 0:
+        mo = sp.Symbol(f"{prefix}o", real=True)
+        defs.append((mo, o))
+    # The off-diagonal entry named with the adjugate's sign (a = -M[0, 1]): a x + b, not -m x + b,
+    # which gcc computes with an extra sign flip where -m is shared.
+    m = E[0, 1]
+    a = sp.Symbol(f"{prefix}a01", real=True)
+    if m.is_Symbol:
+        defs = [(a, -e) if s == m else (s, e) for s, e in defs]
+        E = E.xreplace({m: -a})
+    det_e, shared = _det_form(E, dict(defs), state, prefix)
+    rj = sp.Symbol(f"{prefix}b{j}", real=True)
+    for sym, e in shared:      # b_j's centrifugal term beta sin(psi) psi'^2 reads the named beta sin(psi)
+        rest_j = sp.Add(*[_reuse(t, e, sym) for t in sp.Add.make_args(rest_j)])
+    defs += shared
+    defs.append((rj, -mo + rest_j))
+    det = sp.Symbol(f"{prefix}det", real=True)
+    defs.append((det, det_e))
+    xi = sp.Symbol(f"{prefix}x{i}", real=True)
+    defs.append((xi, (sp.expand(M[j, j] * rest_i) + M[j, j] * mo - E[i, j] * rj) / det))
+    out: list = [None, None]
+    out[i] = xi
+    out[j] = (rj - E[j, i] * xi) / M[j, j]
+    return defs, out
+
+
+def _reuse(t: sp.Expr, e: sp.Expr, sym: sp.Symbol) -> sp.Expr:
+    """t as +-(t / e) sym when t is e times a product without a number of its own, else t unchanged."""
+    k, q = (t / e).as_coeff_Mul()
+    if abs(float(k)) == 1.0 and not (q.free_symbols & e.free_symbols) and not q.has(*e.atoms(sp.Function)):
+        return sp.sign(k) * q * sym
+    return t
+
+
+def _coefficient_l1(e: sp.Expr) -> float:
+    """Sum of |numeric coefficient| over the terms of e: with |sin|, |cos| <= 1, a bound on the sum of
+    the terms' magnitudes, so the smaller it is against det itself, the less the sum cancels."""
+    return float(sum(abs(t.as_coeff_Mul()[0]) for t in sp.Add.make_args(e)))
+
+
+def _det_form(E: sp.Matrix, entries: dict, state: set, prefix: str) -> tuple[sp.Expr, Defs]:
+    """det E of a folded 2x2: over the named entries (d11 d22 - a^2), or, when it is smaller by
+    _coefficient_l1, expanded over sin / cos of the state with sin^2 + cos^2 = 1 applied either way.
+    A k sin^2 (k cos^2) term with k = r^2, r the coefficient of cos (sin) in an entry, becomes (r sin)^2
+    with r sin named (returned as a definition for the caller to place): the WIP's beta^2 sin^2 psi =
+    (beta sin psi)^2, beta sin psi also in the centrifugal term.  Returns (det, definitions)."""
+    named = E.det(method="berkowitz").expand()
+    full = sp.expand(named.xreplace(entries))
+    if not full.free_symbols <= state or not full.atoms(sp.sin, sp.cos):
+        return named, []
+    best = full
+    for x in sorted({f.args[0] for f in full.atoms(sp.sin, sp.cos)}, key=sp.default_sort_key):
+        for old, new in ((sp.cos(x) ** 2, 1 - sp.sin(x) ** 2), (sp.sin(x) ** 2, 1 - sp.cos(x) ** 2)):
+            cand = sp.expand(best.subs(old, new))
+            if _coefficient_l1(cand) < _coefficient_l1(best):
+                best = cand
+    if _coefficient_l1(best) >= _coefficient_l1(full):
+        return named, []
+    other = {sp.sin: sp.cos, sp.cos: sp.sin}
+    roots = [(t.as_coeff_Mul()[0], f) for e in entries.values() for t in sp.Add.make_args(sp.expand(e))
+             for f in sp.Mul.make_args(t) if isinstance(f, (sp.sin, sp.cos))]
+    terms, shared = [], []
+    for t in sp.Add.make_args(best):
+        k, rest = t.as_coeff_Mul()
+        if isinstance(rest, sp.Pow) and rest.exp == 2 and isinstance(rest.base, (sp.sin, sp.cos)) and k > 0:
+            r = next((abs(r) for r, f in roots if type(f) is other[type(rest.base)] and f.args == rest.base.args
+                      and abs(float(r * r - k)) <= 1e-15 * float(k)), None)
+            if r is not None:
+                sym = sp.Symbol(f"{prefix}r{len(shared)}", real=True)
+                shared.append((sym, r * rest.base))
+                t = sym ** 2
+        terms.append(t)
+    return sp.Add(*terms), shared
 
 
 def forward_derivatives(defs: Defs, outputs: Sequence[sp.Expr], variables: Sequence[sp.Symbol],
@@ -181,9 +297,21 @@ def forward_derivatives(defs: Defs, outputs: Sequence[sp.Expr], variables: Seque
                 d += sp.diff(e, s) * ds
         return d
 
+    quot = {}
+    for s, e in defs:
+        den = next((f.base for f in sp.Mul.make_args(e) if isinstance(f, sp.Pow) and f.exp == -1
+                    and f.base in syms), None) if isinstance(e, sp.Mul) else None
+        if den is not None:
+            quot[s] = (e * den, den)
     for s, e in defs:
         for j, v in enumerate(variables):
-            if s in recip:
+            if s in quot:
+                # s = n / u (a division, not a reciprocal): ds = (dn - s du) / u, one division again.
+                n, u = quot[s]
+                du = total(u, v)
+                dn = total(n, v)
+                d = (dn - s * du) / u if du != 0 else dn / u
+            elif s in recip:
                 # s = 1/u: ds = -s^2 du reuses the reciprocal (no second division by u^2).
                 du = total(recip[s], v)
                 d = -s * s * du if du != 0 else sp.S.Zero

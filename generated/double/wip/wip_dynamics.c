@@ -10,17 +10,18 @@
 
 IPC_INLINE void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2])
 {
-    const ipc_real_t _tmp0 = sin(q[0]);
+    const ipc_real_t _tmp0 = cos(q[0]);
+    const ipc_real_t _tmp1 = sin(q[0]);
     const ipc_real_t _g0 = -dq[0] + dq[1];
-    const ipc_real_t _s0 = 0.01*_g0 - tau_w;
-    const ipc_real_t _m01 = 0.0216*cos(q[0]) - 0.0036;
-    const ipc_real_t _mb0 = _s0 + 4.23792*_tmp0;
-    const ipc_real_t _mb1 = -_s0 + 0.0216*(dq[0]*dq[0])*_tmp0;
-    const ipc_real_t _minv = 1.0/((0.001230336 - (_m01*_m01)));
-    const ipc_real_t _mx1 = _minv*(-_m01*_mb0 + 0.08544*_mb1);
-    const ipc_real_t _g1 = -_m01*_mx1 + _mb0;
-    ddq[0] = 11.704119850187267*_g1;
-    ddq[1] = _mx1;
+    const ipc_real_t _ma01 = 0.0036 - 0.0216*_tmp0;
+    const ipc_real_t _mo = 0.01*_g0 - tau_w;
+    const ipc_real_t _mr0 = 0.0216*_tmp1;
+    const ipc_real_t _mb1 = -_mo + _mr0*(dq[0]*dq[0]);
+    const ipc_real_t _mdet = (_mr0*_mr0) + 0.00015552*_tmp0 + 0.000750816;
+    const ipc_real_t _mx0 = (_ma01*_mb1 + 0.014400000000000001*_mo + 0.061026048000000006*_tmp1)/_mdet;
+    const ipc_real_t _g1 = _ma01*_mx0 + _mb1;
+    ddq[0] = _mx0;
+    ddq[1] = 69.44444444444444*_g1;
 }
 
 IPC_INLINE void wip_inverse_dynamics_unchecked(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w)
@@ -67,23 +68,25 @@ IPC_INLINE void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2],
     const ipc_real_t _tmp0 = cos(q[0]);
     const ipc_real_t _tmp1 = 0.0216*_tmp0;
     const ipc_real_t _tmp2 = sin(q[0]);
-    const ipc_real_t _tmp3 = (dq[0]*dq[0]);
-    const ipc_real_t _tmp5 = 0.0432*_tmp2;
+    const ipc_real_t _tmp3 = 0.0216*_tmp2;
+    const ipc_real_t _tmp4 = (dq[0]*dq[0]);
     const ipc_real_t _g0 = -dq[0] + dq[1];
-    const ipc_real_t _s0 = 0.01*_g0 - tau_w;
-    const ipc_real_t _m01 = _tmp1 - 0.0036;
-    const ipc_real_t _tmp6 = 0.01*_m01;
-    const ipc_real_t _tmp7 = 11.704119850187267*_m01;
-    const ipc_real_t _mb0 = _s0 + 4.23792*_tmp2;
-    const ipc_real_t _mb1 = -_s0 + 0.0216*_tmp2*_tmp3;
-    const ipc_real_t _minv = 1.0/((0.001230336 - (_m01*_m01)));
-    const ipc_real_t _tmp4 = _minv*(-_m01*_mb0 + 0.08544*_mb1);
-    const ipc_real_t _j_mb1_0 = _tmp1*_tmp3;
-    const ipc_real_t _j_mb1_2 = _tmp5*dq[0] + 0.01;
-    const ipc_real_t _j_mx1_0 = _minv*(0.08544*_j_mb1_0 + _m01*(-4.23792*_tmp0 - _tmp4*_tmp5) + 0.0216*_mb0*_tmp2);
-    const ipc_real_t _j_mx1_2 = _minv*(0.08544*_j_mb1_2 + _tmp6);
-    const ipc_real_t _j_mx1_3 = _minv*(-_tmp6 - 0.0008544);
-    const ipc_real_t _j_mx1_4 = _minv*(_m01 + 0.08544);
+    const ipc_real_t _ma01 = 0.0036 - _tmp1;
+    const ipc_real_t _tmp6 = 69.44444444444444*_ma01;
+    const ipc_real_t _mo = 0.01*_g0 - tau_w;
+    const ipc_real_t _mb1 = -_mo + _tmp3*_tmp4;
+    const ipc_real_t _mdet = 0.00015552*_tmp0 + (_tmp3*_tmp3) + 0.000750816;
+    const ipc_real_t _tmp5 = 1.0/(_mdet);
+    const ipc_real_t _mx0 = _tmp5*(_ma01*_mb1 + 0.014400000000000001*_mo + 0.061026048000000006*_tmp2);
+    const ipc_real_t _j_mb1_0 = _tmp1*_tmp4;
+    const ipc_real_t _j_mb1_2 = 2*_tmp3*dq[0] + 0.01;
+    const ipc_real_t _j_mdet_0 = 0.0432*_tmp0*_tmp3 - 0.00015552*_tmp2;
+    const ipc_real_t _j_mx0_0 = _tmp5*(_j_mb1_0*_ma01 - _j_mdet_0*_mx0 + _mb1*_tmp3 + 0.061026048000000006*_tmp0);
+    const ipc_real_t _g1 = _j_mb1_0 + _j_mx0_0*_ma01;
+    const ipc_real_t _j_mx0_2 = _tmp5*(_j_mb1_2*_ma01 - 0.000144);
+    const ipc_real_t _g2 = _j_mb1_2 + _j_mx0_2*_ma01;
+    const ipc_real_t _j_mx0_3 = _tmp5*(0.000144 - 0.01*_ma01);
+    const ipc_real_t _j_mx0_4 = _tmp5*(_ma01 - 0.014400000000000001);
     A[0] = 0;
     A[1] = 0;
     A[2] = 1;
@@ -92,18 +95,18 @@ IPC_INLINE void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2],
     A[5] = 0;
     A[6] = 0;
     A[7] = 1;
-    A[8] = -_j_mx1_0*_tmp7 + 49.60112359550562*_tmp0 + 0.25280898876404495*_tmp2*_tmp4;
+    A[8] = _j_mx0_0;
     A[9] = 0;
-    A[10] = -_j_mx1_2*_tmp7 - 0.11704119850187267;
-    A[11] = -_j_mx1_3*_tmp7 + 0.11704119850187267;
-    A[12] = _j_mx1_0;
+    A[10] = _j_mx0_2;
+    A[11] = _j_mx0_3;
+    A[12] = 69.44444444444444*_g1 + 1.5*_mx0*_tmp2;
     A[13] = 0;
-    A[14] = _j_mx1_2;
-    A[15] = _j_mx1_3;
+    A[14] = 69.44444444444444*_g2;
+    A[15] = _j_mx0_3*_tmp6 - 0.6944444444444444;
     B[0] = 0;
     B[1] = 0;
-    B[2] = -_j_mx1_4*_tmp7 - 11.704119850187267;
-    B[3] = _j_mx1_4;
+    B[2] = _j_mx0_4;
+    B[3] = _j_mx0_4*_tmp6 + 69.44444444444444;
 }
 
 IPC_INLINE void wip_generalized_forces(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2])

@@ -10,17 +10,18 @@
 
 IPC_INLINE void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2])
 {
-    const ipc_real_t _tmp0 = sinf(q[0]);
+    const ipc_real_t _tmp0 = cosf(q[0]);
+    const ipc_real_t _tmp1 = sinf(q[0]);
     const ipc_real_t _g0 = -dq[0] + dq[1];
-    const ipc_real_t _s0 = 0.01f*_g0 - tau_w;
-    const ipc_real_t _m01 = 0.0216f*cosf(q[0]) - 0.0036f;
-    const ipc_real_t _mb0 = _s0 + 4.23792f*_tmp0;
-    const ipc_real_t _mb1 = -_s0 + 0.0216f*(dq[0]*dq[0])*_tmp0;
-    const ipc_real_t _minv = 1.0f/((0.001230336f - (_m01*_m01)));
-    const ipc_real_t _mx1 = _minv*(-_m01*_mb0 + 0.08544f*_mb1);
-    const ipc_real_t _g1 = -_m01*_mx1 + _mb0;
-    ddq[0] = 11.70412f*_g1;
-    ddq[1] = _mx1;
+    const ipc_real_t _ma01 = 0.0036f - 0.0216f*_tmp0;
+    const ipc_real_t _mo = 0.01f*_g0 - tau_w;
+    const ipc_real_t _mr0 = 0.0216f*_tmp1;
+    const ipc_real_t _mb1 = -_mo + _mr0*(dq[0]*dq[0]);
+    const ipc_real_t _mdet = (_mr0*_mr0) + 0.00015552f*_tmp0 + 0.000750816f;
+    const ipc_real_t _mx0 = (_ma01*_mb1 + 0.0144f*_mo + 0.061026048f*_tmp1)/_mdet;
+    const ipc_real_t _g1 = _ma01*_mx0 + _mb1;
+    ddq[0] = _mx0;
+    ddq[1] = 69.44444f*_g1;
 }
 
 IPC_INLINE void wip_inverse_dynamics_unchecked(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w)
@@ -67,23 +68,25 @@ IPC_INLINE void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2],
     const ipc_real_t _tmp0 = cosf(q[0]);
     const ipc_real_t _tmp1 = 0.0216f*_tmp0;
     const ipc_real_t _tmp2 = sinf(q[0]);
-    const ipc_real_t _tmp3 = (dq[0]*dq[0]);
-    const ipc_real_t _tmp5 = 0.0432f*_tmp2;
+    const ipc_real_t _tmp3 = 0.0216f*_tmp2;
+    const ipc_real_t _tmp4 = (dq[0]*dq[0]);
     const ipc_real_t _g0 = -dq[0] + dq[1];
-    const ipc_real_t _s0 = 0.01f*_g0 - tau_w;
-    const ipc_real_t _m01 = _tmp1 - 0.0036f;
-    const ipc_real_t _tmp6 = 0.01f*_m01;
-    const ipc_real_t _tmp7 = 11.70412f*_m01;
-    const ipc_real_t _mb0 = _s0 + 4.23792f*_tmp2;
-    const ipc_real_t _mb1 = -_s0 + 0.0216f*_tmp2*_tmp3;
-    const ipc_real_t _minv = 1.0f/((0.001230336f - (_m01*_m01)));
-    const ipc_real_t _tmp4 = _minv*(-_m01*_mb0 + 0.08544f*_mb1);
-    const ipc_real_t _j_mb1_0 = _tmp1*_tmp3;
-    const ipc_real_t _j_mb1_2 = _tmp5*dq[0] + 0.01f;
-    const ipc_real_t _j_mx1_0 = _minv*(0.08544f*_j_mb1_0 + _m01*(-4.23792f*_tmp0 - _tmp4*_tmp5) + 0.0216f*_mb0*_tmp2);
-    const ipc_real_t _j_mx1_2 = _minv*(0.08544f*_j_mb1_2 + _tmp6);
-    const ipc_real_t _j_mx1_3 = _minv*(-_tmp6 - 0.0008544f);
-    const ipc_real_t _j_mx1_4 = _minv*(_m01 + 0.08544f);
+    const ipc_real_t _ma01 = 0.0036f - _tmp1;
+    const ipc_real_t _tmp6 = 69.44444f*_ma01;
+    const ipc_real_t _mo = 0.01f*_g0 - tau_w;
+    const ipc_real_t _mb1 = -_mo + _tmp3*_tmp4;
+    const ipc_real_t _mdet = 0.00015552f*_tmp0 + (_tmp3*_tmp3) + 0.000750816f;
+    const ipc_real_t _tmp5 = 1.0f/(_mdet);
+    const ipc_real_t _mx0 = _tmp5*(_ma01*_mb1 + 0.0144f*_mo + 0.061026048f*_tmp2);
+    const ipc_real_t _j_mb1_0 = _tmp1*_tmp4;
+    const ipc_real_t _j_mb1_2 = 2*_tmp3*dq[0] + 0.01f;
+    const ipc_real_t _j_mdet_0 = 0.0432f*_tmp0*_tmp3 - 0.00015552f*_tmp2;
+    const ipc_real_t _j_mx0_0 = _tmp5*(_j_mb1_0*_ma01 - _j_mdet_0*_mx0 + _mb1*_tmp3 + 0.061026048f*_tmp0);
+    const ipc_real_t _g1 = _j_mb1_0 + _j_mx0_0*_ma01;
+    const ipc_real_t _j_mx0_2 = _tmp5*(_j_mb1_2*_ma01 - 0.000144f);
+    const ipc_real_t _g2 = _j_mb1_2 + _j_mx0_2*_ma01;
+    const ipc_real_t _j_mx0_3 = _tmp5*(0.000144f - 0.01f*_ma01);
+    const ipc_real_t _j_mx0_4 = _tmp5*(_ma01 - 0.0144f);
     A[0] = 0;
     A[1] = 0;
     A[2] = 1;
@@ -92,18 +95,18 @@ IPC_INLINE void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2],
     A[5] = 0;
     A[6] = 0;
     A[7] = 1;
-    A[8] = -_j_mx1_0*_tmp7 + 49.601124f*_tmp0 + 0.252809f*_tmp2*_tmp4;
+    A[8] = _j_mx0_0;
     A[9] = 0;
-    A[10] = -_j_mx1_2*_tmp7 - 0.1170412f;
-    A[11] = -_j_mx1_3*_tmp7 + 0.1170412f;
-    A[12] = _j_mx1_0;
+    A[10] = _j_mx0_2;
+    A[11] = _j_mx0_3;
+    A[12] = 69.44444f*_g1 + 1.5f*_mx0*_tmp2;
     A[13] = 0;
-    A[14] = _j_mx1_2;
-    A[15] = _j_mx1_3;
+    A[14] = 69.44444f*_g2;
+    A[15] = _j_mx0_3*_tmp6 - 0.6944444f;
     B[0] = 0;
     B[1] = 0;
-    B[2] = -_j_mx1_4*_tmp7 - 11.70412f;
-    B[3] = _j_mx1_4;
+    B[2] = _j_mx0_4;
+    B[3] = _j_mx0_4*_tmp6 + 69.44444f;
 }
 
 IPC_INLINE void wip_generalized_forces(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t ddq[2], ipc_real_t Q[2])

@@ -22,7 +22,7 @@
  * @param[in]  tau_w motor torque on the wheel (body gets -tau_w) [N m]
  * @param[out] ddq[2] (psi'', theta_w'') [rad/s^2]
  *
- * Total ops: 23
+ * Total ops: 24
  */
 void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2]);
 
@@ -90,7 +90,7 @@ int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t
  * @param[out] A[16] df/dx, row-major, x = (psi, theta_w, psi', theta_w') [1/s, 1/s^2]
  * @param[out] B[4] df/dtau_w [1/(kg m^2 s)]
  *
- * Total ops: 59
+ * Total ops: 60
  */
 void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t A[16], ipc_real_t B[4]);
 

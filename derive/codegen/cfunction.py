@@ -66,6 +66,14 @@ class CFunction:
     # returned).  The checks above, except that the finite check can share one branch with the last
     # late guard (see late_branches); empty: one branch per check.
     branches: list[tuple[str, str]] = field(default_factory=list)
+    # File-scope C the function needs before its definition (a type, static helpers), in the .c only.
+    helpers: list[str] = field(default_factory=list)
+
+    @property
+    def inline(self) -> bool:
+        """Defined IPC_INLINE, except a function that calls static helpers: C99 6.7.4 keeps an inline
+        function with external linkage from referring to them (clang: -Wstatic-in-inline)."""
+        return not self.helpers
 
     @property
     def errors(self) -> list[tuple[str, str]]:
@@ -159,14 +167,17 @@ class CAbs(sp.Function):
 def build_function(name: str, summary: str, equation: str, inputs: list[Arg], outputs: list[Arg],
                    precision: Precision, ctype: str, notes: Sequence[str] = (),
                    guards: Sequence[tuple] = (), status: tuple[str, str] | None = None,
-                   prelude: Sequence[tuple[sp.Symbol, str]] = (),
+                   prelude: Sequence[tuple[sp.Symbol, str] | str] = (),
                    finite_status: str | None = None,
                    intermediates: Sequence[tuple[sp.Symbol, sp.Expr]] = (),
-                   derived=None, on_error: Sequence[str] = ()) -> CFunction:
+                   derived=None, on_error: Sequence[str] = (), helpers: Sequence[str] = ()) -> CFunction:
     """CSE and print the outputs of one function.  Deterministic: same input, same text.
 
     ``prelude`` defines local symbols by raw C expressions (e.g. a clamped
-    normalized time) before the CSE'd body.  ``guards`` are ``(cond, status)``
+    normalized time) before the CSE'd body; a plain string in it is a C
+    statement (or comment) printed as it is.  ``helpers`` is file-scope C
+    (a type, static functions the prelude calls) printed before the
+    function's definition in the .c.  ``guards`` are ``(cond, status)``
     pairs (or ``(cond, status, meaning)`` for the docstring): ``cond`` is either a C condition that means an error (checked
     before anything is computed) or a SymPy relation that must hold (printed
     as ``!(relation)``, so NaN fails it too), which joins the outputs in one
@@ -185,7 +196,8 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
 
     ``derived`` (a derive.codegen.derived.DerivedSet) moves every
     parameter-only part of the expressions into the module's model struct,
-    computed once per parameter set by its prepare function.  ``on_error``
+    computed once per parameter set by its prepare function (and records
+    which fields this function reads, for the prepare's comments).  ``on_error``
     statements run before each error return (e.g. a defined output state).
     """
     if (guards or finite_status) and status is None:
@@ -206,6 +218,11 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
         else:
             inter.append((sym, e))
     exprs = [hoist(e.xreplace(inline)) for e in exprs]
+    if derived is not None:
+        derived.note_readers(name, exprs + [e for _, e in inter])
+    raw_lines = [p for p in prelude if isinstance(p, str)]
+    prelude_text = [p if isinstance(p, str) else f"const {ctype} {p[0]} = {p[1]};" for p in prelude]
+    prelude = [p for p in prelude if not isinstance(p, str)]
     allowed = {s for a in inputs for s in a.entries} | {s for s, _ in prelude} | {s for s, _ in inter}
     if derived is not None:
         allowed |= set(derived.fields.values())
@@ -276,7 +293,7 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
     # An input the outputs do not depend on (Kimura (21)'s theta_w' with no axle viscosity,
     # params damping = 0): named void so the user's -Werror=unused-parameter build still compiles.
     used = set().union(*(e.free_symbols for _, e in defs), *(e.free_symbols for e in reduced))
-    raw_c = " ".join([c for _, c in prelude] + [g for g, _ in early] + list(on_error))
+    raw_c = " ".join([c for _, c in prelude] + raw_lines + [g for g, _ in early] + list(on_error))
     used_c = " ".join(names.get(x, str(x)) for x in used) + " " + raw_c
     unused = [a.name for a in inputs if not re.search(rf"\b{re.escape(a.name)}\b", used_c)]
     body = [f"(void){n};" for n in unused] + body
@@ -284,7 +301,7 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
     return CFunction(name, summary, equation, inputs, outputs, body, int(ops), ctype, list(notes),
                      guards=list(early), guard_docs=early_docs, status_type=status[0] if status else None,
                      ok_status=status[1] if status else "",
-                     prelude=[f"const {ctype} {sym} = {c};" for sym, c in prelude],
+                     prelude=prelude_text, helpers=list(helpers),
                      checks=checks, stores=stores, on_error=list(on_error), branches=branches)
 
 

@@ -103,8 +103,14 @@ def prepare_function(precision: Precision, derived: DerivedSet):
     struct = Arg("mp", list(m.PARAMETERS), "SI", "physical parameters (Kimura Table 2)", struct="wip_model_params_t")
     fields = derived.field_expressions()
     # Each constant in double-word arithmetic, rounded once (DerivedSet.compensated): once per set, free per call.
-    prelude, values, ops = derived.compensated(precision, lambda sym: f"mp->{sym}")
-    out = Arg("model", values, "SI", "derived constants for the _params kernels",
+    # Its comment names the constant as a quantity of the paper where one of these expresses it.
+    Mm = m.mass_matrix()
+    labels = [(Mm[0, 0], "d11", "Kimura (20)"), (Mm[1, 1], "d22", "Kimura (20)"),
+              (m.alpha, "alpha", "Kimura (21)"), (m.beta, "beta", "Kimura (21)"),
+              (m.alpha + CAbs(m.beta), "(alpha + |beta|)", "the domain of (19), (21)")]
+    dw = derived.compensated(precision, lambda sym: f"mp->{sym}", labels)
+    fill, fill_call = derived.nan_fill()       # both error returns: every field NaN
+    out = Arg("model", dw.values, "SI", "derived constants for the _params kernels",
               struct="wip_model_t", fields=[s.name[1:] for s, _ in fields])
     fn = build_function(
         "wip_model_prepare", "Check a run-time parameter set once and compute the constants the _params kernels use.",
@@ -120,9 +126,9 @@ def prepare_function(precision: Precision, derived: DerivedSet):
                "without -ffast-math (which would cancel the corrections: plain rounding).  Ranges:",
                *[f"  {k}: {v.allowed()}" for k, v in schema.items()]],
         guards=[("!(" + " && ".join(conds) + ")", "WIP_ERR_ARGUMENT", "a field is out of range or not finite")],
-        status=(STATUS, OK), finite_status="WIP_ERR_ARGUMENT", prelude=prelude,
-        on_error=[f"model->{s.name[1:]} = (ipc_real_t)NAN;" for s, _ in fields])
-    fn.ops += ops     # the prelude is raw C, which build_function does not count
+        status=(STATUS, OK), finite_status="WIP_ERR_ARGUMENT", prelude=dw.prelude, helpers=dw.helpers + [fill],
+        on_error=[fill_call])
+    fn.ops += dw.ops     # the prelude is raw C, which build_function does not count
     return fn
 
 

@@ -46,7 +46,10 @@ typedef float ipc_real_t;
  * what including the .c is meant to avoid.  A separately compiled .c (the
  * Makefile's builds) is not affected.  Where one function has many call
  * sites in one unit and size matters more, compile with -DIPC_INLINE=inline
- * (the compiler's choice) or -DIPC_INLINE= (no hint). */
+ * (the compiler's choice) or -DIPC_INLINE= (no hint).  A function that calls
+ * static helpers of its .c (wip_model_prepare, once per parameter set) is a
+ * plain function: C99 6.7.4 keeps an inline one with external linkage from
+ * referring to them. */
 #ifndef IPC_INLINE
 #if defined(__GNUC__)
 #define IPC_INLINE inline __attribute__((always_inline))

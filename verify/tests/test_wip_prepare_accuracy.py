@@ -8,6 +8,7 @@ evaluation broke this (c6 = d11 d22 up to 3.3 u, c14 = c_w / d22 3.3 u).
 """
 import random
 import re
+import subprocess
 from pathlib import Path
 
 import mpmath
@@ -85,3 +86,70 @@ def test_value_beyond_the_split_range_rounds_plainly(lib):
     values["I_yy"] = 1e301 if lib.precision == "double" else 1e35
     worst = _worst(lib, values)
     assert max(worst.values()) <= 4 * UNIT[lib.precision], worst
+
+
+WARN = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wshadow", "-Wdouble-promotion", "-Werror"]
+BUILDS = [("gcc", "-O2"), ("gcc", "-O0"), ("gcc", "-O2 -fno-inline"), ("clang", "-O2")]
+
+
+def _sets():
+    """The 41 sets of test_every_field_correctly_rounded, then each field at the edges of its range:
+    zero (where >= 0 is allowed), -0.0, beyond the split's range, tiny, and values the guard rejects."""
+    p = R.load_params()
+    rng = random.Random(7)
+    base = {k: getattr(p, k) for k in FIELDS}
+    out = [{k: base[k] * (1.0 if t == 0 else rng.uniform(0.3, 3.0)) for k in FIELDS} for t in range(41)]
+    for k in FIELDS:
+        for v in (0.0, -0.0, 1e-30, 1e-300, 1e35, 1e301, 1e308, -1.0, float("nan"), float("inf")):
+            out.append({**base, k: v})
+    return out
+
+
+def test_prepare_same_bits_in_every_build(tmp_path):
+    """The prepare's fields do not depend on the optimizer or on inlining of its double-word helpers
+    (gcc -O0 / -O2 / -O2 -fno-inline, clang -O2): no contraction, no excess precision, bit for bit."""
+    import ctypes
+    import shutil
+    results = {}
+    for precision in ("double", "float"):
+        real = ctypes.c_double if precision == "double" else ctypes.c_float
+        n = len(_field_expressions(precision))
+        for cc, flags in BUILDS:
+            if not shutil.which(cc):
+                continue
+            so = tmp_path / f"{precision}_{cc}_{flags.replace(' ', '')}.so"
+            subprocess.run([cc, *WARN, *flags.split(), "-shared", "-fPIC", f"-I{ROOT / 'generated' / precision}",
+                            str(ROOT / "generated" / precision / "wip" / "wip_dynamics_params.c"), "-lm", "-o",
+                            str(so)], check=True)
+            lib = ctypes.CDLL(str(so))
+            rows = []
+            for values in _sets():
+                mp = (real * len(FIELDS))(*[values[k] for k in FIELDS])
+                model = (real * n)()
+                rows.append((lib.wip_model_prepare(mp, model), bytes(model)))
+            results.setdefault(precision, {})[(cc, flags)] = rows
+        first, *others = results[precision].items()
+        assert sum(st == STATUS["WIP_OK"] for st, _ in first[1]) > 41
+        for build, rows in others:
+            bad = [k for k, (a, b) in enumerate(zip(first[1], rows)) if a != b]
+            assert not bad, f"{precision}: {build} differs from {first[0]} on sets {bad[:10]}"
+
+
+def test_prepare_arithmetic_lives_in_its_helpers():
+    """The double-word arithmetic is written once, in the static helpers wip_dw_*: the split constant
+    stands only in wip_dw_split; each field is one block opened by a comment naming it; every helper
+    defined is called."""
+    for precision in ("double", "float"):
+        c = (ROOT / "generated" / precision / "wip" / "wip_dynamics_params.c").read_text()
+        splitter = "134217729.0" if precision == "double" else "4097.0f"
+        code = re.sub(r"/\*.*?\*/", "", c, flags=re.S)
+        assert code.count(splitter) == 1 and re.search(r"wip_dw_split\(const ipc_real_t a\)\n\{\n[^}]*" +
+                                                     re.escape(splitter), code)
+        body = c[c.index("int wip_model_prepare("):c.index("void wip_forward_dynamics_params(")]
+        for name, _ in _field_expressions(precision):
+            assert re.search(rf"/\* {name}\b(?s:.*?)\*/\n(?:    const wip_dw_t _dw\d+ = wip_dw_\w+\(.*\);.*\n)*"
+                             rf"    const ipc_real_t _{name} = ", body), name
+        helpers = re.findall(r"^static \w+ (wip_\w+)\(", c, flags=re.M)
+        assert len(helpers) >= 5
+        for h in helpers:
+            assert len(re.findall(rf"\b{h}\(", c)) >= 2, f"{h} defined but never called"

@@ -8,419 +8,321 @@
 
 #include "wip_dynamics_params.h"
 
-IPC_INLINE int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *model)
+/* Double-word arithmetic of the prepare function's constants (Dekker 1971, "A floating-point
+ * technique for extending the available precision"): a value is the unevaluated sum hi + lo of two
+ * ipc_real_t.  Plain C99 operations, no fma(): exact only with IEEE rounding to nearest and
+ * no value-changing optimization (not -ffast-math, not -ffp-contract=fast).  The suffix names
+ * the operands: d a pair, r one plain value (exact: no low word to carry). */
+typedef struct {
+    ipc_real_t hi;   /* the value rounded to the type */
+    ipc_real_t lo;   /* the rest: |lo| <= ulp(hi) / 2 */
+} wip_dw_t;
+
+/* a + b exactly (Knuth's two-sum: either operand may be the larger). */
+static wip_dw_t wip_dw_two_sum(const ipc_real_t a, const ipc_real_t b)
+{
+    const ipc_real_t s = a + b;
+    const ipc_real_t bb = s - a;
+    const wip_dw_t r = {s, (a - (s - bb)) + (b - bb)};
+    return r;
+}
+
+/* a + b exactly where |a| >= |b| (Dekker's fast two-sum). */
+static wip_dw_t wip_dw_fast_two_sum(const ipc_real_t a, const ipc_real_t b)
+{
+    const ipc_real_t s = a + b;
+    const wip_dw_t r = {s, b - (s - a)};
+    return r;
+}
+
+/* a = hi + lo, each half of the significand (Veltkamp's split by 134217729.0); beyond
+ * |a| <= 1e+300 not split (hi = a, lo = 0), where the splitter would overflow. */
+static wip_dw_t wip_dw_split(const ipc_real_t a)
+{
+    const ipc_real_t t = (a <= 1e+300 && a >= -1e+300) ? 134217729.0*a : 0.0;
+    const ipc_real_t hi = t - (t - a);
+    const wip_dw_t r = {hi, a - hi};
+    return r;
+}
+
+/* a*b exactly (Dekker's two-product; rounded as a*b beyond the split's range). */
+static wip_dw_t wip_dw_two_prod(const ipc_real_t a, const ipc_real_t b)
+{
+    const ipc_real_t p = a*b;
+    const wip_dw_t sa = wip_dw_split(a);
+    const wip_dw_t sb = wip_dw_split(b);
+    const wip_dw_t r = {p, ((sa.hi*sb.hi - p) + sa.hi*sb.lo + sa.lo*sb.hi) + sa.lo*sb.lo};
+    return r;
+}
+
+/* x + y, pair + pair. */
+static wip_dw_t wip_dw_add_dd(const wip_dw_t x, const wip_dw_t y)
+{
+    const wip_dw_t s = wip_dw_two_sum(x.hi, y.hi);
+    const wip_dw_t t = wip_dw_two_sum(x.lo, y.lo);
+    const wip_dw_t u = wip_dw_fast_two_sum(s.hi, s.lo + t.hi);
+    return wip_dw_fast_two_sum(u.hi, u.lo + t.lo);
+}
+
+/* x + y, value + pair. */
+static wip_dw_t wip_dw_add_rd(const ipc_real_t x, const wip_dw_t y)
+{
+    const wip_dw_t s = wip_dw_two_sum(x, y.hi);
+    return wip_dw_fast_two_sum(s.hi, s.lo + y.lo);
+}
+
+/* x y, pair times pair. */
+static wip_dw_t wip_dw_mul_dd(const wip_dw_t x, const wip_dw_t y)
+{
+    const wip_dw_t p = wip_dw_two_prod(x.hi, y.hi);
+    return wip_dw_fast_two_sum(p.hi, p.lo + (x.hi*y.lo + x.lo*y.hi));
+}
+
+/* x y, pair times value. */
+static wip_dw_t wip_dw_mul_dr(const wip_dw_t x, const ipc_real_t y)
+{
+    const wip_dw_t p = wip_dw_two_prod(x.hi, y);
+    return wip_dw_fast_two_sum(p.hi, p.lo + (x.lo*y));
+}
+
+/* x y, value times pair. */
+static wip_dw_t wip_dw_mul_rd(const ipc_real_t x, const wip_dw_t y)
+{
+    const wip_dw_t p = wip_dw_two_prod(x, y.hi);
+    return wip_dw_fast_two_sum(p.hi, p.lo + (x*y.lo));
+}
+
+/* x y, value times value. */
+static wip_dw_t wip_dw_mul_rr(const ipc_real_t x, const ipc_real_t y)
+{
+    const wip_dw_t p = wip_dw_two_prod(x, y);
+    return wip_dw_fast_two_sum(p.hi, p.lo);
+}
+
+/* x / y, value over pair. */
+static wip_dw_t wip_dw_div_rd(const ipc_real_t x, const wip_dw_t y)
+{
+    const ipc_real_t q1 = x/y.hi;
+    const wip_dw_t p = wip_dw_two_prod(q1, y.hi);
+    const ipc_real_t e = p.lo + q1*y.lo;
+    const ipc_real_t q2 = ((x - p.hi) - e)/y.hi;
+    return wip_dw_fast_two_sum(q1, q2);
+}
+
+/* c x for a power of two c: exact. */
+static wip_dw_t wip_dw_scale_d(const ipc_real_t c, const wip_dw_t x)
+{
+    const wip_dw_t r = {c*x.hi, c*x.lo};
+    return r;
+}
+
+/* |x|. */
+static wip_dw_t wip_dw_abs_d(const wip_dw_t x)
+{
+    const wip_dw_t r = {(x.hi < 0.0) ? -x.hi : x.hi, (x.hi < 0.0) ? -x.lo : x.lo};
+    return r;
+}
+
+/* Every field NaN: what the prepare function leaves on an error, so that each kernel then
+ * refuses or returns NaN, never a number from an unchecked parameter set. */
+static void wip_model_fill_nan(wip_model_t *model)
+{
+    model->c0 = (ipc_real_t)NAN;
+    model->c1 = (ipc_real_t)NAN;
+    model->c2 = (ipc_real_t)NAN;
+    model->c3 = (ipc_real_t)NAN;
+    model->c4 = (ipc_real_t)NAN;
+    model->c5 = (ipc_real_t)NAN;
+    model->c6 = (ipc_real_t)NAN;
+    model->c7 = (ipc_real_t)NAN;
+    model->c8 = (ipc_real_t)NAN;
+    model->c9 = (ipc_real_t)NAN;
+    model->c10 = (ipc_real_t)NAN;
+    model->c11 = (ipc_real_t)NAN;
+    model->c12 = (ipc_real_t)NAN;
+    model->c13 = (ipc_real_t)NAN;
+    model->c14 = (ipc_real_t)NAN;
+    model->c15 = (ipc_real_t)NAN;
+    model->c16 = (ipc_real_t)NAN;
+    model->c17 = (ipc_real_t)NAN;
+    model->c18 = (ipc_real_t)NAN;
+    model->c19 = (ipc_real_t)NAN;
+    model->c20 = (ipc_real_t)NAN;
+    model->c21 = (ipc_real_t)NAN;
+    model->c22 = (ipc_real_t)NAN;
+    model->c23 = (ipc_real_t)NAN;
+    model->c24 = (ipc_real_t)NAN;
+    model->c25 = (ipc_real_t)NAN;
+    model->c26 = (ipc_real_t)NAN;
+    model->c27 = (ipc_real_t)NAN;
+}
+
+int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *model)
 {
     if (!((mp->M_g > 0.0) && (mp->M_g - mp->M_g == 0.0) && (mp->m_w > 0.0) && (mp->m_w - mp->m_w == 0.0) && (mp->l_g > 0.0) && (mp->l_g - mp->l_g == 0.0) && (mp->r_w > 0.0) && (mp->r_w - mp->r_w == 0.0) && (mp->I_yy > 0.0) && (mp->I_yy - mp->I_yy == 0.0) && (mp->I_wa > 0.0) && (mp->I_wa - mp->I_wa == 0.0) && (mp->I_ra >= 0.0) && (mp->I_ra - mp->I_ra == 0.0) && (mp->gamma > 0.0) && (mp->gamma - mp->gamma == 0.0) && (mp->c_w >= 0.0) && (mp->c_w - mp->c_w == 0.0) && (mp->g > 0.0) && (mp->g - mp->g == 0.0))) {
-        model->c0 = (ipc_real_t)NAN;
-        model->c1 = (ipc_real_t)NAN;
-        model->c2 = (ipc_real_t)NAN;
-        model->c3 = (ipc_real_t)NAN;
-        model->c4 = (ipc_real_t)NAN;
-        model->c5 = (ipc_real_t)NAN;
-        model->c6 = (ipc_real_t)NAN;
-        model->c7 = (ipc_real_t)NAN;
-        model->c8 = (ipc_real_t)NAN;
-        model->c9 = (ipc_real_t)NAN;
-        model->c10 = (ipc_real_t)NAN;
-        model->c11 = (ipc_real_t)NAN;
-        model->c12 = (ipc_real_t)NAN;
-        model->c13 = (ipc_real_t)NAN;
-        model->c14 = (ipc_real_t)NAN;
-        model->c15 = (ipc_real_t)NAN;
-        model->c16 = (ipc_real_t)NAN;
-        model->c17 = (ipc_real_t)NAN;
-        model->c18 = (ipc_real_t)NAN;
-        model->c19 = (ipc_real_t)NAN;
-        model->c20 = (ipc_real_t)NAN;
-        model->c21 = (ipc_real_t)NAN;
-        model->c22 = (ipc_real_t)NAN;
-        model->c23 = (ipc_real_t)NAN;
-        model->c24 = (ipc_real_t)NAN;
-        model->c25 = (ipc_real_t)NAN;
-        model->c26 = (ipc_real_t)NAN;
-        model->c27 = (ipc_real_t)NAN;
+        wip_model_fill_nan(model);
         return WIP_ERR_ARGUMENT;
     }
-    const ipc_real_t _dw0 = mp->gamma*mp->gamma;
-    const ipc_real_t _dw1 = (mp->gamma <= 1e+300 && mp->gamma >= -1e+300) ? 134217729.0*mp->gamma : 0.0;
-    const ipc_real_t _dw2 = _dw1 - (_dw1 - mp->gamma);
-    const ipc_real_t _dw3 = mp->gamma - _dw2;
-    const ipc_real_t _dw4 = ((_dw2*_dw2 - _dw0) + _dw2*_dw3 + _dw3*_dw2) + _dw3*_dw3;
-    const ipc_real_t _dw5 = _dw0 + _dw4;
-    const ipc_real_t _dw6 = _dw4 - (_dw5 - _dw0);
-    const ipc_real_t _dw7 = mp->I_ra*_dw5;
-    const ipc_real_t _dw8 = (mp->I_ra <= 1e+300 && mp->I_ra >= -1e+300) ? 134217729.0*mp->I_ra : 0.0;
-    const ipc_real_t _dw9 = _dw8 - (_dw8 - mp->I_ra);
-    const ipc_real_t _dw10 = mp->I_ra - _dw9;
-    const ipc_real_t _dw11 = (_dw5 <= 1e+300 && _dw5 >= -1e+300) ? 134217729.0*_dw5 : 0.0;
-    const ipc_real_t _dw12 = _dw11 - (_dw11 - _dw5);
-    const ipc_real_t _dw13 = _dw5 - _dw12;
-    const ipc_real_t _dw14 = ((_dw9*_dw12 - _dw7) + _dw9*_dw13 + _dw10*_dw12) + _dw10*_dw13;
-    const ipc_real_t _dw15 = _dw14 + (mp->I_ra*_dw6);
-    const ipc_real_t _dw16 = _dw7 + _dw15;
-    const ipc_real_t _dw17 = _dw15 - (_dw16 - _dw7);
-    const ipc_real_t _dw18 = mp->I_yy + _dw16;
-    const ipc_real_t _dw19 = _dw18 - mp->I_yy;
-    const ipc_real_t _dw20 = (mp->I_yy - (_dw18 - _dw19)) + (_dw16 - _dw19);
-    const ipc_real_t _dw21 = _dw20 + _dw17;
-    const ipc_real_t _dw22 = _dw18 + _dw21;
-    const ipc_real_t _dw23 = _dw21 - (_dw22 - _dw18);
-    const ipc_real_t _dw24 = mp->l_g*mp->l_g;
-    const ipc_real_t _dw25 = (mp->l_g <= 1e+300 && mp->l_g >= -1e+300) ? 134217729.0*mp->l_g : 0.0;
-    const ipc_real_t _dw26 = _dw25 - (_dw25 - mp->l_g);
-    const ipc_real_t _dw27 = mp->l_g - _dw26;
-    const ipc_real_t _dw28 = ((_dw26*_dw26 - _dw24) + _dw26*_dw27 + _dw27*_dw26) + _dw27*_dw27;
-    const ipc_real_t _dw29 = _dw24 + _dw28;
-    const ipc_real_t _dw30 = _dw28 - (_dw29 - _dw24);
-    const ipc_real_t _dw31 = mp->M_g*_dw29;
-    const ipc_real_t _dw32 = (mp->M_g <= 1e+300 && mp->M_g >= -1e+300) ? 134217729.0*mp->M_g : 0.0;
-    const ipc_real_t _dw33 = _dw32 - (_dw32 - mp->M_g);
-    const ipc_real_t _dw34 = mp->M_g - _dw33;
-    const ipc_real_t _dw35 = (_dw29 <= 1e+300 && _dw29 >= -1e+300) ? 134217729.0*_dw29 : 0.0;
-    const ipc_real_t _dw36 = _dw35 - (_dw35 - _dw29);
-    const ipc_real_t _dw37 = _dw29 - _dw36;
-    const ipc_real_t _dw38 = ((_dw33*_dw36 - _dw31) + _dw33*_dw37 + _dw34*_dw36) + _dw34*_dw37;
-    const ipc_real_t _dw39 = _dw38 + (mp->M_g*_dw30);
-    const ipc_real_t _dw40 = _dw31 + _dw39;
-    const ipc_real_t _dw41 = _dw39 - (_dw40 - _dw31);
-    const ipc_real_t _dw42 = _dw22 + _dw40;
-    const ipc_real_t _dw43 = _dw42 - _dw22;
-    const ipc_real_t _dw44 = (_dw22 - (_dw42 - _dw43)) + (_dw40 - _dw43);
-    const ipc_real_t _dw45 = _dw23 + _dw41;
-    const ipc_real_t _dw46 = _dw45 - _dw23;
-    const ipc_real_t _dw47 = (_dw23 - (_dw45 - _dw46)) + (_dw41 - _dw46);
-    const ipc_real_t _dw48 = _dw44 + _dw45;
-    const ipc_real_t _dw49 = _dw42 + _dw48;
-    const ipc_real_t _dw50 = _dw48 - (_dw49 - _dw42);
-    const ipc_real_t _dw51 = _dw50 + _dw47;
-    const ipc_real_t _dw52 = _dw49 + _dw51;
-    const ipc_real_t _dw53 = _dw51 - (_dw52 - _dw49);
-    const ipc_real_t _dw54 = mp->M_g*mp->l_g;
-    const ipc_real_t _dw55 = ((_dw33*_dw26 - _dw54) + _dw33*_dw27 + _dw34*_dw26) + _dw34*_dw27;
-    const ipc_real_t _dw56 = _dw54 + _dw55;
-    const ipc_real_t _dw57 = _dw55 - (_dw56 - _dw54);
-    const ipc_real_t _dw58 = _dw56*mp->r_w;
-    const ipc_real_t _dw59 = (_dw56 <= 1e+300 && _dw56 >= -1e+300) ? 134217729.0*_dw56 : 0.0;
-    const ipc_real_t _dw60 = _dw59 - (_dw59 - _dw56);
-    const ipc_real_t _dw61 = _dw56 - _dw60;
-    const ipc_real_t _dw62 = (mp->r_w <= 1e+300 && mp->r_w >= -1e+300) ? 134217729.0*mp->r_w : 0.0;
-    const ipc_real_t _dw63 = _dw62 - (_dw62 - mp->r_w);
-    const ipc_real_t _dw64 = mp->r_w - _dw63;
-    const ipc_real_t _dw65 = ((_dw60*_dw63 - _dw58) + _dw60*_dw64 + _dw61*_dw63) + _dw61*_dw64;
-    const ipc_real_t _dw66 = _dw65 + (_dw57*mp->r_w);
-    const ipc_real_t _dw67 = _dw58 + _dw66;
-    const ipc_real_t _dw68 = _dw66 - (_dw67 - _dw58);
-    const ipc_real_t _dw69 = mp->I_wa + _dw16;
-    const ipc_real_t _dw70 = _dw69 - mp->I_wa;
-    const ipc_real_t _dw71 = (mp->I_wa - (_dw69 - _dw70)) + (_dw16 - _dw70);
-    const ipc_real_t _dw72 = _dw71 + _dw17;
-    const ipc_real_t _dw73 = _dw69 + _dw72;
-    const ipc_real_t _dw74 = _dw72 - (_dw73 - _dw69);
-    const ipc_real_t _dw75 = mp->r_w*mp->r_w;
-    const ipc_real_t _dw76 = ((_dw63*_dw63 - _dw75) + _dw63*_dw64 + _dw64*_dw63) + _dw64*_dw64;
-    const ipc_real_t _dw77 = _dw75 + _dw76;
-    const ipc_real_t _dw78 = _dw76 - (_dw77 - _dw75);
-    const ipc_real_t _dw79 = mp->M_g*_dw77;
-    const ipc_real_t _dw80 = (_dw77 <= 1e+300 && _dw77 >= -1e+300) ? 134217729.0*_dw77 : 0.0;
-    const ipc_real_t _dw81 = _dw80 - (_dw80 - _dw77);
-    const ipc_real_t _dw82 = _dw77 - _dw81;
-    const ipc_real_t _dw83 = ((_dw33*_dw81 - _dw79) + _dw33*_dw82 + _dw34*_dw81) + _dw34*_dw82;
-    const ipc_real_t _dw84 = _dw83 + (mp->M_g*_dw78);
-    const ipc_real_t _dw85 = _dw79 + _dw84;
-    const ipc_real_t _dw86 = _dw84 - (_dw85 - _dw79);
-    const ipc_real_t _dw87 = _dw73 + _dw85;
-    const ipc_real_t _dw88 = _dw87 - _dw73;
-    const ipc_real_t _dw89 = (_dw73 - (_dw87 - _dw88)) + (_dw85 - _dw88);
-    const ipc_real_t _dw90 = _dw74 + _dw86;
-    const ipc_real_t _dw91 = _dw90 - _dw74;
-    const ipc_real_t _dw92 = (_dw74 - (_dw90 - _dw91)) + (_dw86 - _dw91);
-    const ipc_real_t _dw93 = _dw89 + _dw90;
-    const ipc_real_t _dw94 = _dw87 + _dw93;
-    const ipc_real_t _dw95 = _dw93 - (_dw94 - _dw87);
-    const ipc_real_t _dw96 = _dw95 + _dw92;
-    const ipc_real_t _dw97 = _dw94 + _dw96;
-    const ipc_real_t _dw98 = _dw96 - (_dw97 - _dw94);
-    const ipc_real_t _dw99 = mp->m_w*_dw77;
-    const ipc_real_t _dw100 = (mp->m_w <= 1e+300 && mp->m_w >= -1e+300) ? 134217729.0*mp->m_w : 0.0;
-    const ipc_real_t _dw101 = _dw100 - (_dw100 - mp->m_w);
-    const ipc_real_t _dw102 = mp->m_w - _dw101;
-    const ipc_real_t _dw103 = ((_dw101*_dw81 - _dw99) + _dw101*_dw82 + _dw102*_dw81) + _dw102*_dw82;
-    const ipc_real_t _dw104 = _dw103 + (mp->m_w*_dw78);
-    const ipc_real_t _dw105 = _dw99 + _dw104;
-    const ipc_real_t _dw106 = _dw104 - (_dw105 - _dw99);
-    const ipc_real_t _dw107 = _dw97 + _dw105;
-    const ipc_real_t _dw108 = _dw107 - _dw97;
-    const ipc_real_t _dw109 = (_dw97 - (_dw107 - _dw108)) + (_dw105 - _dw108);
-    const ipc_real_t _dw110 = _dw98 + _dw106;
-    const ipc_real_t _dw111 = _dw110 - _dw98;
-    const ipc_real_t _dw112 = (_dw98 - (_dw110 - _dw111)) + (_dw106 - _dw111);
-    const ipc_real_t _dw113 = _dw109 + _dw110;
-    const ipc_real_t _dw114 = _dw107 + _dw113;
-    const ipc_real_t _dw115 = _dw113 - (_dw114 - _dw107);
-    const ipc_real_t _dw116 = _dw115 + _dw112;
-    const ipc_real_t _dw117 = _dw114 + _dw116;
-    const ipc_real_t _dw118 = _dw116 - (_dw117 - _dw114);
-    const ipc_real_t _dw119 = mp->c_w;
-    const ipc_real_t _dw120 = mp->M_g*mp->g;
-    const ipc_real_t _dw121 = (mp->g <= 1e+300 && mp->g >= -1e+300) ? 134217729.0*mp->g : 0.0;
-    const ipc_real_t _dw122 = _dw121 - (_dw121 - mp->g);
-    const ipc_real_t _dw123 = mp->g - _dw122;
-    const ipc_real_t _dw124 = ((_dw33*_dw122 - _dw120) + _dw33*_dw123 + _dw34*_dw122) + _dw34*_dw123;
-    const ipc_real_t _dw125 = _dw120 + _dw124;
-    const ipc_real_t _dw126 = _dw124 - (_dw125 - _dw120);
-    const ipc_real_t _dw127 = _dw125*mp->l_g;
-    const ipc_real_t _dw128 = (_dw125 <= 1e+300 && _dw125 >= -1e+300) ? 134217729.0*_dw125 : 0.0;
-    const ipc_real_t _dw129 = _dw128 - (_dw128 - _dw125);
-    const ipc_real_t _dw130 = _dw125 - _dw129;
-    const ipc_real_t _dw131 = ((_dw129*_dw26 - _dw127) + _dw129*_dw27 + _dw130*_dw26) + _dw130*_dw27;
-    const ipc_real_t _dw132 = _dw131 + (_dw126*mp->l_g);
-    const ipc_real_t _dw133 = _dw127 + _dw132;
-    const ipc_real_t _dw135 = _dw52*_dw117;
-    const ipc_real_t _dw136 = (_dw52 <= 1e+300 && _dw52 >= -1e+300) ? 134217729.0*_dw52 : 0.0;
-    const ipc_real_t _dw137 = _dw136 - (_dw136 - _dw52);
-    const ipc_real_t _dw138 = _dw52 - _dw137;
-    const ipc_real_t _dw139 = (_dw117 <= 1e+300 && _dw117 >= -1e+300) ? 134217729.0*_dw117 : 0.0;
-    const ipc_real_t _dw140 = _dw139 - (_dw139 - _dw117);
-    const ipc_real_t _dw141 = _dw117 - _dw140;
-    const ipc_real_t _dw142 = ((_dw137*_dw140 - _dw135) + _dw137*_dw141 + _dw138*_dw140) + _dw138*_dw141;
-    const ipc_real_t _dw143 = _dw142 + (_dw52*_dw118 + _dw53*_dw117);
-    const ipc_real_t _dw144 = _dw135 + _dw143;
-    const ipc_real_t _dw146 = 1.0/_dw117;
-    const ipc_real_t _dw147 = _dw146*_dw117;
-    const ipc_real_t _dw148 = (_dw146 <= 1e+300 && _dw146 >= -1e+300) ? 134217729.0*_dw146 : 0.0;
-    const ipc_real_t _dw149 = _dw148 - (_dw148 - _dw146);
-    const ipc_real_t _dw150 = _dw146 - _dw149;
-    const ipc_real_t _dw151 = ((_dw149*_dw140 - _dw147) + _dw149*_dw141 + _dw150*_dw140) + _dw150*_dw141;
-    const ipc_real_t _dw152 = _dw151 + _dw146*_dw118;
-    const ipc_real_t _dw153 = ((1.0 - _dw147) - _dw152)/_dw117;
-    const ipc_real_t _dw154 = _dw146 + _dw153;
-    const ipc_real_t _dw156 = mp->I_wa + _dw85;
-    const ipc_real_t _dw157 = _dw156 - mp->I_wa;
-    const ipc_real_t _dw158 = (mp->I_wa - (_dw156 - _dw157)) + (_dw85 - _dw157);
-    const ipc_real_t _dw159 = _dw158 + _dw86;
-    const ipc_real_t _dw160 = _dw156 + _dw159;
-    const ipc_real_t _dw161 = _dw159 - (_dw160 - _dw156);
-    const ipc_real_t _dw162 = _dw160 + _dw105;
-    const ipc_real_t _dw163 = _dw162 - _dw160;
-    const ipc_real_t _dw164 = (_dw160 - (_dw162 - _dw163)) + (_dw105 - _dw163);
-    const ipc_real_t _dw165 = _dw161 + _dw106;
-    const ipc_real_t _dw166 = _dw165 - _dw161;
-    const ipc_real_t _dw167 = (_dw161 - (_dw165 - _dw166)) + (_dw106 - _dw166);
-    const ipc_real_t _dw168 = _dw164 + _dw165;
-    const ipc_real_t _dw169 = _dw162 + _dw168;
-    const ipc_real_t _dw170 = _dw168 - (_dw169 - _dw162);
-    const ipc_real_t _dw171 = _dw170 + _dw167;
-    const ipc_real_t _dw172 = _dw169 + _dw171;
-    const ipc_real_t _dw174 = mp->M_g*mp->g;
-    const ipc_real_t _dw175 = ((_dw33*_dw122 - _dw174) + _dw33*_dw123 + _dw34*_dw122) + _dw34*_dw123;
-    const ipc_real_t _dw176 = _dw174 + _dw175;
-    const ipc_real_t _dw177 = _dw175 - (_dw176 - _dw174);
-    const ipc_real_t _dw178 = _dw176*mp->l_g;
-    const ipc_real_t _dw179 = (_dw176 <= 1e+300 && _dw176 >= -1e+300) ? 134217729.0*_dw176 : 0.0;
-    const ipc_real_t _dw180 = _dw179 - (_dw179 - _dw176);
-    const ipc_real_t _dw181 = _dw176 - _dw180;
-    const ipc_real_t _dw182 = ((_dw180*_dw26 - _dw178) + _dw180*_dw27 + _dw181*_dw26) + _dw181*_dw27;
-    const ipc_real_t _dw183 = _dw182 + (_dw177*mp->l_g);
-    const ipc_real_t _dw184 = _dw178 + _dw183;
-    const ipc_real_t _dw185 = _dw183 - (_dw184 - _dw178);
-    const ipc_real_t _dw186 = _dw184*_dw117;
-    const ipc_real_t _dw187 = (_dw184 <= 1e+300 && _dw184 >= -1e+300) ? 134217729.0*_dw184 : 0.0;
-    const ipc_real_t _dw188 = _dw187 - (_dw187 - _dw184);
-    const ipc_real_t _dw189 = _dw184 - _dw188;
-    const ipc_real_t _dw190 = ((_dw188*_dw140 - _dw186) + _dw188*_dw141 + _dw189*_dw140) + _dw189*_dw141;
-    const ipc_real_t _dw191 = _dw190 + (_dw184*_dw118 + _dw185*_dw117);
-    const ipc_real_t _dw192 = _dw186 + _dw191;
-    const ipc_real_t _dw194 = 0.05*mp->I_wa;
-    const ipc_real_t _dw195 = (0.05 <= 1e+300 && 0.05 >= -1e+300) ? 134217729.0*0.05 : 0.0;
-    const ipc_real_t _dw196 = _dw195 - (_dw195 - 0.05);
-    const ipc_real_t _dw197 = 0.05 - _dw196;
-    const ipc_real_t _dw198 = (mp->I_wa <= 1e+300 && mp->I_wa >= -1e+300) ? 134217729.0*mp->I_wa : 0.0;
-    const ipc_real_t _dw199 = _dw198 - (_dw198 - mp->I_wa);
-    const ipc_real_t _dw200 = mp->I_wa - _dw199;
-    const ipc_real_t _dw201 = ((_dw196*_dw199 - _dw194) + _dw196*_dw200 + _dw197*_dw199) + _dw197*_dw200;
-    const ipc_real_t _dw202 = _dw194 + _dw201;
-    const ipc_real_t _dw203 = _dw201 - (_dw202 - _dw194);
-    const ipc_real_t _dw204 = mp->M_g*_dw77;
-    const ipc_real_t _dw205 = ((_dw33*_dw81 - _dw204) + _dw33*_dw82 + _dw34*_dw81) + _dw34*_dw82;
-    const ipc_real_t _dw206 = _dw205 + (mp->M_g*_dw78);
-    const ipc_real_t _dw207 = _dw204 + _dw206;
-    const ipc_real_t _dw208 = _dw206 - (_dw207 - _dw204);
-    const ipc_real_t _dw209 = 0.05*_dw207;
-    const ipc_real_t _dw210 = (_dw207 <= 1e+300 && _dw207 >= -1e+300) ? 134217729.0*_dw207 : 0.0;
-    const ipc_real_t _dw211 = _dw210 - (_dw210 - _dw207);
-    const ipc_real_t _dw212 = _dw207 - _dw211;
-    const ipc_real_t _dw213 = ((_dw196*_dw211 - _dw209) + _dw196*_dw212 + _dw197*_dw211) + _dw197*_dw212;
-    const ipc_real_t _dw214 = _dw213 + (0.05*_dw208);
-    const ipc_real_t _dw215 = _dw209 + _dw214;
-    const ipc_real_t _dw216 = _dw214 - (_dw215 - _dw209);
-    const ipc_real_t _dw217 = _dw202 + _dw215;
-    const ipc_real_t _dw218 = _dw217 - _dw202;
-    const ipc_real_t _dw219 = (_dw202 - (_dw217 - _dw218)) + (_dw215 - _dw218);
-    const ipc_real_t _dw220 = _dw203 + _dw216;
-    const ipc_real_t _dw221 = _dw220 - _dw203;
-    const ipc_real_t _dw222 = (_dw203 - (_dw220 - _dw221)) + (_dw216 - _dw221);
-    const ipc_real_t _dw223 = _dw219 + _dw220;
-    const ipc_real_t _dw224 = _dw217 + _dw223;
-    const ipc_real_t _dw225 = _dw223 - (_dw224 - _dw217);
-    const ipc_real_t _dw226 = _dw225 + _dw222;
-    const ipc_real_t _dw227 = _dw224 + _dw226;
-    const ipc_real_t _dw228 = _dw226 - (_dw227 - _dw224);
-    const ipc_real_t _dw229 = mp->m_w*_dw77;
-    const ipc_real_t _dw230 = ((_dw101*_dw81 - _dw229) + _dw101*_dw82 + _dw102*_dw81) + _dw102*_dw82;
-    const ipc_real_t _dw231 = _dw230 + (mp->m_w*_dw78);
-    const ipc_real_t _dw232 = _dw229 + _dw231;
-    const ipc_real_t _dw233 = _dw231 - (_dw232 - _dw229);
-    const ipc_real_t _dw234 = 0.05*_dw232;
-    const ipc_real_t _dw235 = (_dw232 <= 1e+300 && _dw232 >= -1e+300) ? 134217729.0*_dw232 : 0.0;
-    const ipc_real_t _dw236 = _dw235 - (_dw235 - _dw232);
-    const ipc_real_t _dw237 = _dw232 - _dw236;
-    const ipc_real_t _dw238 = ((_dw196*_dw236 - _dw234) + _dw196*_dw237 + _dw197*_dw236) + _dw197*_dw237;
-    const ipc_real_t _dw239 = _dw238 + (0.05*_dw233);
-    const ipc_real_t _dw240 = _dw234 + _dw239;
-    const ipc_real_t _dw241 = _dw239 - (_dw240 - _dw234);
-    const ipc_real_t _dw242 = _dw227 + _dw240;
-    const ipc_real_t _dw243 = _dw242 - _dw227;
-    const ipc_real_t _dw244 = (_dw227 - (_dw242 - _dw243)) + (_dw240 - _dw243);
-    const ipc_real_t _dw245 = _dw228 + _dw241;
-    const ipc_real_t _dw246 = _dw245 - _dw228;
-    const ipc_real_t _dw247 = (_dw228 - (_dw245 - _dw246)) + (_dw241 - _dw246);
-    const ipc_real_t _dw248 = _dw244 + _dw245;
-    const ipc_real_t _dw249 = _dw242 + _dw248;
-    const ipc_real_t _dw250 = _dw248 - (_dw249 - _dw242);
-    const ipc_real_t _dw251 = _dw250 + _dw247;
-    const ipc_real_t _dw252 = _dw249 + _dw251;
-    const ipc_real_t _dw253 = _dw251 - (_dw252 - _dw249);
-    const ipc_real_t _dw254 = (_dw67 < 0.0) ? -_dw67 : _dw67;
-    const ipc_real_t _dw255 = (_dw67 < 0.0) ? -_dw68 : _dw68;
-    const ipc_real_t _dw256 = 0.05*_dw254;
-    const ipc_real_t _dw257 = (_dw254 <= 1e+300 && _dw254 >= -1e+300) ? 134217729.0*_dw254 : 0.0;
-    const ipc_real_t _dw258 = _dw257 - (_dw257 - _dw254);
-    const ipc_real_t _dw259 = _dw254 - _dw258;
-    const ipc_real_t _dw260 = ((_dw196*_dw258 - _dw256) + _dw196*_dw259 + _dw197*_dw258) + _dw197*_dw259;
-    const ipc_real_t _dw261 = _dw260 + (0.05*_dw255);
-    const ipc_real_t _dw262 = _dw256 + _dw261;
-    const ipc_real_t _dw263 = _dw261 - (_dw262 - _dw256);
-    const ipc_real_t _dw264 = _dw252 + _dw262;
-    const ipc_real_t _dw265 = _dw264 - _dw252;
-    const ipc_real_t _dw266 = (_dw252 - (_dw264 - _dw265)) + (_dw262 - _dw265);
-    const ipc_real_t _dw267 = _dw253 + _dw263;
-    const ipc_real_t _dw268 = _dw267 - _dw253;
-    const ipc_real_t _dw269 = (_dw253 - (_dw267 - _dw268)) + (_dw263 - _dw268);
-    const ipc_real_t _dw270 = _dw266 + _dw267;
-    const ipc_real_t _dw271 = _dw264 + _dw270;
-    const ipc_real_t _dw272 = _dw270 - (_dw271 - _dw264);
-    const ipc_real_t _dw273 = _dw272 + _dw269;
-    const ipc_real_t _dw274 = _dw271 + _dw273;
-    const ipc_real_t _dw276 = mp->I_yy + _dw40;
-    const ipc_real_t _dw277 = _dw276 - mp->I_yy;
-    const ipc_real_t _dw278 = (mp->I_yy - (_dw276 - _dw277)) + (_dw40 - _dw277);
-    const ipc_real_t _dw279 = _dw278 + _dw41;
-    const ipc_real_t _dw280 = _dw276 + _dw279;
-    const ipc_real_t _dw282 = mp->M_g*mp->l_g;
-    const ipc_real_t _dw283 = ((_dw33*_dw26 - _dw282) + _dw33*_dw27 + _dw34*_dw26) + _dw34*_dw27;
-    const ipc_real_t _dw284 = _dw282 + _dw283;
-    const ipc_real_t _dw285 = _dw283 - (_dw284 - _dw282);
-    const ipc_real_t _dw286 = _dw284*mp->r_w;
-    const ipc_real_t _dw287 = (_dw284 <= 1e+300 && _dw284 >= -1e+300) ? 134217729.0*_dw284 : 0.0;
-    const ipc_real_t _dw288 = _dw287 - (_dw287 - _dw284);
-    const ipc_real_t _dw289 = _dw284 - _dw288;
-    const ipc_real_t _dw290 = ((_dw288*_dw63 - _dw286) + _dw288*_dw64 + _dw289*_dw63) + _dw289*_dw64;
-    const ipc_real_t _dw291 = _dw290 + (_dw285*mp->r_w);
-    const ipc_real_t _dw292 = _dw286 + _dw291;
-    const ipc_real_t _dw294 = 2.0*_dw292;
-    const ipc_real_t _dw296 = mp->c_w*_dw117;
-    const ipc_real_t _dw297 = (mp->c_w <= 1e+300 && mp->c_w >= -1e+300) ? 134217729.0*mp->c_w : 0.0;
-    const ipc_real_t _dw298 = _dw297 - (_dw297 - mp->c_w);
-    const ipc_real_t _dw299 = mp->c_w - _dw298;
-    const ipc_real_t _dw300 = ((_dw298*_dw140 - _dw296) + _dw298*_dw141 + _dw299*_dw140) + _dw299*_dw141;
-    const ipc_real_t _dw301 = _dw300 + (mp->c_w*_dw118);
-    const ipc_real_t _dw302 = _dw296 + _dw301;
-    const ipc_real_t _dw304 = mp->c_w/_dw117;
-    const ipc_real_t _dw305 = _dw304*_dw117;
-    const ipc_real_t _dw306 = (_dw304 <= 1e+300 && _dw304 >= -1e+300) ? 134217729.0*_dw304 : 0.0;
-    const ipc_real_t _dw307 = _dw306 - (_dw306 - _dw304);
-    const ipc_real_t _dw308 = _dw304 - _dw307;
-    const ipc_real_t _dw309 = ((_dw307*_dw140 - _dw305) + _dw307*_dw141 + _dw308*_dw140) + _dw308*_dw141;
-    const ipc_real_t _dw310 = _dw309 + _dw304*_dw118;
-    const ipc_real_t _dw311 = ((mp->c_w - _dw305) - _dw310)/_dw117;
-    const ipc_real_t _dw312 = _dw304 + _dw311;
-    const ipc_real_t _dw314 = mp->I_yy;
-    const ipc_real_t _dw315 = mp->I_wa;
-    const ipc_real_t _dw316 = 0.5*mp->I_wa;
-    const ipc_real_t _dw317 = 0.5*mp->I_yy;
-    const ipc_real_t _dw318 = mp->l_g*mp->r_w;
-    const ipc_real_t _dw319 = ((_dw26*_dw63 - _dw318) + _dw26*_dw64 + _dw27*_dw63) + _dw27*_dw64;
-    const ipc_real_t _dw320 = _dw318 + _dw319;
-    const ipc_real_t _dw322 = 2.0*_dw320;
-    const ipc_real_t _dw324 = 0.5*mp->M_g;
-    const ipc_real_t _dw325 = mp->I_ra*_dw5;
-    const ipc_real_t _dw326 = ((_dw9*_dw12 - _dw325) + _dw9*_dw13 + _dw10*_dw12) + _dw10*_dw13;
-    const ipc_real_t _dw327 = _dw326 + (mp->I_ra*_dw6);
-    const ipc_real_t _dw328 = _dw325 + _dw327;
-    const ipc_real_t _dw330 = 0.5*_dw328;
-    const ipc_real_t _dw332 = mp->m_w*_dw77;
-    const ipc_real_t _dw333 = ((_dw101*_dw81 - _dw332) + _dw101*_dw82 + _dw102*_dw81) + _dw102*_dw82;
-    const ipc_real_t _dw334 = _dw333 + (mp->m_w*_dw78);
-    const ipc_real_t _dw335 = _dw332 + _dw334;
-    const ipc_real_t _dw337 = 0.5*_dw335;
-    const ipc_real_t _out0 = _dw52;
-    const ipc_real_t _out1 = _dw67;
-    const ipc_real_t _out2 = _dw16;
-    const ipc_real_t _out3 = _dw117;
-    const ipc_real_t _out4 = _dw119;
-    const ipc_real_t _out5 = _dw133;
-    const ipc_real_t _out6 = _dw144;
-    const ipc_real_t _out7 = _dw154;
-    const ipc_real_t _out8 = _dw172;
-    const ipc_real_t _out9 = _dw192;
-    const ipc_real_t _out10 = _dw274;
-    const ipc_real_t _out11 = _dw280;
-    const ipc_real_t _out12 = _dw294;
-    const ipc_real_t _out13 = _dw302;
-    const ipc_real_t _out14 = _dw312;
-    const ipc_real_t _out15 = _dw314;
-    const ipc_real_t _out16 = _dw40;
-    const ipc_real_t _out17 = _dw315;
-    const ipc_real_t _out18 = _dw85;
-    const ipc_real_t _out19 = _dw105;
-    const ipc_real_t _out20 = _dw316;
-    const ipc_real_t _out21 = _dw317;
-    const ipc_real_t _out22 = _dw29;
-    const ipc_real_t _out23 = _dw77;
-    const ipc_real_t _out24 = _dw322;
-    const ipc_real_t _out25 = _dw324;
-    const ipc_real_t _out26 = _dw330;
-    const ipc_real_t _out27 = _dw337;
+    /* c0 = d11 (Kimura (20)); read by wip_mass_matrix_params
+     *   = I_ra*(gamma*gamma) + I_yy + M_g*(l_g*l_g) */
+    const wip_dw_t _dw0 = wip_dw_mul_rr(mp->gamma, mp->gamma);   /* (gamma*gamma) */
+    const wip_dw_t _dw1 = wip_dw_mul_rd(mp->I_ra, _dw0);   /* I_ra*(gamma*gamma) */
+    const wip_dw_t _dw2 = wip_dw_add_rd(mp->I_yy, _dw1);   /* I_ra*(gamma*gamma) + I_yy */
+    const wip_dw_t _dw3 = wip_dw_mul_rr(mp->l_g, mp->l_g);   /* (l_g*l_g) */
+    const wip_dw_t _dw4 = wip_dw_mul_rd(mp->M_g, _dw3);   /* M_g*(l_g*l_g) */
+    const wip_dw_t _dw5 = wip_dw_add_dd(_dw2, _dw4);
+    const ipc_real_t _c0 = _dw5.hi;
+    /* c1 = beta (Kimura (21)); read by wip_forward_dynamics_params, wip_inverse_dynamics_params,
+     *     wip_constraint_params, wip_linearization_params, wip_generalized_forces_params,
+     *     wip_mass_matrix_params
+     *   = M_g*l_g*r_w */
+    const wip_dw_t _dw6 = wip_dw_mul_rr(mp->M_g, mp->l_g);   /* M_g*l_g */
+    const wip_dw_t _dw7 = wip_dw_mul_dr(_dw6, mp->r_w);
+    const ipc_real_t _c1 = _dw7.hi;
+    /* c2; read by wip_forward_dynamics_params, wip_inverse_dynamics_params, wip_linearization_params,
+     *     wip_generalized_forces_params, wip_mass_matrix_params
+     *   = I_ra*(gamma*gamma) */
+    const ipc_real_t _c2 = _dw1.hi;
+    /* c3 = d22 (Kimura (20)); read by wip_forward_dynamics_params, wip_linearization_params,
+     *     wip_mass_matrix_params
+     *   = I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w) */
+    const wip_dw_t _dw8 = wip_dw_add_rd(mp->I_wa, _dw1);   /* I_ra*(gamma*gamma) + I_wa */
+    const wip_dw_t _dw9 = wip_dw_mul_rr(mp->r_w, mp->r_w);   /* (r_w*r_w) */
+    const wip_dw_t _dw10 = wip_dw_mul_rd(mp->M_g, _dw9);   /* M_g*(r_w*r_w) */
+    const wip_dw_t _dw11 = wip_dw_add_dd(_dw8, _dw10);   /* I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) */
+    const wip_dw_t _dw12 = wip_dw_mul_rd(mp->m_w, _dw9);   /* m_w*(r_w*r_w) */
+    const wip_dw_t _dw13 = wip_dw_add_dd(_dw11, _dw12);
+    const ipc_real_t _c3 = _dw13.hi;
+    /* c4; read by wip_forward_dynamics_params, wip_inverse_dynamics_params, wip_linearization_params,
+     *     wip_generalized_forces_params
+     *   = c_w */
+    const ipc_real_t _c4 = mp->c_w;
+    /* c5; read by wip_forward_dynamics_params, wip_constraint_params, wip_linearization_params,
+     *     wip_generalized_forces_params, wip_total_energy_params
+     *   = M_g*g*l_g */
+    const wip_dw_t _dw14 = wip_dw_mul_rr(mp->M_g, mp->g);   /* M_g*g */
+    const wip_dw_t _dw15 = wip_dw_mul_dr(_dw14, mp->l_g);
+    const ipc_real_t _c5 = _dw15.hi;
+    /* c6 = d11 d22 (Kimura (20)); read by wip_forward_dynamics_params, wip_inverse_dynamics_params,
+     *     wip_linearization_params
+     *   = (I_ra*(gamma*gamma) + I_yy + M_g*(l_g*l_g))*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
+    const wip_dw_t _dw16 = wip_dw_mul_dd(_dw5, _dw13);
+    const ipc_real_t _c6 = _dw16.hi;
+    /* c7 = 1/d22 (Kimura (20)); read by wip_forward_dynamics_params, wip_linearization_params
+     *   = 1.0/((I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w))) */
+    const wip_dw_t _dw17 = wip_dw_div_rd(1.0, _dw13);
+    const ipc_real_t _c7 = _dw17.hi;
+    /* c8 = alpha (Kimura (21)); read by wip_inverse_dynamics_params, wip_constraint_params
+     *   = I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w) */
+    const wip_dw_t _dw18 = wip_dw_add_rd(mp->I_wa, _dw10);   /* I_wa + M_g*(r_w*r_w) */
+    const wip_dw_t _dw19 = wip_dw_add_dd(_dw18, _dw12);
+    const ipc_real_t _c8 = _dw19.hi;
+    /* c9 = M_g g l_g d22 (Kimura (20)); read by wip_inverse_dynamics_params
+     *   = M_g*g*l_g*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
+    const wip_dw_t _dw20 = wip_dw_mul_dd(_dw15, _dw13);
+    const ipc_real_t _c9 = _dw20.hi;
+    /* c10 = 0.05 (alpha + |beta|) (the domain of (19), (21)); read by wip_inverse_dynamics_params,
+     *     wip_constraint_params
+     *   = 0.05*I_wa + 0.05*M_g*(r_w*r_w) + 0.05*m_w*(r_w*r_w) + 0.05*fabs(M_g*l_g*r_w) */
+    const wip_dw_t _dw21 = wip_dw_mul_rr(0.05, mp->I_wa);   /* 0.05*I_wa */
+    const wip_dw_t _dw22 = wip_dw_mul_rd(0.05, _dw10);   /* 0.05*M_g*(r_w*r_w) */
+    const wip_dw_t _dw23 = wip_dw_add_dd(_dw21, _dw22);   /* 0.05*I_wa + 0.05*M_g*(r_w*r_w) */
+    const wip_dw_t _dw24 = wip_dw_mul_rd(0.05, _dw12);   /* 0.05*m_w*(r_w*r_w) */
+    const wip_dw_t _dw25 = wip_dw_add_dd(_dw23, _dw24);   /* 0.05*I_wa + 0.05*M_g*(r_w*r_w) + 0.05*m_w*(r_w*r_w) */
+    const wip_dw_t _dw26 = wip_dw_abs_d(_dw7);   /* fabs(M_g*l_g*r_w) */
+    const wip_dw_t _dw27 = wip_dw_mul_rd(0.05, _dw26);   /* 0.05*fabs(M_g*l_g*r_w) */
+    const wip_dw_t _dw28 = wip_dw_add_dd(_dw25, _dw27);
+    const ipc_real_t _c10 = _dw28.hi;
+    /* c11; read by wip_constraint_params
+     *   = I_yy + M_g*(l_g*l_g) */
+    const wip_dw_t _dw29 = wip_dw_add_rd(mp->I_yy, _dw4);
+    const ipc_real_t _c11 = _dw29.hi;
+    /* c12 = 2 beta (Kimura (21)); read by wip_linearization_params
+     *   = 2*M_g*l_g*r_w */
+    const wip_dw_t _dw30 = wip_dw_scale_d(2.0, _dw7);
+    const ipc_real_t _c12 = _dw30.hi;
+    /* c13 = c_w d22 (Kimura (20)); read by wip_linearization_params
+     *   = c_w*(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
+    const wip_dw_t _dw31 = wip_dw_mul_rd(mp->c_w, _dw13);
+    const ipc_real_t _c13 = _dw31.hi;
+    /* c14 = c_w/d22 (Kimura (20)); read by wip_linearization_params
+     *   = c_w/(I_ra*(gamma*gamma) + I_wa + M_g*(r_w*r_w) + m_w*(r_w*r_w)) */
+    const wip_dw_t _dw32 = wip_dw_div_rd(mp->c_w, _dw13);
+    const ipc_real_t _c14 = _dw32.hi;
+    /* c15; read by wip_generalized_forces_params
+     *   = I_yy */
+    const ipc_real_t _c15 = mp->I_yy;
+    /* c16; read by wip_generalized_forces_params
+     *   = M_g*(l_g*l_g) */
+    const ipc_real_t _c16 = _dw4.hi;
+    /* c17; read by wip_generalized_forces_params
+     *   = I_wa */
+    const ipc_real_t _c17 = mp->I_wa;
+    /* c18; read by wip_generalized_forces_params
+     *   = M_g*(r_w*r_w) */
+    const ipc_real_t _c18 = _dw10.hi;
+    /* c19; read by wip_generalized_forces_params
+     *   = m_w*(r_w*r_w) */
+    const ipc_real_t _c19 = _dw12.hi;
+    /* c20; read by wip_total_energy_params
+     *   = (0.5)*I_wa */
+    const ipc_real_t _c20 = 0.5*mp->I_wa;
+    /* c21; read by wip_total_energy_params
+     *   = (0.5)*I_yy */
+    const ipc_real_t _c21 = 0.5*mp->I_yy;
+    /* c22; read by wip_total_energy_params
+     *   = (l_g*l_g) */
+    const ipc_real_t _c22 = _dw3.hi;
+    /* c23; read by wip_total_energy_params
+     *   = (r_w*r_w) */
+    const ipc_real_t _c23 = _dw9.hi;
+    /* c24; read by wip_total_energy_params
+     *   = 2*l_g*r_w */
+    const wip_dw_t _dw33 = wip_dw_mul_rr(mp->l_g, mp->r_w);   /* l_g*r_w */
+    const wip_dw_t _dw34 = wip_dw_scale_d(2.0, _dw33);
+    const ipc_real_t _c24 = _dw34.hi;
+    /* c25; read by wip_total_energy_params
+     *   = (0.5)*M_g */
+    const ipc_real_t _c25 = 0.5*mp->M_g;
+    /* c26; read by wip_total_energy_params
+     *   = (0.5)*I_ra*(gamma*gamma) */
+    const wip_dw_t _dw35 = wip_dw_scale_d(0.5, _dw1);
+    const ipc_real_t _c26 = _dw35.hi;
+    /* c27; read by wip_total_energy_params
+     *   = (0.5)*m_w*(r_w*r_w) */
+    const wip_dw_t _dw36 = wip_dw_scale_d(0.5, _dw12);
+    const ipc_real_t _c27 = _dw36.hi;
+    const ipc_real_t _out0 = _c0;
+    const ipc_real_t _out1 = _c1;
+    const ipc_real_t _out2 = _c2;
+    const ipc_real_t _out3 = _c3;
+    const ipc_real_t _out4 = _c4;
+    const ipc_real_t _out5 = _c5;
+    const ipc_real_t _out6 = _c6;
+    const ipc_real_t _out7 = _c7;
+    const ipc_real_t _out8 = _c8;
+    const ipc_real_t _out9 = _c9;
+    const ipc_real_t _out10 = _c10;
+    const ipc_real_t _out11 = _c11;
+    const ipc_real_t _out12 = _c12;
+    const ipc_real_t _out13 = _c13;
+    const ipc_real_t _out14 = _c14;
+    const ipc_real_t _out15 = _c15;
+    const ipc_real_t _out16 = _c16;
+    const ipc_real_t _out17 = _c17;
+    const ipc_real_t _out18 = _c18;
+    const ipc_real_t _out19 = _c19;
+    const ipc_real_t _out20 = _c20;
+    const ipc_real_t _out21 = _c21;
+    const ipc_real_t _out22 = _c22;
+    const ipc_real_t _out23 = _c23;
+    const ipc_real_t _out24 = _c24;
+    const ipc_real_t _out25 = _c25;
+    const ipc_real_t _out26 = _c26;
+    const ipc_real_t _out27 = _c27;
     const ipc_real_t _nf = (_out0 - _out0) + (_out1 - _out1) + (_out2 - _out2) + (_out3 - _out3) + (_out4 - _out4) + (_out5 - _out5) + (_out6 - _out6) + (_out7 - _out7) + (_out8 - _out8) + (_out9 - _out9) + (_out10 - _out10) + (_out11 - _out11) + (_out12 - _out12) + (_out13 - _out13) + (_out14 - _out14) + (_out15 - _out15) + (_out16 - _out16) + (_out17 - _out17) + (_out18 - _out18) + (_out19 - _out19) + (_out20 - _out20) + (_out21 - _out21) + (_out22 - _out22) + (_out23 - _out23) + (_out24 - _out24) + (_out25 - _out25) + (_out26 - _out26) + (_out27 - _out27);
     if (_nf != _nf) {
-        model->c0 = (ipc_real_t)NAN;
-        model->c1 = (ipc_real_t)NAN;
-        model->c2 = (ipc_real_t)NAN;
-        model->c3 = (ipc_real_t)NAN;
-        model->c4 = (ipc_real_t)NAN;
-        model->c5 = (ipc_real_t)NAN;
-        model->c6 = (ipc_real_t)NAN;
-        model->c7 = (ipc_real_t)NAN;
-        model->c8 = (ipc_real_t)NAN;
-        model->c9 = (ipc_real_t)NAN;
-        model->c10 = (ipc_real_t)NAN;
-        model->c11 = (ipc_real_t)NAN;
-        model->c12 = (ipc_real_t)NAN;
-        model->c13 = (ipc_real_t)NAN;
-        model->c14 = (ipc_real_t)NAN;
-        model->c15 = (ipc_real_t)NAN;
-        model->c16 = (ipc_real_t)NAN;
-        model->c17 = (ipc_real_t)NAN;
-        model->c18 = (ipc_real_t)NAN;
-        model->c19 = (ipc_real_t)NAN;
-        model->c20 = (ipc_real_t)NAN;
-        model->c21 = (ipc_real_t)NAN;
-        model->c22 = (ipc_real_t)NAN;
-        model->c23 = (ipc_real_t)NAN;
-        model->c24 = (ipc_real_t)NAN;
-        model->c25 = (ipc_real_t)NAN;
-        model->c26 = (ipc_real_t)NAN;
-        model->c27 = (ipc_real_t)NAN;
+        wip_model_fill_nan(model);
         return WIP_ERR_ARGUMENT;
     }
     model->c0 = _out0;

@@ -89,7 +89,7 @@ typedef struct {
  * @return WIP_OK, WIP_ERR_ARGUMENT if a field is out of range or not finite, WIP_ERR_ARGUMENT if an output is not finite (NaN or inf; outputs unwritten)
  *         (outputs are then left unwritten)
  *
- * Total ops: 661
+ * Total ops: 651
  */
 int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *model);
 

@@ -63,15 +63,17 @@ check-generated: $(VENV_STAMP)
 WIP_RUNTIME := $(addprefix runtime_c/wip/,wip_controller.c wip_stop.c wip_plant.c wip_standup.c)
 # Host simulation only: the plant with run-time parameters and motor lag.
 WIP_MODEL_SRC := runtime_c/wip/wip_plant_model.c
-WIP_HEADERS := $(wildcard runtime_c/wip/*.h)
-wip_inc = -Igenerated/$(1) -Igenerated/$(1)/wip -Iruntime_c/wip
+WIP_HEADERS := $(wildcard runtime_c/wip/*.h runtime_c/common/*.h)
+wip_inc = -Igenerated/$(1) -Igenerated/$(1)/wip -Iruntime_c/wip -Iruntime_c/common
+# The programs' command-line parsing (runtime_c/common/cli_parse.h), linked into every program with a main().
+CLI_SRC := runtime_c/common/cli_parse.c
 wip_gen_c = generated/$(1)/wip/wip_dynamics.c generated/$(1)/wip/wip_trajectory.c generated/$(1)/wip/wip_exact.c
 wip_gen_params_c = generated/$(1)/wip/wip_dynamics_params.c
 
 define WIP_BUILD
-$(BUILD)/$(1)/sim_wip: $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) $(WIP_RUNTIME) $(WIP_MODEL_SRC) runtime_c/wip/sim_wip.c $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)
+$(BUILD)/$(1)/sim_wip: $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) $(WIP_RUNTIME) $(WIP_MODEL_SRC) runtime_c/wip/sim_wip.c $(CLI_SRC) $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)
 	@mkdir -p $$(@D)
-	$$(CC) $(CFLAGS_HOST) $(call wip_inc,$(1)) $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) $(WIP_RUNTIME) $(WIP_MODEL_SRC) runtime_c/wip/sim_wip.c -lm -o $$@
+	$$(CC) $(CFLAGS_HOST) $(call wip_inc,$(1)) $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) $(WIP_RUNTIME) $(WIP_MODEL_SRC) runtime_c/wip/sim_wip.c $(CLI_SRC) -lm -o $$@
 $(BUILD)/$(1)/libwip.so: $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) $(WIP_RUNTIME) $(WIP_MODEL_SRC) $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)
 	@mkdir -p $$(@D)
 	$$(CC) $(CFLAGS_HOST) -shared $(call wip_inc,$(1)) $(call wip_gen_c,$(1)) $(call wip_gen_params_c,$(1)) $(WIP_RUNTIME) $(WIP_MODEL_SRC) -lm -o $$@

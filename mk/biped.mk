@@ -6,16 +6,16 @@ $(BIPED_GEN) &: $(GEN_SHARED_SRC) $(wildcard derive/biped/*.py) $(wildcard deriv
 	@$(PY) -m derive.generate --module biped
 
 BIPED_RUNTIME := runtime_c/biped/biped_comp.c
-BIPED_HEADERS := $(wildcard runtime_c/biped/*.h)
-biped_inc = -Igenerated/$(1) -Igenerated/$(1)/biped -Iruntime_c/biped
+BIPED_HEADERS := $(wildcard runtime_c/biped/*.h runtime_c/common/*.h)
+biped_inc = -Igenerated/$(1) -Igenerated/$(1)/biped -Iruntime_c/biped -Iruntime_c/common
 
 define BIPED_BUILD
 $(BUILD)/$(1)/libbiped.so: generated/$(1)/biped/biped_kernels.c $(BIPED_RUNTIME) $(BIPED_HEADERS) $(BIPED_GEN) $(COMMON_GEN)
 	@mkdir -p $$(@D)
 	$$(CC) $(CFLAGS_HOST) -shared $(call biped_inc,$(1)) generated/$(1)/biped/biped_kernels.c $(BIPED_RUNTIME) -lm -o $$@
-$(BUILD)/$(1)/sim_biped: generated/$(1)/biped/biped_kernels.c $(BIPED_RUNTIME) runtime_c/biped/sim_biped.c $(BIPED_HEADERS) $(BIPED_GEN) $(COMMON_GEN)
+$(BUILD)/$(1)/sim_biped: generated/$(1)/biped/biped_kernels.c $(BIPED_RUNTIME) runtime_c/biped/sim_biped.c $(CLI_SRC) $(BIPED_HEADERS) $(BIPED_GEN) $(COMMON_GEN)
 	@mkdir -p $$(@D)
-	$$(CC) $(CFLAGS_HOST) $(call biped_inc,$(1)) generated/$(1)/biped/biped_kernels.c $(BIPED_RUNTIME) runtime_c/biped/sim_biped.c -lm -o $$@
+	$$(CC) $(CFLAGS_HOST) $(call biped_inc,$(1)) generated/$(1)/biped/biped_kernels.c $(BIPED_RUNTIME) runtime_c/biped/sim_biped.c $(CLI_SRC) -lm -o $$@
 $(BUILD)/runs/$(1)/biped_scenario.csv: $(BUILD)/$(1)/sim_biped
 	@mkdir -p $$(@D)
 	@$(BUILD)/$(1)/sim_biped --out $$@

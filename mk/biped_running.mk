@@ -8,7 +8,7 @@
 #   build/report/biped_running_summary.md, biped_running_*.png   verify/report/biped_running.py
 GAIT_RUNS := run6 run9 run6_centroidal run9_centroidal run6_pseudo run9_pseudo
 GAIT_FILES := $(foreach r,$(GAIT_RUNS),$(BUILD)/gait/$(r).csv)
-BIPED_RUN_SRC := runtime_c/biped/biped_comp.c runtime_c/biped/sim_biped_run.c
+BIPED_RUN_SRC := runtime_c/biped/biped_comp.c runtime_c/biped/sim_biped_run.c $(CLI_SRC)
 biped_run_gen = generated/$(1)/biped/biped_kernels.c generated/$(1)/biped_full/biped_full.c generated/$(1)/biped_full/biped_full_model.c
 BIPED_KM_SWEEP := 100 50
 

@@ -94,15 +94,17 @@ endef
 define FW_BIPED_PROG
 $(FW)/m4f/$(1)/obj/sim_biped.o: runtime_c/biped/sim_biped.c $(BIPED_GEN) $(COMMON_GEN) $(BIPED_HEADERS) | $(FW)/m4f/$(1)/obj/.dir
 	$$(FW_CC) $(FW_ARCH_m4f) $(FW_CFLAGS) -Dmain=sim_biped_main $(call biped_inc,$(1)) -c $$< -o $$@
+$(FW)/m4f/$(1)/obj/cli_parse.o: $(CLI_SRC) runtime_c/common/cli_parse.h | $(FW)/m4f/$(1)/obj/.dir
+	$$(FW_CC) $(FW_ARCH_m4f) $(FW_CFLAGS) -Iruntime_c/common -c $$< -o $$@
 $(FW)/m4f/$(1)/obj/biped_main.o: firmware/qemu/biped_main.c $(FW_QEMU_HDR) $(BIPED_GEN) $(COMMON_GEN) $(BIPED_HEADERS) | $(FW)/m4f/$(1)/obj/.dir
 	$$(FW_CC) $(FW_ARCH_m4f) $(FW_CFLAGS) '-DFW_BIPED_OUT="$(FW)/biped/m4f_$(1).csv"' $(call biped_inc,$(1)) -Ifirmware/qemu -c $$< -o $$@
-$(FW)/m4f/$(1)/biped.elf: $(FW)/m4f/$(1)/obj/biped_main.o $(FW)/m4f/$(1)/obj/sim_biped.o $(foreach s,$(FW_BIPED_SRC),$(call fw_obj,m4f,$(1),$(s))) $(FW)/m4f/$(1)/obj/startup.o $(FW)/m4f/$(1)/obj/fw_markers.o $(FW_LD_m4f) firmware/qemu/common.ld
+$(FW)/m4f/$(1)/biped.elf: $(FW)/m4f/$(1)/obj/biped_main.o $(FW)/m4f/$(1)/obj/sim_biped.o $(FW)/m4f/$(1)/obj/cli_parse.o $(foreach s,$(FW_BIPED_SRC),$(call fw_obj,m4f,$(1),$(s))) $(FW)/m4f/$(1)/obj/startup.o $(FW)/m4f/$(1)/obj/fw_markers.o $(FW_LD_m4f) firmware/qemu/common.ld
 	$$(FW_CC) $(FW_ARCH_m4f) --specs=rdimon.specs -nostartfiles -Lfirmware/qemu -T$(FW_LD_m4f) \
 	  -Wl,--gc-sections -Wl,--wrap=biped_comp_step -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -lm -o $$@
 # the same program with the look-ahead loop as the host configures it (sim_biped --lookahead: FF LQR, FB PI)
 $(FW)/m4f/$(1)/obj/biped_main_la.o: firmware/qemu/biped_main.c $(FW_QEMU_HDR) $(BIPED_GEN) $(COMMON_GEN) $(BIPED_HEADERS) | $(FW)/m4f/$(1)/obj/.dir
 	$$(FW_CC) $(FW_ARCH_m4f) $(FW_CFLAGS) -DFW_BIPED_LOOKAHEAD '-DFW_BIPED_OUT="$(FW)/biped/m4f_la_$(1).csv"' $(call biped_inc,$(1)) -Ifirmware/qemu -c $$< -o $$@
-$(FW)/m4f/$(1)/biped_la.elf: $(FW)/m4f/$(1)/obj/biped_main_la.o $(FW)/m4f/$(1)/obj/sim_biped.o $(foreach s,$(FW_BIPED_SRC),$(call fw_obj,m4f,$(1),$(s))) $(FW)/m4f/$(1)/obj/startup.o $(FW)/m4f/$(1)/obj/fw_markers.o $(FW_LD_m4f) firmware/qemu/common.ld
+$(FW)/m4f/$(1)/biped_la.elf: $(FW)/m4f/$(1)/obj/biped_main_la.o $(FW)/m4f/$(1)/obj/sim_biped.o $(FW)/m4f/$(1)/obj/cli_parse.o $(foreach s,$(FW_BIPED_SRC),$(call fw_obj,m4f,$(1),$(s))) $(FW)/m4f/$(1)/obj/startup.o $(FW)/m4f/$(1)/obj/fw_markers.o $(FW_LD_m4f) firmware/qemu/common.ld
 	$$(FW_CC) $(FW_ARCH_m4f) --specs=rdimon.specs -nostartfiles -Lfirmware/qemu -T$(FW_LD_m4f) \
 	  -Wl,--gc-sections -Wl,--wrap=biped_comp_step -Wl,--wrap=biped_comp_pose_next -Wl,-Map=$$(@:.elf=.map) $$(filter %.o,$$^) -lm -o $$@
 endef

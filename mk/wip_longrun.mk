@@ -2,7 +2,7 @@
 # (default 1e8 = 27.8 h at 1 ms, 100 km of wheel travel at 1 m/s), both
 # precisions; part of `make bench`, never of `make test`.
 LONGRUN_STEPS ?= 100000000
-WIP_LONGRUN_SRC := runtime_c/wip/wip_controller.c runtime_c/wip/wip_stop.c runtime_c/wip/wip_longrun.c
+WIP_LONGRUN_SRC := runtime_c/wip/wip_controller.c runtime_c/wip/wip_stop.c runtime_c/wip/wip_longrun.c $(CLI_SRC)
 
 define WIP_LONGRUN_BUILD
 $(BUILD)/$(1)/wip_longrun: $(call wip_gen_c,$(1)) $(WIP_LONGRUN_SRC) $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)

@@ -2,7 +2,7 @@
 # controller, both cores); `make` runs the default and adds it to the report.
 N ?= 300
 MC_JOBS ?= 2
-MC_SRC := runtime_c/wip/mc_wip.c
+MC_SRC := runtime_c/wip/mc_wip.c $(CLI_SRC)
 $(BUILD)/double/mc_wip: $(call wip_gen_c,double) $(call wip_gen_params_c,double) $(WIP_RUNTIME) $(WIP_MODEL_SRC) $(MC_SRC) $(WIP_HEADERS) $(WIP_GEN) $(COMMON_GEN)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS_HOST) $(call wip_inc,double) $(call wip_gen_c,double) $(call wip_gen_params_c,double) $(WIP_RUNTIME) $(WIP_MODEL_SRC) $(MC_SRC) -lm -o $@

@@ -2,14 +2,16 @@
  * sim_biped: the synthetic running scenario through the compiled compensation
  * loop, two stages in series (FF then FB, as the paper ran it, Sec. 4.5).
  *
- *   sim_biped [--out FILE.csv] [--lookahead [--fb-K-int v]]
+ *   sim_biped [--out FILE.csv] [--lookahead [--fb-K-int K]] [--help]
  *
+ * --out FILE.csv: the output (default biped_run.csv), written as FILE.csv.tmp and renamed at the end.
  * --lookahead: the compensation loop of the look-ahead loop, configured as sim_biped_run --lookahead 1
  * configures it (docs/biped_running.md), for the instruction counts on the emulated MCU: FF stage with
  * this cycle's force bias (cfg.F_bias_current = 1) and the LQR stabilizer (cfg.stab_lqr =
  * BIPED_LQR_FF_LOOKAHEAD), FB stage with the internal model (cfg.fb_model = 1, biped_comp_pose_next
  * each cycle) and the PI on its pendulum's offset, cfg.K_int = --fb-K-int [1/s] (default
- * control.fb_K_int, BIPED_FB_K_INT; 0: the PD alone; only with --lookahead, as in sim_biped_run);
+ * control.fb_K_int, BIPED_FB_K_INT; 0: the PD alone; 0 .. 1e9, the range of control.fb_K_int in params/biped.toml;
+ * only with --lookahead, as in sim_biped_run: ignored without it);
  * its synthetic full model is then the central-difference one of the look-ahead loop:
  * the error M_full, the FF stage's held moments of this cycle, the FB stage's own perturbation
  * models on its poses k-1, k and k+1 (5 % off) and the nonlinear term.
@@ -21,7 +23,8 @@
  * a periodic part, a bias, a step and a pulse; the FB stage sees a synthetic
  * full model of the final gait (one-sample delay plus a nonlinear term).
  * One CSV row per cycle with named columns, written through a temporary file
- * renamed at the end.  Exit 0 on success.
+ * renamed at the end.  Exit 0 on success; 1 when the run fails (no output file); 2 for a bad command line:
+ * one line on stderr naming the option, the value and what is allowed (runtime_c/common/cli_parse.h).
  */
 #include <math.h>
 #include <stdio.h>
@@ -30,6 +33,7 @@
 
 #include "biped_comp.h"
 #include "biped_scenario.h"
+#include "cli_parse.h"
 
 #define N_STANCE ((int)((double)BIPED_SCN_T_STANCE / (double)BIPED_DT + 0.5))
 #define N_STEP ((int)((double)(BIPED_SCN_T_STANCE + BIPED_SCN_T_FLIGHT) / (double)BIPED_DT + 0.5))
@@ -83,22 +87,21 @@ int main(int argc, char **argv)
     double fb_K_int = (double)BIPED_FB_K_INT;
     const int n_pulse = (int)(0.03 / (double)BIPED_DT + 0.5);
     FILE *f;
-    for (int a = 1; a < argc; ++a) {
-        if (strcmp(argv[a], "--out") == 0 && a + 1 < argc) {
-            path = argv[++a];
-        } else if (strcmp(argv[a], "--lookahead") == 0) {
-            lookahead = 1;
-        } else if (strcmp(argv[a], "--fb-K-int") == 0 && a + 1 < argc) {
-            char *end;
-            fb_K_int = strtod(argv[++a], &end);
-            if (end == argv[a] || *end != '\0' || !(fb_K_int >= 0.0) || !isfinite(fb_K_int)) {
-                fprintf(stderr, "error: --fb-K-int: value '%s' is not allowed; allowed: a finite number >= 0 [1/s]\n",
-                        argv[a]);
-                return 2;
-            }
-        } else {
-            fprintf(stderr, "usage: sim_biped [--out FILE.csv] [--lookahead [--fb-K-int v]]\n");
-            return 2;
+    {
+        const cli_t cli = { "sim_biped", NULL, NULL };
+        const cli_option_t opts[] = {
+            { .name = "--out", .metavar = "FILE.csv", .help = "the CSV (written as FILE.csv.tmp, renamed at the end)",
+              .string = &path },
+            { .name = "--lookahead", .help = "the look-ahead loop's configuration (FF LQR, FB internal model and PI)",
+              .flag = &lookahead },
+            { .name = "--fb-K-int", .metavar = "K", .help = "with --lookahead: the FB stage's PI gain cfg.K_int "
+              "(0: the PD alone; the range of control.fb_K_int in params/biped.toml)", .unit = "1/s",
+              .lo = 0.0, .hi = 1e9, .real = &fb_K_int },
+        };
+        const int rc = cli_parse(&cli, "[--out FILE.csv] [--lookahead [--fb-K-int K]]", opts,
+                                 (int)(sizeof opts / sizeof opts[0]), argc, argv);
+        if (rc != CLI_OK) {
+            return rc == CLI_HELP ? 0 : CLI_EXIT_USAGE;
         }
     }
     if (N_STEP > BIPED_MAX_STEPS) {

@@ -1,8 +1,14 @@
 /*
  * sim_biped_run: the BIPED running loop on the full model (Takenaka Fig. 1 (b), Sec. 4.5, 5).
  *
- *   sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M v] [--samples n] [--lookahead 0|1] [--ff-stab paper|lqr]
- *                 [--fb-K-int v]
+ *   sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M K] [--samples N] [--lookahead 0|1] [--ff-stab paper|lqr]
+ *                 [--fb-K-int K] [--help]
+ *
+ * --K_M K [1/s]: the FB stage's integral gain of (20), 0 .. 1e9 (the range of control.K_M in params/biped.toml;
+ * default: the gait header's K_M); --samples N: the first N samples, 1 .. 100000 (GAIT_MAX_ROWS; all of them
+ * when the gait has fewer; default all); --fb-K-int K [1/s], 0 .. 1e9, below.  Exit 0 on success; 1 when
+ * the run fails; 2 for a bad gait file ("error: FILE:LINE: what") or a bad command line (one line naming
+ * the option, the value and what is allowed, runtime_c/common/cli_parse.h); no output file then.
  *
  * --ff-stab: the FF stage's stabilization moments: "paper" ((43)-(44) and the flywheel PD) or "lqr"
  * (cfg.stab_lqr = 1, the LQR gains of params/biped.toml [lqr]); default "lqr" for --lookahead 1 when
@@ -41,6 +47,7 @@
 
 #include "biped_comp.h"
 #include "biped_full_model.h"
+#include "cli_parse.h"
 
 /* ---------------------------------------------------------------------------------------------
  * Running mode: the gait file and the two-stage loop on the full model.
@@ -400,18 +407,18 @@ static int ff_cycle_lookahead(const gait_t *g, const char *gait_path, biped_comp
     const double *r = gait_sample(g, j, &back);
     biped_comp_input_t in;
     if ((int)r[C_K] == 0 && biped_comp_plan(ff, ddz, g->n_step, ddz, g->n_step) != BIPED_OK) {
-        fprintf(stderr, "sim_biped: %s: gait plan failed at sample %d\n", gait_path, j);
+        fprintf(stderr, "sim_biped_run: %s: gait plan failed at sample %d\n", gait_path, j);
         return 1;
     }
     memmove(a0[0], a0[1], 2 * sizeof a0[0]);
     if (gait_pose(g, j + 1, NULL, a0[2]) != 0) {
-        fprintf(stderr, "sim_biped: %s: alpha_0 out of the legs' reach at sample %d\n", gait_path, j + 1);
+        fprintf(stderr, "sim_biped_run: %s: alpha_0 out of the legs' reach at sample %d\n", gait_path, j + 1);
         return 1;
     }
     reaction_central(a0[0], a0[1], a0[2], ff->cfg.dt, (ipc_real_t)g->key[K_G], (ipc_real_t)(r[C_XZMP] - back), R0);
     ff_input(g, r, back, R0, rg, &in);
     if (biped_comp_step(ff, &in, o1) != BIPED_OK) {
-        fprintf(stderr, "sim_biped: %s: FF step failed at sample %d\n", gait_path, j);
+        fprintf(stderr, "sim_biped_run: %s: FF step failed at sample %d\n", gait_path, j);
         return 1;
     }
     return 0;
@@ -450,7 +457,7 @@ static int run_lookahead(const gait_t *g, const char *gait_path, FILE *f, biped_
             return 1;
         }
         if ((int)r[C_K] == 0 && biped_comp_plan(fb, ddz, g->n_step, ddz, g->n_step) != BIPED_OK) {
-            fprintf(stderr, "sim_biped: %s: gait plan failed at sample %d\n", gait_path, k);
+            fprintf(stderr, "sim_biped_run: %s: gait plan failed at sample %d\n", gait_path, k);
             return 1;
         }
         biped_comp_pose(fb, o1[c].x_body_mdfd, o1[c].theta_body_mdfd, &body2[0], &body2[2]);
@@ -459,7 +466,7 @@ static int run_lookahead(const gait_t *g, const char *gait_path, FILE *f, biped_
                              &body2n[2]);
         body2n[1] = (ipc_real_t)rn[C_A0Z];
         if (gait_pose(g, k, body2, q2) != 0 || gait_pose(g, k + 1, body2n, q2n) != 0) {
-            fprintf(stderr, "sim_biped: %s: alpha_2 out of the legs' reach at sample %d\n", gait_path, k);
+            fprintf(stderr, "sim_biped_run: %s: alpha_2 out of the legs' reach at sample %d\n", gait_path, k);
             return 1;
         }
         reaction_central(a2_prev, q2, q2n, fb->cfg.dt, (ipc_real_t)g->key[K_G], (ipc_real_t)r[C_XZMP], R2);
@@ -475,7 +482,7 @@ static int run_lookahead(const gait_t *g, const char *gait_path, FILE *f, biped_
         in.M_min = rg[c][2];
         in.M_max = rg[c][3];
         if (biped_comp_step(fb, &in, &o2) != BIPED_OK) {
-            fprintf(stderr, "sim_biped: %s: FB step failed at sample %d\n", gait_path, k);
+            fprintf(stderr, "sim_biped_run: %s: FB step failed at sample %d\n", gait_path, k);
             return 1;
         }
         memcpy(a2_prev, q2, sizeof a2_prev);
@@ -535,7 +542,7 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
         n_samples = g.n;
     }
     if ((size_t)snprintf(tmp, sizeof tmp, "%s.tmp", path) >= sizeof tmp || (f = fopen(tmp, "w")) == NULL) {
-        fprintf(stderr, "sim_biped: cannot write %s\n", path);
+        fprintf(stderr, "sim_biped_run: cannot write %s\n", path);
         free(g.v);
         return 1;
     }
@@ -564,20 +571,20 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
         if ((int)r[C_K] == 0
             && (biped_comp_plan(&ff, ddz, g.n_step, ddz, g.n_step) != BIPED_OK
                 || biped_comp_plan(&fb, ddz, g.n_step, ddz, g.n_step) != BIPED_OK)) {
-            fprintf(stderr, "sim_biped: %s: gait plan failed at sample %d\n", gait_path, k);
+            fprintf(stderr, "sim_biped_run: %s: gait plan failed at sample %d\n", gait_path, k);
             rc = 1;
             break;
         }
         memmove(a0[1], a0[0], 2 * sizeof a0[0]);
         if (gait_pose(&g, k, NULL, a0[0]) != 0) {
-            fprintf(stderr, "sim_biped: %s: alpha_0 out of the legs' reach at sample %d\n", gait_path, k);
+            fprintf(stderr, "sim_biped_run: %s: alpha_0 out of the legs' reach at sample %d\n", gait_path, k);
             rc = 1;
             break;
         }
         biped_full_ground_reaction_bd(a0[2], a0[1], a0[0], cfg.dt, (ipc_real_t)r[C_XZMP], IPC_REAL(0.0), R0);
         ff_input(&g, r, 0.0, R0, rg, &in);
         if (biped_comp_step(&ff, &in, &o1) != BIPED_OK) {
-            fprintf(stderr, "sim_biped: %s: FF step failed at sample %d\n", gait_path, k);
+            fprintf(stderr, "sim_biped_run: %s: FF step failed at sample %d\n", gait_path, k);
             rc = 1;
             break;
         }
@@ -586,7 +593,7 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
         body2[1] = (ipc_real_t)r[C_A0Z];
         memmove(a2[1], a2[0], 2 * sizeof a2[0]);
         if (gait_pose(&g, k, body2, a2[0]) != 0) {
-            fprintf(stderr, "sim_biped: %s: alpha_2 out of the legs' reach at sample %d\n", gait_path, k);
+            fprintf(stderr, "sim_biped_run: %s: alpha_2 out of the legs' reach at sample %d\n", gait_path, k);
             rc = 1;
             break;
         }
@@ -596,7 +603,7 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
         in.M_full = R2[2];
         in.F_full = R2[0];
         if (biped_comp_step(&fb, &in, &o2) != BIPED_OK) {
-            fprintf(stderr, "sim_biped: %s: FB step failed at sample %d\n", gait_path, k);
+            fprintf(stderr, "sim_biped_run: %s: FB step failed at sample %d\n", gait_path, k);
             rc = 1;
             break;
         }
@@ -604,7 +611,7 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
     }
     free(g.v);
     if (fclose(f) != 0 || (rc == 0 && rename(tmp, path) != 0)) {
-        fprintf(stderr, "sim_biped: cannot write %s\n", path);
+        fprintf(stderr, "sim_biped_run: cannot write %s\n", path);
         rc = 1;
     }
     if (rc != 0) {
@@ -613,66 +620,50 @@ static int run_gait(const char *gait_path, const char *path, double K_M, int n_s
     return rc;
 }
 
+static const char *const BOOL01[] = { "0", "1", NULL };
+static const char *const FF_STABS[] = { "paper", "lqr", NULL };
+
+typedef struct {
+    const char *path, *gait;
+    double K_M, fb_K_int;
+    long long n_samples;          /* 0: all */
+    int lookahead, ff_stab;       /* ff_stab -1: by --lookahead (main) */
+} args_t;
+
+/* Parse the command line into *a: CLI_OK, CLI_HELP or CLI_ERROR (cli_parse.h). */
+static int parse_args(const cli_t *cli, int argc, char **argv, args_t *a)
+{
+    const cli_option_t opts[] = {
+        { .name = "--gait", .metavar = "GAIT.csv", .help = "the gait file of derive/biped/gait.py (docs/biped_running.md)",
+          .string = &a->gait, .required = 1 },
+        { .name = "--out", .metavar = "RUN.csv", .help = "the output (written as RUN.csv.tmp, renamed at the end)",
+          .string = &a->path, .required = 1 },
+        { .name = "--K_M", .metavar = "K", .help = "FB integral gain of Takenaka (20) (default: the gait's K_M; the range of "
+          "control.K_M in params/biped.toml)", .unit = "1/s", .lo = 0.0, .hi = 1e9, .real = &a->K_M },
+        { .name = "--samples", .metavar = "N", .help = "run the first N samples (all when the gait has fewer; default all)",
+          .unit = "-", .lo = 1.0, .hi = (double)GAIT_MAX_ROWS, .integer = &a->n_samples },
+        { .name = "--lookahead", .metavar = "0|1", .help = "1: the look-ahead loop (docs/biped_running.md); 0: the paper's",
+          .choices = BOOL01, .index = &a->lookahead },
+        { .name = "--ff-stab", .metavar = "paper|lqr", .help = "the FF stage's stabilization: (43)-(44) and the flywheel "
+          "PD, or the LQR of params/biped.toml [lqr] (default: lqr for --lookahead 1 when lqr.ff_lookahead = 1, else "
+          "paper)", .choices = FF_STABS, .index = &a->ff_stab },
+        { .name = "--fb-K-int", .metavar = "K", .help = "with --lookahead 1: the FB stage's PI gain cfg.K_int (0: the PD "
+          "alone; the range of control.fb_K_int)", .unit = "1/s", .lo = 0.0, .hi = 1e9, .real = &a->fb_K_int },
+    };
+    return cli_parse(cli, "--gait GAIT.csv --out RUN.csv [--K_M K] [--samples N] [--lookahead 0|1] "
+                     "[--ff-stab paper|lqr] [--fb-K-int K]", opts, (int)(sizeof opts / sizeof opts[0]), argc, argv);
+}
+
 int main(int argc, char **argv)
 {
-    const char *path = NULL, *gait = NULL;
-    double K_M = -1.0, fb_K_int = (double)BIPED_FB_K_INT;
-    int n_samples = 0, lookahead = 0, ff_stab = -1;
-    for (int a = 1; a < argc; ++a) {
-        if (strcmp(argv[a], "--out") == 0 && a + 1 < argc) {
-            path = argv[++a];
-        } else if (strcmp(argv[a], "--gait") == 0 && a + 1 < argc) {
-            gait = argv[++a];
-        } else if (strcmp(argv[a], "--K_M") == 0 && a + 1 < argc) {
-            char *end;
-            K_M = strtod(argv[++a], &end);
-            if (end == argv[a] || *end != '\0' || !(K_M >= 0.0) || !isfinite(K_M)) {
-                fprintf(stderr, "error: --K_M: value '%s' is not allowed; allowed: a finite number >= 0 [1/s]\n", argv[a]);
-                return 2;
-            }
-        } else if (strcmp(argv[a], "--fb-K-int") == 0 && a + 1 < argc) {
-            char *end;
-            fb_K_int = strtod(argv[++a], &end);
-            if (end == argv[a] || *end != '\0' || !(fb_K_int >= 0.0) || !isfinite(fb_K_int)) {
-                fprintf(stderr, "error: --fb-K-int: value '%s' is not allowed; allowed: a finite number >= 0 [1/s]\n",
-                        argv[a]);
-                return 2;
-            }
-        } else if (strcmp(argv[a], "--lookahead") == 0 && a + 1 < argc) {
-            const char *v = argv[++a];
-            if (strcmp(v, "0") != 0 && strcmp(v, "1") != 0) {
-                fprintf(stderr, "error: --lookahead: value '%s' is not allowed; allowed: 0 (the paper's loop) or 1\n", v);
-                return 2;
-            }
-            lookahead = v[0] == '1';
-        } else if (strcmp(argv[a], "--ff-stab") == 0 && a + 1 < argc) {
-            const char *v = argv[++a];
-            if (strcmp(v, "paper") != 0 && strcmp(v, "lqr") != 0) {
-                fprintf(stderr, "error: --ff-stab: value '%s' is not allowed; allowed: paper ((43)-(44) and the flywheel PD) "
-                                "or lqr (params/biped.toml [lqr])\n", v);
-                return 2;
-            }
-            ff_stab = v[0] == 'l';
-        } else if (strcmp(argv[a], "--samples") == 0 && a + 1 < argc) {
-            char *end;
-            long v = strtol(argv[++a], &end, 10);
-            if (end == argv[a] || *end != '\0' || v < 1) {
-                fprintf(stderr, "error: --samples: value '%s' is not allowed; allowed: an integer >= 1\n", argv[a]);
-                return 2;
-            }
-            n_samples = (int)(v > 1000000 ? 1000000 : v);
-        } else {
-            gait = NULL;
-            break;
-        }
+    const cli_t cli = { "sim_biped_run", NULL, NULL };
+    args_t a = { NULL, NULL, -1.0, (double)BIPED_FB_K_INT, 0, 0, -1 };   /* K_M -1: the gait's */
+    const int rc = parse_args(&cli, argc, argv, &a);
+    if (rc != CLI_OK || a.gait == NULL || a.path == NULL) {   /* both required: set on CLI_OK */
+        return rc == CLI_HELP ? 0 : CLI_EXIT_USAGE;
     }
-    if (gait == NULL || path == NULL) {
-        fprintf(stderr, "usage: sim_biped_run --gait GAIT.csv --out RUN.csv [--K_M v] [--samples n] [--lookahead 0|1] "
-                        "[--ff-stab paper|lqr] [--fb-K-int v]\n");
-        return 2;
+    if (a.ff_stab < 0) {
+        a.ff_stab = a.lookahead && BIPED_LQR_FF_LOOKAHEAD;
     }
-    if (ff_stab < 0) {
-        ff_stab = lookahead && BIPED_LQR_FF_LOOKAHEAD;
-    }
-    return run_gait(gait, path, K_M, n_samples, lookahead, ff_stab, fb_K_int);
+    return run_gait(a.gait, a.path, a.K_M, (int)a.n_samples, a.lookahead, a.ff_stab, a.fb_K_int);
 }

@@ -20,14 +20,23 @@
  * friction ratio |F_t| / F_n (at most mu: beyond, the wheel slides) and the
  * peak slip are reported.
  *
- *   mc_wip --controller paper|ours --first SEED --count N [--psi0 RAD] [--tf S] [--mu MU]
+ *   mc_wip --controller paper|ours --first SEED --count N [--psi0 RAD] [--tf S] [--mu MU] [--help]
  *
- * Prints a CSV (named columns, SI units) on stdout, one row per run.
+ *   --controller      paper or ours (above)
+ *   --first SEED      seed of the first run, 1 .. 2^32 - 1; run r has seed SEED + r
+ *   --count N         number of runs, 0 .. 2^32 - SEED (the last seed is at most 2^32 - 1)
+ *   --psi0 RAD        seated angle psi_0 [rad], |psi_0| <= WIP_PSI_DOMAIN (default -0.349)
+ *   --tf S            stand-up time t_f [s], WIP_PERIOD .. WIP_T_F_MAX (default 0.5)
+ *   --mu MU           floor friction coefficient [-], 0 .. 10 (default limits.mu, WIP_LIMIT_MU; 0: no slip model)
+ * (mc_wip --help prints them from the option table, runtime_c/common/cli_parse.h.)
+ * Prints a CSV (named columns, SI units) on stdout, one row per run.  Exit 0; 2 for a bad command line (one
+ * line on stderr naming the option, the value and what is allowed; nothing on stdout).
  */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "cli_parse.h"
 #include "wip_limits.h"
 #include "wip_plant_model.h"
 #include "wip_standup.h"
@@ -80,40 +89,61 @@ static void sink(void *user, const wip_standup_sample_t *s)
     }
 }
 
+typedef struct {
+    int controller_i;             /* 0: paper, 1: ours */
+    long long first, count;
+    double psi0, tf, mu;
+} args_t;
+
+/* Parse the command line into *a: CLI_OK, CLI_HELP or CLI_ERROR (cli_parse.h). */
+static int parse_args(const cli_t *cli, int argc, char **argv, args_t *a)
+{
+    const char *const controllers[] = { "paper", "ours", NULL };   /* automatic: no writable data (relocations) */
+    const cli_option_t opts[] = {
+        { .name = "--controller", .metavar = "paper|ours", .help = "Kimura's controller or the state machine",
+          .choices = controllers, .index = &a->controller_i, .required = 1 },
+        { .name = "--first", .metavar = "SEED", .help = "seed of the first run (run r: SEED + r)", .unit = "-",
+          .lo = 1.0, .hi = 4294967295.0, .integer = &a->first, .required = 1 },
+        { .name = "--count", .metavar = "N", .help = "number of runs (SEED + N - 1 <= 4294967295)", .unit = "-",
+          .lo = 0.0, .hi = 4294967295.0, .integer = &a->count, .required = 1 },
+        { .name = "--psi0", .metavar = "RAD", .help = "seated angle psi_0 (|psi_0| <= WIP_PSI_DOMAIN)", .unit = "rad",
+          .lo = -(double)WIP_PSI_DOMAIN, .hi = (double)WIP_PSI_DOMAIN, .real = &a->psi0 },
+        { .name = "--tf", .metavar = "S", .help = "stand-up time t_f (WIP_PERIOD .. WIP_T_F_MAX)", .unit = "s",
+          .lo = (double)WIP_PERIOD, .hi = (double)WIP_T_F_MAX, .real = &a->tf },
+        { .name = "--mu", .metavar = "MU", .help = "floor friction coefficient (default limits.mu, WIP_LIMIT_MU; "
+          "0: no slip model)", .unit = "-", .lo = 0.0, .hi = 10.0, .real = &a->mu },
+    };
+    return cli_parse(cli, "--controller paper|ours --first SEED --count N [--psi0 RAD] [--tf S] [--mu MU]", opts,
+                     (int)(sizeof opts / sizeof opts[0]), argc, argv);
+}
+
 int main(int argc, char **argv)
 {
-    const char *controller = NULL;
-    long first = -1, count = -1;
-    double psi0 = -0.349, tf = 0.5, mu = (double)WIP_LIMIT_MU;
-    for (int i = 1; i + 1 < argc; i += 2) {
-        if (strcmp(argv[i], "--controller") == 0) {
-            controller = argv[i + 1];
-        } else if (strcmp(argv[i], "--first") == 0) {
-            first = strtol(argv[i + 1], NULL, 10);
-        } else if (strcmp(argv[i], "--count") == 0) {
-            count = strtol(argv[i + 1], NULL, 10);
-        } else if (strcmp(argv[i], "--psi0") == 0) {
-            psi0 = strtod(argv[i + 1], NULL);
-        } else if (strcmp(argv[i], "--tf") == 0) {
-            tf = strtod(argv[i + 1], NULL);
-        } else if (strcmp(argv[i], "--mu") == 0) {
-            mu = strtod(argv[i + 1], NULL);
-        }
+    const cli_t cli = { "mc_wip", NULL, NULL };
+    args_t a = { 0, 1, 0, -0.349, 0.5, (double)WIP_LIMIT_MU };
+    const int rc = parse_args(&cli, argc, argv, &a);
+    if (rc != CLI_OK) {
+        return rc == CLI_HELP ? 0 : CLI_EXIT_USAGE;
     }
-    if (argc % 2 == 0 || controller == NULL || (strcmp(controller, "paper") != 0 && strcmp(controller, "ours") != 0) ||
-        first < 1 || count < 0) {
-        fprintf(stderr, "usage: mc_wip --controller paper|ours --first SEED>=1 --count N>=0 [--psi0 RAD] [--tf S] [--mu MU]\n");
-        return 2;
+    if (a.count > 0 && a.first - 1 + a.count > 4294967295LL) {   /* the seeds are uint32 */
+        char v[32];
+        snprintf(v, sizeof v, "%lld", a.count);
+        cli_bad_value(&cli, "--count", v, "the last seed --first + N - 1 exceeds 4294967295",
+                      "N <= 4294967296 - --first");
+        return CLI_EXIT_USAGE;
     }
+    const long long first = a.first, count = a.count;
+    const double psi0 = a.psi0, tf = a.tf, mu = a.mu;
+    const char *controller = a.controller_i == 1 ? "ours" : "paper";
     const int ours = strcmp(controller, "ours") == 0;
     const double seat = 0.5;
     printf("seed,controller,success,fault,psi_eval_rad,dtheta_w_eval_rad_s,drift_m,peak_tau_Nm,peak_friction_ratio,"
            "peak_slip_m,scale_M_g,scale_l_g,scale_I_yy,scale_c_w,motor_lag_s,gyro_bias_rad_s\n");
     const double spread = (double)WIP_REALISM_PARAM_SPREAD, lag0 = (double)WIP_REALISM_MOTOR_LAG;
     const double lag_spread = (double)WIP_REALISM_MOTOR_LAG_SPREAD, bias_max = (double)WIP_REALISM_GYRO_BIAS;
-    for (long r = 0; r < count; ++r) {
-        const long seed = first + r;
-        uint32_t rng = (uint32_t)(seed * 2654435761u) ^ 0x9e3779b9u;
+    for (long long r = 0; r < count; ++r) {
+        const long long seed = first + r;                  /* in [1, 2^32 - 1] (checked above) */
+        uint32_t rng = ((uint32_t)seed * 2654435761u) ^ 0x9e3779b9u;
         for (int i = 0; i < 4; ++i) {
             (void)next_u32(&rng);
         }
@@ -150,7 +180,7 @@ int main(int argc, char **argv)
         m.fault |= st != WIP_OK;
         const int success = !m.fault && IPC_FABS(m.psi_eval) < IPC_REAL(0.034906585) &&
                             IPC_FABS(m.dth_eval) < IPC_REAL(0.5) && model.peak_slip <= WIP_REALISM_SLIP_MAX;
-        printf("%ld,%s,%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4f,%.4f,%.4f,%.4f,%.5f,%.5f\n", seed, controller, success,
+        printf("%lld,%s,%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4f,%.4f,%.4f,%.4f,%.5f,%.5f\n", seed, controller, success,
                m.fault, (double)m.psi_eval, (double)m.dth_eval, (double)m.drift, (double)m.peak_tau,
                (double)model.peak_friction, (double)model.peak_slip, sM, sl, sI, sc, lag, bias);
     }

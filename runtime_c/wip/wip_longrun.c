@@ -7,28 +7,46 @@
  * run by `make bench` (mk/wip_longrun.mk), not by the tests.
  *
  *   wip_longrun [STEPS]       prints one line: steps, travel, max rate error
- * Exit 0 when every check held, 1 otherwise.
+ * STEPS: controller steps, an integer in [1, 10^15 - 1] (default 10^8).
+ * Exit 0 when every check held, 1 otherwise; 2 for a bad STEPS (one line naming the value and what is
+ * allowed, runtime_c/common/cli_parse.h).
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
+#include "cli_parse.h"
 #include "wip_controller.h"
+
+#define STEPS_MAX 999999999999999LL   /* < 1e15: k * WIP_PERIOD stays exact in double */
 
 int main(int argc, char **argv)
 {
-    const double steps = argc > 1 ? strtod(argv[1], NULL) : 1e8;
+    const cli_t cli = { "wip_longrun", NULL, NULL };
+    long long n = 100000000LL;
     const double rate = 20.0;                     /* wheel rate [rad/s] */
     const double counts_per_rad = (double)WIP_GAMMA * (double)WIP_ENCODER_COUNTS / 6.283185307179586;
     const double lsb_rate = 1.0 / (counts_per_rad * (double)WIP_PERIOD);
     wip_controller_t ctl;
-    if (!(steps >= 1.0) || !(steps < 1e15) || wip_controller_init(&ctl, IPC_REAL(0.0), IPC_REAL(0.5), 6) != WIP_OK) {
-        fprintf(stderr, "wip_longrun: bad STEPS (need 1 <= STEPS < 1e15)\n");
-        return 2;
+    if (argc > 1 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
+        printf("usage: wip_longrun [STEPS]\n  STEPS  controller steps of WIP_PERIOD; an integer in [1, %lld] "
+               "(default 100000000)\n", STEPS_MAX);
+        return 0;
+    }
+    if (argc > 2) {
+        cli_bad_value(&cli, "STEPS", argv[2], "one argument at most", "wip_longrun [STEPS]");
+        return CLI_EXIT_USAGE;
+    }
+    if (argc == 2 && !cli_integer(&cli, "STEPS", argv[1], 1, STEPS_MAX, "steps", &n)) {
+        return CLI_EXIT_USAGE;
+    }
+    if (wip_controller_init(&ctl, IPC_REAL(0.0), IPC_REAL(0.5), 6) != WIP_OK) {
+        fprintf(stderr, "wip_longrun: wip_controller_init failed\n");
+        return 1;
     }
     double max_err = 0.0, max_v = 0.0;
     long long bad = 0;
-    const long long n = (long long)steps;
     for (long long k = 0; k < n; ++k) {
         const long long counts = (long long)floor(rate * (double)k * (double)WIP_PERIOD * counts_per_rad);
         const int32_t c = (int32_t)(uint32_t)(unsigned long long)counts;   /* the counter wraps */

@@ -62,8 +62,9 @@ def biped_per_cycle() -> dict:
                             "common", "--module", "biped"], cwd=ROOT, check=True, capture_output=True)
             exe = tmp / "sim_biped"
             subprocess.run(["gcc", "-std=c99", "-O2", "-g", f"-I{gen}/double", f"-I{gen}/double/biped",
-                            "-Iruntime_c/biped", f"{gen}/double/biped/biped_kernels.c", "runtime_c/biped/biped_comp.c",
-                            "runtime_c/biped/sim_biped.c", "-lm", "-o", str(exe)], cwd=ROOT, check=True)
+                            "-Iruntime_c/biped", "-Iruntime_c/common", f"{gen}/double/biped/biped_kernels.c",
+                            "runtime_c/biped/biped_comp.c", "runtime_c/biped/sim_biped.c", "runtime_c/common/cli_parse.c",
+                            "-lm", "-o", str(exe)], cwd=ROOT, check=True)
             csv = tmp / "out.csv"
             ir = callgrind_inclusive([str(exe), "--out", str(csv)])
             cycles = len(csv.read_text().splitlines()) - 1

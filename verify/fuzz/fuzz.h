@@ -26,7 +26,7 @@
 
 #include "ipc_real.h"
 
-#define FZ_MAX_NAMES 96
+#define FZ_MAX_NAMES 128
 
 typedef struct {
     const char *name;
@@ -99,11 +99,16 @@ void fz_wip_controller(fz_t *f, int steps);
 void fz_wip_double_motor(fz_t *f);
 void fz_biped_kernels(fz_t *f);
 void fz_biped_loop(fz_t *f, int steps);
-void fz_biped_full(fz_t *f);
+/** The robots of the generic planar multibody path (fuzz_planar.c, one table row each): how many, and one
+ *  round of robot 0 <= robot < fz_planar_count(). */
+int fz_planar_count(void);
+void fz_planar(fz_t *f, int robot);
+/** biped_full's row's own contracts (its BIPED-loop functions, biped_full_model.h) on the row's q, dq. */
 void fz_biped_full_model(fz_t *f, const ipc_real_t q[9], const ipc_real_t dq[9], int mod);
-void fz_dpcart(fz_t *f);
 /** The plant and sensor model; with runs != 0 also the plant model and short stand-up runs. */
 void fz_wip_sim(fz_t *f, int runs);
+/** The programs' command-line parsing (runtime_c/common/cli_parse.h) on hostile words. */
+void fz_cli(fz_t *f);
 /** Random feasible and infeasible gaits for about `cycles` cycles (the long run). */
 void fz_biped_long_run(fz_t *f, long cycles);
 

@@ -1,6 +1,6 @@
 /*
  * Contracts of the seven-link full model's BIPED-loop functions
- * (biped_full_model.h, issue 7): see fuzz_biped_full.c.  A translation unit of
+ * (biped_full_model.h, issue 7): the extra contracts of biped_full's row in fuzz_planar.c.  A translation unit of
  * its own, one header family per file.
  */
 #include <math.h>

@@ -1,7 +1,8 @@
 /*
  * libFuzzer entry (clang -fsanitize=fuzzer): the same targets and contracts
  * as fuzz_main.c, the values taken from the fuzzer's bytes (fz_init_bytes),
- * so coverage guidance steers them.  The first byte picks the target.
+ * so coverage guidance steers them.  The first byte picks the target (and, for the generic
+ * planar path, the robot's row).
  */
 #include <stddef.h>
 #include <stdint.h>
@@ -23,9 +24,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     case 2: fz_biped_kernels(&f); break;
     case 3: fz_wip_controller(&f, 64); break;
     case 4: fz_biped_loop(&f, 64); break;
-    case 5: fz_biped_full(&f); break;
-    case 6: fz_dpcart(&f); break;
-    case 7: fz_wip_sim(&f, 1); break;
+    case 5: fz_planar(&f, (int)((unsigned)(data[0] / 9u) % (unsigned)fz_planar_count())); break;   /* the row */
+    case 6: fz_wip_sim(&f, 1); break;
+    case 7: fz_cli(&f); break;
     default: fz_wip_kernels(&f); fz_biped_kernels(&f); break;
     }
     return 0;

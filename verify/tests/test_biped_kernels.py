@@ -135,9 +135,10 @@ def test_scenario_program_builds_warning_free(tmp_path, compiler, precision):
     if shutil.which(compiler) is None:
         pytest.skip(f"{compiler} not installed")
     flags = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wshadow", "-Wdouble-promotion", "-Werror", "-O2"]
-    inc = [f"-I{ROOT}/generated/{precision}", f"-I{ROOT}/generated/{precision}/biped", f"-I{ROOT}/runtime_c/biped"]
+    inc = [f"-I{ROOT}/generated/{precision}", f"-I{ROOT}/generated/{precision}/biped", f"-I{ROOT}/runtime_c/biped",
+           f"-I{ROOT}/runtime_c/common"]
     srcs = [f"{ROOT}/generated/{precision}/biped/biped_kernels.c", f"{ROOT}/runtime_c/biped/biped_comp.c",
-            f"{ROOT}/runtime_c/biped/sim_biped.c"]
+            f"{ROOT}/runtime_c/biped/sim_biped.c", f"{ROOT}/runtime_c/common/cli_parse.c"]
     exe = tmp_path / "sim_biped"
     r = subprocess.run([compiler, *flags, *inc, *srcs, "-lm", "-o", str(exe)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr

@@ -415,11 +415,13 @@ def test_sim_biped_run_under_sanitizers(tmp_path, precision):
     """ASan + UBSan build of the running loop (both loops): clean, and bit-identical to the plain build (2 steps)."""
     g = ROOT / "generated" / precision
     srcs = [g / "biped/biped_kernels.c", g / "biped_full/biped_full.c", g / "biped_full/biped_full_model.c",
-            ROOT / "runtime_c/biped/biped_comp.c", ROOT / "runtime_c/biped/sim_biped_run.c"]
+            ROOT / "runtime_c/biped/biped_comp.c", ROOT / "runtime_c/biped/sim_biped_run.c",
+            ROOT / "runtime_c/common/cli_parse.c"]
     exe = tmp_path / "run_asan"
     subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O1", "-g", "-fsanitize=address,undefined",
                     "-fno-sanitize-recover=all", f"-I{g}", f"-I{g / 'biped'}", f"-I{g / 'biped_full'}",
-                    f"-I{ROOT / 'runtime_c/biped'}", *map(str, srcs), "-lm", "-o", str(exe)], check=True)
+                    f"-I{ROOT / 'runtime_c/biped'}", f"-I{ROOT / 'runtime_c/common'}", *map(str, srcs), "-lm", "-o",
+                    str(exe)], check=True)
     plain = build_target(f"build/{precision}/sim_biped_run")
     gait = ROOT / "build/gait/run9.csv"
     for la in ("0", "1"):

@@ -19,7 +19,8 @@ STRICT = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wshadow", "-Wdouble-pr
 
 def includes(precision):
     return [f"-I{ROOT / d}" for d in (f"generated/{precision}", f"generated/{precision}/wip",
-                                      f"generated/{precision}/biped", "runtime_c/wip", "runtime_c/biped")]
+                                      f"generated/{precision}/biped", "runtime_c/wip", "runtime_c/biped",
+                                      "runtime_c/common")]
 
 
 @pytest.mark.parametrize("precision", ["double", "float"])
@@ -47,7 +48,7 @@ def test_sim_wip_under_sanitizers(tmp_path, precision):
     exe = sanitized(tmp_path, precision, "sim_wip",
                     [g / "wip_dynamics.c", g / "wip_trajectory.c", g / "wip_dynamics_params.c", g / "wip_exact.c",
                      w / "wip_controller.c", w / "wip_stop.c", w / "wip_plant.c", w / "wip_standup.c", w / "wip_plant_model.c",
-                     w / "sim_wip.c"])
+                     w / "sim_wip.c", ROOT / "runtime_c/common/cli_parse.c"])
     plain = read_run(build_target(f"build/runs/{precision}/simulation_order6.csv"))
     out = tmp_path / "run.csv"
     r = subprocess.run([str(exe), "--psi0", "-0.349", "--tf", "0.5", "--t-end", "1.5", "--order", "6",
@@ -66,7 +67,8 @@ def test_sim_wip_under_sanitizers(tmp_path, precision):
 def test_sim_biped_under_sanitizers(tmp_path, precision):
     g = ROOT / "generated" / precision / "biped"
     b = ROOT / "runtime_c" / "biped"
-    exe = sanitized(tmp_path, precision, "sim_biped", [g / "biped_kernels.c", b / "biped_comp.c", b / "sim_biped.c"])
+    exe = sanitized(tmp_path, precision, "sim_biped", [g / "biped_kernels.c", b / "biped_comp.c", b / "sim_biped.c",
+                                                               ROOT / "runtime_c/common/cli_parse.c"])
     plain = read_run(build_target(f"build/runs/{precision}/biped_scenario.csv"))
     out = tmp_path / "biped.csv"
     r = subprocess.run([str(exe), "--out", str(out)], capture_output=True, text=True)
@@ -85,7 +87,8 @@ def test_theta_reference_off_changes_no_control_output(tmp_path, precision):
     subprocess.run(["gcc", *STRICT, "-O2", "-DWIP_THETA_REFERENCE=0", *includes(precision),
                     *map(str, [g / "wip_dynamics.c", g / "wip_trajectory.c", g / "wip_dynamics_params.c",
                                g / "wip_exact.c", w / "wip_controller.c", w / "wip_stop.c", w / "wip_plant.c", w / "wip_standup.c",
-                               w / "wip_plant_model.c", w / "sim_wip.c"]), "-lm", "-o", str(exe)], check=True)
+                               w / "wip_plant_model.c", w / "sim_wip.c", ROOT / "runtime_c/common/cli_parse.c"]),
+                    "-lm", "-o", str(exe)], check=True)
     plain = read_run(build_target(f"build/runs/{precision}/experiment_order6.csv"))
     out = tmp_path / "run.csv"
     subprocess.run([str(exe), "--psi0", "-0.253", "--tf", "1.5", "--t-end", "3.0", "--order", "6",

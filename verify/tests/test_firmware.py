@@ -59,7 +59,8 @@ def test_float_m4f_build_has_no_double_precision():
     rx = double_regex()
     # sim_biped.o is the host CLI run on the target: it prints with %.17g, and
     # printf's varargs promote float to double by definition; it is not firmware.
-    objs = sorted(o for o in (FW / "m4f" / "float" / "obj").glob("*.o") if o.name != "sim_biped.o")
+    # cli_parse.o is its command-line parsing (strtod: double by definition).
+    objs = sorted(o for o in (FW / "m4f" / "float" / "obj").glob("*.o") if o.name not in ("sim_biped.o", "cli_parse.o"))
     assert {o.name for o in objs} >= {"wip_controller.o", "wip_dynamics.o", "wip_trajectory.o", "wip_plant.o",
                                       "wip_standup.o", "startup.o", "standup_main.o", "step_bench_main.o",
                                       "wip_dynamics_params.o", "biped_kernels.o", "biped_comp.o"}

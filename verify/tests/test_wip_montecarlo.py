@@ -52,4 +52,7 @@ def test_slip_is_a_failure_and_the_friction_ratio_is_reported():
 def test_bad_arguments_exit_2():
     exe = build_target("build/double/mc_wip")
     r = subprocess.run([str(exe), "--controller", "pid", "--first", "1", "--count", "3"], capture_output=True, text=True)
-    assert r.returncode == 2 and "usage" in r.stderr
+    assert r.returncode == 2 and r.stdout == "" and r.stderr.count("\n") == 1
+    assert r.stderr.startswith("mc_wip: --controller 'pid': ") and "allowed: one of paper, ours" in r.stderr
+    r = subprocess.run([str(exe), "--controller", "paper", "--count", "3"], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stdout == "" and "--first SEED missing (required); usage: mc_wip" in r.stderr

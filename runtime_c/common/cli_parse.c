@@ -67,35 +67,43 @@ static void integer_allowed(char *buf, size_t size, long long lo, long long hi, 
     snprintf(buf, size, "an integer in [%lld, %lld]%s%s", lo, hi, u[0] != '\0' ? " " : "", u);
 }
 
+/* What is wrong with a word as a number, given where its conversion ended (NULL: nothing). */
+static const char *word_problem(const char *text, const char *end, const char *not_a)
+{
+    if (text[0] == '\0') {
+        return "empty value";
+    }
+    if (isspace((unsigned char)text[0])) {
+        return "a leading blank";
+    }
+    if (end == text) {
+        return not_a;
+    }
+    return *end != '\0' ? "characters after the number" : NULL;
+}
+
 int cli_real(const cli_t *cli, const char *opt, const char *text, double lo, double hi, const char *unit,
              double *out)
 {
     char allowed[160];
     char *end = NULL;
+    const char *why;
     double v;
     real_allowed(allowed, sizeof allowed, lo, hi, unit);
-    if (text[0] == '\0') {
-        return cli_bad_value(cli, opt, text, "empty value", allowed);
-    }
-    if (isspace((unsigned char)text[0])) {
-        return cli_bad_value(cli, opt, text, "not a number (leading blank)", allowed);
-    }
     errno = 0;
     v = strtod(text, &end);
-    if (end == text || *end != '\0') {
-        return cli_bad_value(cli, opt, text, end == text ? "not a number" : "not a number (characters after it)",
-                             allowed);
+    why = word_problem(text, end, "not a number");
+    if (why == NULL && errno == ERANGE) {   /* overflow gives +-HUGE_VAL (inf), underflow a tiny or zero value */
+        why = fabs(v) > 1.0 ? "beyond the range of a double" : "too small for a double (underflow)";
     }
-    if (errno == ERANGE) {   /* overflow gives +-HUGE_VAL (inf), underflow a tiny or zero value */
-        return cli_bad_value(cli, opt, text,
-                             fabs(v) > 1.0 ? "beyond the range of a double" : "too small for a double (underflow)",
-                             allowed);
+    if (why == NULL && !isfinite(v)) {
+        why = "not finite";
     }
-    if (!isfinite(v)) {
-        return cli_bad_value(cli, opt, text, "not finite", allowed);
+    if (why == NULL && !(v >= lo && v <= hi)) {
+        why = "out of range";
     }
-    if (!(v >= lo && v <= hi)) {
-        return cli_bad_value(cli, opt, text, "out of range", allowed);
+    if (why != NULL) {
+        return cli_bad_value(cli, opt, text, why, allowed);
     }
     *out = v;
     return 1;
@@ -106,24 +114,20 @@ int cli_integer(const cli_t *cli, const char *opt, const char *text, long long l
 {
     char allowed[160];
     char *end = NULL;
+    const char *why;
     long long v;
     integer_allowed(allowed, sizeof allowed, lo, hi, unit);
-    if (text[0] == '\0') {
-        return cli_bad_value(cli, opt, text, "empty value", allowed);
-    }
-    if (isspace((unsigned char)text[0])) {
-        return cli_bad_value(cli, opt, text, "not an integer (leading blank)", allowed);
-    }
     errno = 0;
     v = strtoll(text, &end, 10);
-    if (end == text || *end != '\0') {
-        return cli_bad_value(cli, opt, text, "not a decimal integer", allowed);
+    why = word_problem(text, end, "not a decimal integer");
+    if (why == NULL && errno == ERANGE) {
+        why = "beyond the range of a 64-bit integer";
     }
-    if (errno == ERANGE) {
-        return cli_bad_value(cli, opt, text, "beyond the range of a 64-bit integer", allowed);
+    if (why == NULL && (v < lo || v > hi)) {
+        why = "out of range";
     }
-    if (v < lo || v > hi) {
-        return cli_bad_value(cli, opt, text, "out of range", allowed);
+    if (why != NULL) {
+        return cli_bad_value(cli, opt, text, why, allowed);
     }
     *out = v;
     return 1;

@@ -68,6 +68,8 @@ class CFunction:
     branches: list[tuple[str, str]] = field(default_factory=list)
     # File-scope C the function needs before its definition (a type, static helpers), in the .c only.
     helpers: list[str] = field(default_factory=list)
+    # What an error return leaves in the outputs, for the docstring.
+    error_outputs: str = "outputs are then left unwritten"
 
     @property
     def inline(self) -> bool:
@@ -170,7 +172,8 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
                    prelude: Sequence[tuple[sp.Symbol, str] | str] = (),
                    finite_status: str | None = None,
                    intermediates: Sequence[tuple[sp.Symbol, sp.Expr]] = (),
-                   derived=None, on_error: Sequence[str] = (), helpers: Sequence[str] = ()) -> CFunction:
+                   derived=None, on_error: Sequence[str] = (), helpers: Sequence[str] = (),
+                   error_outputs: str = "outputs are then left unwritten") -> CFunction:
     """CSE and print the outputs of one function.  Deterministic: same input, same text.
 
     ``prelude`` defines local symbols by raw C expressions (e.g. a clamped
@@ -198,7 +201,8 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
     parameter-only part of the expressions into the module's model struct,
     computed once per parameter set by its prepare function (and records
     which fields this function reads, for the prepare's comments).  ``on_error``
-    statements run before each error return (e.g. a defined output state).
+    statements run before each error return (e.g. a defined output state), and ``error_outputs``
+    says in the docstring what an error return leaves in the outputs.
     """
     if (guards or finite_status) and status is None:
         raise ValueError(f"{name}: guards need a status type")
@@ -277,18 +281,21 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
             stores.append(f"{tg} = _out{k};")
     checks = []
     parts = []
+    # The docstring prints a guard in the inputs' names, a struct's entries bare: wip_model_t holds derived
+    # constants (c0, ...), not the raw parameters its entries stand for (model->M_g would not compile).
+    doc_names = {s: n for s, n in _symbol_names([a for a in inputs if not a.struct]).items()}
     add = sp.printing.precedence.PRECEDENCE["Add"]
     for k, (c, st) in enumerate(late):
         lhs, rhs = reduced[n_out + 2 * k], reduced[n_out + 2 * k + 1]
         rel = type(c)(lhs, rhs, evaluate=False)
         cond = f"!({printer.doprint(rel)})"
-        checks.append((cond, st, f"!({CPrinter(precision, names).doprint(c)})"))
+        checks.append((cond, st, f"!({CPrinter(precision, doc_names).doprint(c)})"))
         parts.append((cond, printer.parenthesize(lhs, add), rel.rel_op, printer.parenthesize(rhs, add), st))
     finite = finite_status if finite_status and n_out else None
     if finite:
         nf_def, nf_cond = finite_condition([f"_out{k}" for k in range(n_out)])
         body.append(f"const {ctype} {nf_def};")
-        checks.append((nf_cond, finite_status, "an output is not finite (NaN or inf; outputs unwritten)"))
+        checks.append((nf_cond, finite_status, "an output would not be finite (NaN or inf)"))
     branches = late_branches(parts, finite)
     # An input the outputs do not depend on (Kimura (21)'s theta_w' with no axle viscosity,
     # params damping = 0): named void so the user's -Werror=unused-parameter build still compiles.
@@ -301,7 +308,7 @@ def build_function(name: str, summary: str, equation: str, inputs: list[Arg], ou
     return CFunction(name, summary, equation, inputs, outputs, body, int(ops), ctype, list(notes),
                      guards=list(early), guard_docs=early_docs, status_type=status[0] if status else None,
                      ok_status=status[1] if status else "",
-                     prelude=prelude_text, helpers=list(helpers),
+                     prelude=prelude_text, helpers=list(helpers), error_outputs=error_outputs,
                      checks=checks, stores=stores, on_error=list(on_error), branches=branches)
 
 
@@ -323,7 +330,7 @@ def checked(core: CFunction, name: str, summary: str, precision: Precision, guar
             + [f"const {core.ctype} {nf_def};"])
     early = [(g[0], g[1]) for g in guards]
     docs = {g[0]: g[2] for g in guards if len(g) > 2}
-    checks = [(nf_cond, finite_status, "an output is not finite (NaN or inf; outputs unwritten)")]
+    checks = [(nf_cond, finite_status, "an output would not be finite (NaN or inf)")]
     stores = [f"*{a.name} = {o};" for a, o in zip(core.outputs, outs)]
     return CFunction(name, summary, core.equation, list(core.inputs), list(core.outputs), body, core.ops,
                      core.ctype, list(notes), guards=early, guard_docs=docs, status_type=status[0],

@@ -109,16 +109,19 @@ def defines(params, precision) -> list:
     rho_o = max(abs(b.observer))
     if not (rho < 1 and rho_o < 1):
         raise ValueError(f"balance design unstable: |eig| = {rho}, observer {rho_o}")
-    out = []
+    out = []      # x_a(k+1) = Ad x_a(k) + Bd tau_w(k), x_a = (psi, theta_w, psi', theta_w', b)
     names = ("PSI", "THETA_W", "DPSI", "DTHETA_W")
     for j, n in enumerate(names):
         out.append((f"WIP_BAL_K_{n}", L_(b.K[0, j]), f"LQR gain on {n.lower()} [N m per SI unit], u = -K x"))
+    xa = ("psi", "theta_w", "psi'", "theta_w'", "b")
+    ys = ("encoders theta_w - psi [rad]", "gyro psi' + b [rad/s]")
     for i in range(5):
         for j in range(5):
-            out.append((f"WIP_BAL_A{i}{j}", L_(b.Aa[i, j]), ""))
-        out.append((f"WIP_BAL_B{i}", L_(b.Ba[i, 0]), ""))
+            out.append((f"WIP_BAL_A{i}{j}", L_(b.Aa[i, j]),
+                        f"Ad[{i}][{j}]: {xa[i]}(k+1) per {xa[j]}(k) [SI]"))
+        out.append((f"WIP_BAL_B{i}", L_(b.Ba[i, 0]), f"Bd[{i}]: {xa[i]}(k+1) per tau_w(k) [SI per N m], zero-order hold"))
         for j in range(2):
-            out.append((f"WIP_BAL_L{i}{j}", L_(b.L[i, j]), ""))
+            out.append((f"WIP_BAL_L{i}{j}", L_(b.L[i, j]), f"Kalman gain L[{i}][{j}]: {xa[i]} per {ys[j]} innovation"))
     out.append(("WIP_BAL_RHO", L_(rho), "max |eigenvalue| of Ad - Bd K (nominal closed loop, < 1)"))
     out.append(("WIP_BAL_RHO_OBSERVER", L_(rho_o), "max |eigenvalue| of (I - L C) Aa (Kalman filter, < 1)"))
     return out

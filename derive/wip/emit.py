@@ -127,7 +127,7 @@ def prepare_function(precision: Precision, derived: DerivedSet):
                *[f"  {k}: {v.allowed()}" for k, v in schema.items()]],
         guards=[("!(" + " && ".join(conds) + ")", "WIP_ERR_ARGUMENT", "a field is out of range or not finite")],
         status=(STATUS, OK), finite_status="WIP_ERR_ARGUMENT", prelude=dw.prelude, helpers=dw.helpers + [fill],
-        on_error=[fill_call])
+        on_error=[fill_call], error_outputs="every field of *model is then NaN")
     fn.ops += dw.ops     # the prelude is raw C, which build_function does not count
     return fn
 
@@ -247,7 +247,8 @@ def dynamics_functions(params: WipParams, precision: Precision, folded: bool = T
                        "at run time for the given parameters (|beta|: a zero denominator fails it",
                        "whatever the sign of l_g); the model comes from wip_model_prepare (once)."]
     st = (STATUS, OK)
-    qa = Arg("q", [m.psi, m.theta_w], "rad", "(psi, theta_w): body inclination, wheel angle", array=True)
+    qa = Arg("q", [m.psi, m.theta_w], "rad", "(psi, theta_w): body inclination from vertical (> 0 leans "
+             "forward), absolute wheel angle (> 0 rolls forward, axle at x = r_w theta_w)", array=True)
     dqa = Arg("dq", [m.dpsi, m.dtheta_w], "rad/s", "(psi', theta_w')", array=True)
     Mm = m.mass_matrix(params)       # the generic path's M of the description (kimura.general_form)
     sd = structured_dynamics(values, params)
@@ -258,7 +259,7 @@ def dynamics_functions(params: WipParams, precision: Precision, folded: bool = T
         bf(
             "wip_forward_dynamics" + suffix, "Forward dynamics q'' = M(q)^-1 (Q - P(q, q')), Q = (-tau_w, tau_w).",
             "Kimura (13)-(14) in the matrix form (20), solved for q''",
-            extra + [qa, dqa, Arg("tau_w", [m.tau_w], "N m", "motor torque on the wheel (body gets -tau_w)")],
+            extra + [qa, dqa, Arg("tau_w", [m.tau_w], "N m", "motor torque on the wheel, > 0 drives it forward (body gets -tau_w)")],
             [Arg("ddq", sd["fd"][1], "rad/s^2", "(psi'', theta_w'')", array=True)],
             precision, ct, notes=["M(q) is positive definite for every psi: no domain limit."],
             intermediates=sd["fd"][0]),
@@ -266,7 +267,7 @@ def dynamics_functions(params: WipParams, precision: Precision, folded: bool = T
         bf(
             "wip_constraint" + suffix, "Trajectory constraint: theta_w'' that a psi motion forces (tau_w eliminated).",
             "Kimura (19)",
-            extra + [Arg("psi", [m.psi], "rad", "body inclination"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
+            extra + [Arg("psi", [m.psi], "rad", "body inclination from vertical, > 0 leans forward"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
              Arg("ddpsi", [m.ddpsi], "rad/s^2", "psi''")],
             [Arg("ddtheta_w", [_fold(m.constraint_theta_w_dd(params), values)], "rad/s^2", "theta_w''")],
             precision, ct, guards=guard, status=st, finite_status=NUMERIC,
@@ -274,10 +275,11 @@ def dynamics_functions(params: WipParams, precision: Precision, folded: bool = T
         bf(
             "wip_linearization" + suffix, "State-space Jacobians A = df/dx, B = df/dtau_w of x' = f(x, tau_w) at a state.",
             "Kimura (20) solved for q'' (as wip_forward_dynamics), differentiated",
-            extra + [qa, dqa, Arg("tau_w", [m.tau_w], "N m", "motor torque on the wheel (body gets -tau_w)")],
-            [Arg("A", sd["ab"][1][:16], "1/s, 1/s^2", "df/dx, row-major, x = (psi, theta_w, psi', theta_w')",
-                 array=True),
-             Arg("B", sd["ab"][1][16:], "1/(kg m^2 s)", "df/dtau_w", array=True)],
+            extra + [qa, dqa, Arg("tau_w", [m.tau_w], "N m", "motor torque on the wheel, > 0 drives it forward (body gets -tau_w)")],
+            [Arg("A", sd["ab"][1][:16], "- upper right, 1/s^2 lower left, 1/s lower right; 0 upper left",
+                 "df/dx, row-major, x = (psi, theta_w, psi', theta_w'), f = x'", array=True),
+             Arg("B", sd["ab"][1][16:], "1/(kg m^2): rad/s^2 per N m", "df/dtau_w (rows of psi', theta_w': 0)",
+                 array=True)],
             precision, ct, notes=["Defined for every psi (M(q) is positive definite)."],
             intermediates=sd["ab"][0]),
         bf(
@@ -311,10 +313,10 @@ def inverse_dynamics_functions(bf, suffix, extra, structured, precision, guard, 
     """
     ct = "ipc_real_t"
     summary = "Inverse dynamics for computed-torque control: tau_w from psi'' (theta_w'' eliminated)."
-    ins = extra + [Arg("psi", [m.psi], "rad", "body inclination"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
+    ins = extra + [Arg("psi", [m.psi], "rad", "body inclination from vertical, > 0 leans forward"), Arg("dpsi", [m.dpsi], "rad/s", "psi'"),
                    Arg("dtheta_w", [m.dtheta_w], "rad/s", "theta_w'"),
                    Arg("ddpsi", [m.ddpsi], "rad/s^2", "desired psi'' (q''* of (18))")]
-    out = [Arg("tau_w", structured[1], "N m", "wheel torque")]
+    out = [Arg("tau_w", structured[1], "N m", "motor torque on the wheel, > 0 drives it forward (body gets -tau_w)")]
     if not folded:
         return [bf("wip_inverse_dynamics" + suffix, summary, "Kimura (21)", ins, out, precision, ct, guards=guard,
                    status=(STATUS, OK), notes=domain_note, finite_status=NUMERIC, intermediates=structured[0])]
@@ -346,7 +348,7 @@ def trajectory_functions(precision: Precision) -> list:
             f"Stand-up reference of order {order}: psi(t), psi'(t), psi''(t), held at the ends.",
             eqs[order],
             [Arg("t", [tt], "s", "time since the start of the stand-up"),
-             Arg("psi_0", [traj.psi_0], "rad", "seated angle measured at the start"),
+             Arg("psi_0", [traj.psi_0], "rad", "seated angle measured at the start (< 0 leans back; Kimura: -0.349)"),
              Arg("t_f", [traj.t_f], "s", "stand-up time, > 0")],
             [Arg("psi", outs, "rad, rad/s, rad/s^2", "(psi, psi', psi'')", array=True)],
             precision, ct, guards=[("!(t_f > " + zero + ") || isnan(t)", "WIP_ERR_ARGUMENT")],
@@ -367,7 +369,7 @@ def exact_stop_functions(params: WipParams, precision: Precision) -> list:
     outs = [psi_0 * q, psi_0 * sp.horner(sp.expand(sp.diff(q, s))) / t_f,
             psi_0 * sp.horner(sp.expand(sp.diff(q, s, 2))) / t_f**2]
     lam_arg = Arg("lam", [lam], "-", "lambda: mean of psi / psi_0 over the stand-up (0: Kimura (27))")
-    common_in = [Arg("psi_0", [psi_0], "rad", "seated angle at the start"), Arg("t_f", [t_f], "s", "stand-up time, > 0")]
+    common_in = [Arg("psi_0", [psi_0], "rad", "seated angle at the start (< 0 leans back; Kimura: -0.349)"), Arg("t_f", [t_f], "s", "stand-up time, > 0")]
     R, dR, _ = exact_stop.node_integrand(m.parameter_values(params.plant))
     return [
         build_function(
@@ -416,10 +418,12 @@ def params_defines(params: WipParams, precision: Precision) -> list:
     c, s, mo, p = params.control, params.sensors, params.motor, params.plant
     return [
         ("WIP_OK", "0", "success"),
-        ("WIP_ERR_DOMAIN", "1", "|psi| beyond WIP_PSI_DOMAIN: (19)/(21) not evaluated"),
-        ("WIP_ERR_ARGUMENT", "2", "bad argument (t_f <= 0, NaN time, unknown order)"),
+        ("WIP_ERR_DOMAIN", "1", "|psi| beyond WIP_PSI_DOMAIN (_params: alpha + beta cos psi below its floor): "
+                                "(19)/(21) not evaluated"),
+        ("WIP_ERR_ARGUMENT", "2", "bad argument (t_f <= 0, NaN time, unknown order; wip_model_prepare: a "
+                                  "parameter set out of range, model NaN)"),
         ("WIP_ERR_NUMERIC", "3", "non-finite result (outputs unwritten); the controller latches it, motors off"),
-        *[(f"WIP_{k.upper()}", L(v), f"{k}, Kimura Table 2 ({params.roles.key(*PLANT_SOURCES[k])})")
+        *[(f"WIP_{k.upper()}", L(v), f"{k} [{PLANT[k].unit}], Kimura Table 2 ({params.roles.key(*PLANT_SOURCES[k])})")
           for k, v in p.items()],
         ("WIP_K_P", L(c["K_p"]), "control.K_p [1/s^2], Kimura (18)"),
         ("WIP_K_V", L(c["K_v"]), "control.K_v [1/s], Kimura (18)"),
@@ -479,7 +483,10 @@ def files(params: WipParams, precision: Precision) -> list[EmittedFile]:
                     {**common, "source": "derive/wip/balance.py", "guard": "WIP_BALANCE_H",
                      "includes": ["wip_params.h"], "functions": [],
                      "description": "Balancing (issue 10): LQR gain and Kalman filter (with gyro bias) of the upright "
-                                    "model, discretized for the control period; x = (psi, theta_w, psi', theta_w', b).",
+                                    "model, discretized for the control period; x = (psi, theta_w, psi', theta_w', b), b the "
+                                    "gyro bias [rad/s]: x(k+1) = Ad x(k) + Bd tau_w(k) (WIP_BAL_Aij, WIP_BAL_Bi); Kalman "
+                                    "gain WIP_BAL_Lij on the measurements y = (encoders theta_w - psi [rad], gyro psi' + b "
+                                    "[rad/s]).",
                      "defines": balance.defines(params, precision)}),
         EmittedFile(f"{d}/wip_limits.h", "common/module.h.jinja",
                     {**common, "source": "derive/wip/limits.py", "guard": "WIP_LIMITS_H",

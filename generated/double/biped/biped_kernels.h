@@ -18,6 +18,8 @@
  * For |w2 dt^2| <= 0.001 (incl. w2 = 0, flight); terms to z^3, truncation < 2.5e-17 relative.
  * Domain: w2 finite, |inv_hm| <= 1e6, dt > 0 finite, |w2 dt^2| <= BIPED_Z_SERIES: A, B finite.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
@@ -36,6 +38,8 @@ void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t
  * Domain: w2 > 0, dt > 0, |inv_hm| <= 1e6, w2 dt^2 <= 100: A, B finite
  * (beyond, cosh overflows: inf in float from w2 dt^2 ~ 7.8e3).
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
@@ -53,6 +57,8 @@ void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_re
  * Half angle: cos x = 1 - 2 sin^2(x/2), sin x = 2 sin(x/2) cos(x/2), no cancellation.  Needs w2 < 0.
  * Domain: w2 < 0, dt > 0, |inv_hm| <= 1e6: A, B finite.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
@@ -69,6 +75,8 @@ void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc
  * Paper: Takenaka (3).
  * Domain: finite inputs, m_pend > 0, h > 0: finite unless the result overflows.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  x_pend pendulum position [m]
  * @param[in]  ddz_pend pendulum vertical acceleration z_pend'' [m/s^2]
@@ -87,6 +95,8 @@ void biped_pend_accel(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const 
  * Paper: Takenaka (5), from (3)-(4).
  * Domain: finite inputs, m_pend > 0, h > 0: finite unless the result overflows.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  x_pend pendulum position [m]
  * @param[in]  ddz_pend pendulum vertical acceleration z_pend'' [m/s^2]
@@ -105,6 +115,8 @@ void biped_pend_force(const ipc_real_t x_pend, const ipc_real_t ddz_pend, const 
  * Paper: Takenaka (6), zero-order hold.
  * Domain: finite inputs, I_wheel > 0, dt > 0: finite unless the result overflows.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  wheel[2] (theta_wheel, theta_wheel') [rad, rad/s]
  * @param[in]  M_wheel flywheel moment [N m]
@@ -121,6 +133,8 @@ void biped_wheel_step(const ipc_real_t wheel[2], const ipc_real_t M_wheel, const
  * Paper: Takenaka Sec. 4.3.
  * Domain: finite inputs: finite unless the result overflows; 0 at rest.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  wheel[2] (theta_wheel, theta_wheel') [rad, rad/s]
  * @param[in]  kp_wheel PD position gain (default I_wheel omega^2) [N m/rad]
@@ -136,6 +150,8 @@ void biped_wheel_stab(const ipc_real_t wheel[2], const ipc_real_t kp_wheel, cons
  * Paper: Takenaka (7).
  * Domain: finite inputs: finite unless the result overflows.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  theta_wheel flywheel angle [rad]
  * @param[in]  C_wheel shift per tilt [m/rad]
@@ -150,6 +166,8 @@ void biped_wheel_shift(const ipc_real_t theta_wheel, const ipc_real_t C_wheel, i
  * Paper: Takenaka (26)/(28).
  * Domain: finite inputs: finite unless the result overflows.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  P[4] left factor, row-major [-]
  * @param[in]  A[4] A(j), row-major [-]
@@ -164,6 +182,8 @@ void biped_matmul2(const ipc_real_t P[4], const ipc_real_t A[4], ipc_real_t PA[4
  * Paper: Takenaka (35)/(37).
  * Domain: finite inputs: finite unless the result overflows.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  r_next[2] r(j+1) [-, s]
  * @param[in]  A[4] A(j), row-major [-]
@@ -182,6 +202,8 @@ void biped_row_step(const ipc_real_t r_next[2], const ipc_real_t A[4], ipc_real_
  * (else NaN possible) and may be non-finite for a degenerate phi: the caller
  * checks disc, lambda_p < 1 < lambda_q and finiteness (biped_comp_plan does).
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  phi[4] phi_cyc(k_E, 0), row-major [-]
  * @param[out] lambda_pq[2] (lambda_p, lambda_q) [-]
@@ -200,6 +222,8 @@ void biped_cyc_eigen(const ipc_real_t phi[4], ipc_real_t lambda_pq[2], ipc_real_
  * Domain: finite inputs with r_k1 B != 0 and r_k (1 0)^T != 0: finite; else a
  * division by zero gives inf/NaN: biped_comp_plan checks every gain.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  r_k[2] r(k) = (0 1) Gamma^-1 phi_curr(k_E, k) [-, s]
  * @param[in]  r_k1[2] r(k+1) [-, s]
@@ -225,6 +249,8 @@ void biped_gains(const ipc_real_t r_k[2], const ipc_real_t r_k1[2], const ipc_re
  * drop a NaN, so a NaN range end acts as no limit and a NaN input may come out
  * finite.  biped_comp_step rejects such ranges (BIPED_ERR_ARGUMENT) before the
  * call and checks every result after it.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  F_unltd F_total^unltd (14) [N]
  * @param[in]  M_unltd M_total^unltd (19) [N m]
@@ -245,6 +271,8 @@ void biped_limiter_2d(const ipc_real_t F_unltd, const ipc_real_t M_unltd, const 
  * F_min <= 0 <= F_max, M_min <= M_max.  Outside: a NaN F_z is taken as flight
  * (fmax(0, NaN) = 0 gives [0, 0] x [0, 0]); other NaN or inf inputs give NaN or
  * inf ranges.  Check F_z before; biped_comp_step rejects NaN ranges.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  F_z vertical ground reaction of the target gait [N]
  * @param[in]  x_zmp target ZMP [m]
@@ -264,6 +292,8 @@ void biped_allowed_ranges(const ipc_real_t F_z, const ipc_real_t x_zmp, const ip
  * y <- y + (1 - a)(u - y); x_pend^target = y / (m_pend g).
  * Domain: finite y, u and a in [0, 1]: y_next between y and u (to rounding).
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  y filter state [N m]
  * @param[in]  u input [N m]

@@ -24,6 +24,8 @@
 /**
  * Pose of every body frame.
  * Paper: planar forward kinematics.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[3] generalized coordinates (x, theta_1, theta_2) [m, rad]
  * @param[out] frames[9] (x, z, theta) of cart, link_1, link_2 [m, m, rad]
@@ -35,6 +37,8 @@ void dpcart_frames(const ipc_real_t q[3], ipc_real_t frames[9]);
 /**
  * CoM of every body.
  * Paper: planar forward kinematics.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[3] generalized coordinates (x, theta_1, theta_2) [m, rad]
  * @param[out] coms[6] (x, z) of cart, link_1, link_2 [m]
@@ -46,6 +50,8 @@ void dpcart_coms(const ipc_real_t q[3], ipc_real_t coms[6]);
 /**
  * Whole-body CoM.
  * Paper: sum m_b c_b / sum m_b.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[3] generalized coordinates (x, theta_1, theta_2) [m, rad]
  * @param[out] cog[2] (x_cog, z_cog) [m]
@@ -57,6 +63,8 @@ void dpcart_cog(const ipc_real_t q[3], ipc_real_t cog[2]);
 /**
  * Named points.
  * Paper: planar forward kinematics.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[3] generalized coordinates (x, theta_1, theta_2) [m, rad]
  * @param[out] points[4] (x, z) of link_1.tip, link_2.tip [m]
@@ -70,6 +78,8 @@ void dpcart_points(const ipc_real_t q[3], ipc_real_t points[4]);
  * Paper: Euler-Lagrange: d/dt dT/dq' = M q'' + ....
  * Symmetric positive-definite; rotors enter as Kimura (7).
  * Computed by composite rigid bodies (link by link).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[3] generalized coordinates (x, theta_1, theta_2) [m, rad]
  * @param[out] M[9] M, row-major [kg, kg m, kg m^2]
@@ -83,6 +93,8 @@ void dpcart_mass_matrix(const ipc_real_t q[3], ipc_real_t M[9]);
  * Paper: Euler-Lagrange with Rayleigh dissipation.
  * Equations of motion: M(q) q'' + h(q, q') = B u.
  * Computed by recursive Newton-Euler at q'' = 0.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[3] generalized coordinates (x, theta_1, theta_2) [m, rad]
  * @param[in]  dq[3] q' [m/s, rad/s]
@@ -96,6 +108,8 @@ void dpcart_bias(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t h[3])
  * Generalized forces that produce q''.
  * Paper: M q'' + h.
  * Computed by recursive Newton-Euler (link by link).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[3] generalized coordinates (x, theta_1, theta_2) [m, rad]
  * @param[in]  dq[3] q' [m/s, rad/s]
@@ -109,6 +123,8 @@ void dpcart_inverse_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], cons
 /**
  * Kinetic and potential energy.
  * Paper: Lagrangian T, U.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[3] generalized coordinates (x, theta_1, theta_2) [m, rad]
  * @param[in]  dq[3] q' [m/s, rad/s]
@@ -121,6 +137,8 @@ void dpcart_energy(const ipc_real_t q[3], const ipc_real_t dq[3], ipc_real_t TU[
 /**
  * Linear momentum and angular momentum about a fixed point P.
  * Paper: sum m v, sum m (r - P) x v + I theta'.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[3] generalized coordinates (x, theta_1, theta_2) [m, rad]
  * @param[in]  dq[3] q' [m/s, rad/s]
@@ -135,6 +153,8 @@ void dpcart_momentum(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_re
 /**
  * Generalized forces of the actuators.
  * Paper: B u.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  u[2] inputs (force, motor) [N m or N]
  * @param[out] Q[3] B u [N, N m]
@@ -147,6 +167,8 @@ void dpcart_actuation(const ipc_real_t u[2], ipc_real_t Q[3]);
  * Jacobians of the inverse dynamics (for the linearization).
  * Paper: d(M q'' + h)/dq, dh/dq'.
  * Derivatives of the recursive Newton-Euler pass (link by link).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[3] generalized coordinates (x, theta_1, theta_2) [m, rad]
  * @param[in]  dq[3] q' [m/s, rad/s]

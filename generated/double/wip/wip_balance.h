@@ -10,51 +10,51 @@
 #include "../ipc_real.h"   /* this precision's scalar type, whatever the include path */
 #include "wip_params.h"
 
-/* Balancing (issue 10): LQR gain and Kalman filter (with gyro bias) of the upright model, discretized for the control period; x = (psi, theta_w, psi', theta_w', b). */
+/* Balancing (issue 10): LQR gain and Kalman filter (with gyro bias) of the upright model, discretized for the control period; x = (psi, theta_w, psi', theta_w', b), b the gyro bias [rad/s]: x(k+1) = Ad x(k) + Bd tau_w(k) (WIP_BAL_Aij, WIP_BAL_Bi); Kalman gain WIP_BAL_Lij on the measurements y = (encoders theta_w - psi [rad], gyro psi' + b [rad/s]). */
 #define WIP_BAL_K_PSI -33.84614022209715 /* LQR gain on psi [N m per SI unit], u = -K x */
 #define WIP_BAL_K_THETA_W -1.947695831034192 /* LQR gain on theta_w [N m per SI unit], u = -K x */
 #define WIP_BAL_K_DPSI -4.619052783695264 /* LQR gain on dpsi [N m per SI unit], u = -K x */
 #define WIP_BAL_K_DTHETA_W -0.9905341035472536 /* LQR gain on dtheta_w [N m per SI unit], u = -K x */
-#define WIP_BAL_A00 1.0000336575147597
-#define WIP_BAL_A01 0.0
-#define WIP_BAL_A02 0.0009998325665017682
-#define WIP_BAL_A03 1.7865339638768318e-07
-#define WIP_BAL_A04 0.0
-#define WIP_BAL_B0 -1.7865339638768315e-05
-#define WIP_BAL_L00 0.235476577827182
-#define WIP_BAL_L01 0.0013214671562690621
-#define WIP_BAL_A10 -4.2054365402147045e-05
-#define WIP_BAL_A11 1.0
-#define WIP_BAL_A12 5.563450718844825e-07
-#define WIP_BAL_A13 0.0009994296344377558
-#define WIP_BAL_A14 0.0
-#define WIP_BAL_B1 5.70365562244239e-05
-#define WIP_BAL_L10 0.7760703962676039
-#define WIP_BAL_L11 0.00034106745616397044
-#define WIP_BAL_A20 0.06730638753935735
-#define WIP_BAL_A21 0.0
-#define WIP_BAL_A22 0.9996764379488666
-#define WIP_BAL_A23 0.00035721956589316716
-#define WIP_BAL_A24 0.0
-#define WIP_BAL_B2 -0.03572195658931671
-#define WIP_BAL_L20 -53.66662159751632
-#define WIP_BAL_L21 0.6111864273306914
-#define WIP_BAL_A30 -0.08408040672963976
-#define WIP_BAL_A31 0.0
-#define WIP_BAL_A32 0.001098394384354151
-#define WIP_BAL_A33 0.9988595512502437
-#define WIP_BAL_A34 0.0
-#define WIP_BAL_B3 0.1140448749756298
-#define WIP_BAL_L30 179.84735535564283
-#define WIP_BAL_L31 -1.9258213310009782
-#define WIP_BAL_A40 0.0
-#define WIP_BAL_A41 0.0
-#define WIP_BAL_A42 0.0
-#define WIP_BAL_A43 0.0
-#define WIP_BAL_A44 1.0
-#define WIP_BAL_B4 0.0
-#define WIP_BAL_L40 -0.15322121789688306
-#define WIP_BAL_L41 -0.0004613389482472532
+#define WIP_BAL_A00 1.0000336575147597 /* Ad[0][0]: psi(k+1) per psi(k) [SI] */
+#define WIP_BAL_A01 0.0 /* Ad[0][1]: psi(k+1) per theta_w(k) [SI] */
+#define WIP_BAL_A02 0.0009998325665017682 /* Ad[0][2]: psi(k+1) per psi'(k) [SI] */
+#define WIP_BAL_A03 1.7865339638768318e-07 /* Ad[0][3]: psi(k+1) per theta_w'(k) [SI] */
+#define WIP_BAL_A04 0.0 /* Ad[0][4]: psi(k+1) per b(k) [SI] */
+#define WIP_BAL_B0 -1.7865339638768315e-05 /* Bd[0]: psi(k+1) per tau_w(k) [SI per N m], zero-order hold */
+#define WIP_BAL_L00 0.235476577827182 /* Kalman gain L[0][0]: psi per encoders theta_w - psi [rad] innovation */
+#define WIP_BAL_L01 0.0013214671562690621 /* Kalman gain L[0][1]: psi per gyro psi' + b [rad/s] innovation */
+#define WIP_BAL_A10 -4.2054365402147045e-05 /* Ad[1][0]: theta_w(k+1) per psi(k) [SI] */
+#define WIP_BAL_A11 1.0 /* Ad[1][1]: theta_w(k+1) per theta_w(k) [SI] */
+#define WIP_BAL_A12 5.563450718844825e-07 /* Ad[1][2]: theta_w(k+1) per psi'(k) [SI] */
+#define WIP_BAL_A13 0.0009994296344377558 /* Ad[1][3]: theta_w(k+1) per theta_w'(k) [SI] */
+#define WIP_BAL_A14 0.0 /* Ad[1][4]: theta_w(k+1) per b(k) [SI] */
+#define WIP_BAL_B1 5.70365562244239e-05 /* Bd[1]: theta_w(k+1) per tau_w(k) [SI per N m], zero-order hold */
+#define WIP_BAL_L10 0.7760703962676039 /* Kalman gain L[1][0]: theta_w per encoders theta_w - psi [rad] innovation */
+#define WIP_BAL_L11 0.00034106745616397044 /* Kalman gain L[1][1]: theta_w per gyro psi' + b [rad/s] innovation */
+#define WIP_BAL_A20 0.06730638753935735 /* Ad[2][0]: psi'(k+1) per psi(k) [SI] */
+#define WIP_BAL_A21 0.0 /* Ad[2][1]: psi'(k+1) per theta_w(k) [SI] */
+#define WIP_BAL_A22 0.9996764379488666 /* Ad[2][2]: psi'(k+1) per psi'(k) [SI] */
+#define WIP_BAL_A23 0.00035721956589316716 /* Ad[2][3]: psi'(k+1) per theta_w'(k) [SI] */
+#define WIP_BAL_A24 0.0 /* Ad[2][4]: psi'(k+1) per b(k) [SI] */
+#define WIP_BAL_B2 -0.03572195658931671 /* Bd[2]: psi'(k+1) per tau_w(k) [SI per N m], zero-order hold */
+#define WIP_BAL_L20 -53.66662159751632 /* Kalman gain L[2][0]: psi' per encoders theta_w - psi [rad] innovation */
+#define WIP_BAL_L21 0.6111864273306914 /* Kalman gain L[2][1]: psi' per gyro psi' + b [rad/s] innovation */
+#define WIP_BAL_A30 -0.08408040672963976 /* Ad[3][0]: theta_w'(k+1) per psi(k) [SI] */
+#define WIP_BAL_A31 0.0 /* Ad[3][1]: theta_w'(k+1) per theta_w(k) [SI] */
+#define WIP_BAL_A32 0.001098394384354151 /* Ad[3][2]: theta_w'(k+1) per psi'(k) [SI] */
+#define WIP_BAL_A33 0.9988595512502437 /* Ad[3][3]: theta_w'(k+1) per theta_w'(k) [SI] */
+#define WIP_BAL_A34 0.0 /* Ad[3][4]: theta_w'(k+1) per b(k) [SI] */
+#define WIP_BAL_B3 0.1140448749756298 /* Bd[3]: theta_w'(k+1) per tau_w(k) [SI per N m], zero-order hold */
+#define WIP_BAL_L30 179.84735535564283 /* Kalman gain L[3][0]: theta_w' per encoders theta_w - psi [rad] innovation */
+#define WIP_BAL_L31 -1.9258213310009782 /* Kalman gain L[3][1]: theta_w' per gyro psi' + b [rad/s] innovation */
+#define WIP_BAL_A40 0.0 /* Ad[4][0]: b(k+1) per psi(k) [SI] */
+#define WIP_BAL_A41 0.0 /* Ad[4][1]: b(k+1) per theta_w(k) [SI] */
+#define WIP_BAL_A42 0.0 /* Ad[4][2]: b(k+1) per psi'(k) [SI] */
+#define WIP_BAL_A43 0.0 /* Ad[4][3]: b(k+1) per theta_w'(k) [SI] */
+#define WIP_BAL_A44 1.0 /* Ad[4][4]: b(k+1) per b(k) [SI] */
+#define WIP_BAL_B4 0.0 /* Bd[4]: b(k+1) per tau_w(k) [SI per N m], zero-order hold */
+#define WIP_BAL_L40 -0.15322121789688306 /* Kalman gain L[4][0]: b per encoders theta_w - psi [rad] innovation */
+#define WIP_BAL_L41 -0.0004613389482472532 /* Kalman gain L[4][1]: b per gyro psi' + b [rad/s] innovation */
 #define WIP_BAL_RHO 0.9967902900126493 /* max |eigenvalue| of Ad - Bd K (nominal closed loop, < 1) */
 #define WIP_BAL_RHO_OBSERVER 0.9990021607253989 /* max |eigenvalue| of (I - L C) Aa (Kalman filter, < 1) */
 

@@ -16,10 +16,12 @@
  * Forward dynamics q'' = M(q)^-1 (Q - P(q, q')), Q = (-tau_w, tau_w).
  * Paper: Kimura (13)-(14) in the matrix form (20), solved for q''.
  * M(q) is positive definite for every psi: no domain limit.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
- * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
+ * @param[in]  q[2] (psi, theta_w): body inclination from vertical (> 0 leans forward), absolute wheel angle (> 0 rolls forward, axle at x = r_w theta_w) [rad]
  * @param[in]  dq[2] (psi', theta_w') [rad/s]
- * @param[in]  tau_w motor torque on the wheel (body gets -tau_w) [N m]
+ * @param[in]  tau_w motor torque on the wheel, > 0 drives it forward (body gets -tau_w) [N m]
  * @param[out] ddq[2] (psi'', theta_w'') [rad/s^2]
  *
  * Total ops: 23
@@ -33,12 +35,14 @@ void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const i
  * validated: |psi| <= WIP_PSI_DOMAIN (else the denominator alpha + beta cos(psi) may be
  * near 0 and tau_w huge, inf or NaN) and finite inputs.  wip_inverse_dynamics is this
  * with both checks; both are IPC_INLINE, so the checks are the only difference in cost.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
- * @param[in]  psi body inclination [rad]
+ * @param[in]  psi body inclination from vertical, > 0 leans forward [rad]
  * @param[in]  dpsi psi' [rad/s]
  * @param[in]  dtheta_w theta_w' [rad/s]
  * @param[in]  ddpsi desired psi'' (q''* of (18)) [rad/s^2]
- * @param[out] tau_w wheel torque [N m]
+ * @param[out] tau_w motor torque on the wheel, > 0 drives it forward (body gets -tau_w) [N m]
  *
  * Total ops: 18
  */
@@ -51,12 +55,12 @@ void wip_inverse_dynamics_unchecked(const ipc_real_t psi, const ipc_real_t dpsi,
  * alpha + beta cos(psi) stays away from zero.
  * The arithmetic is wip_inverse_dynamics_unchecked's.
  *
- * @param[in]  psi body inclination [rad]
+ * @param[in]  psi body inclination from vertical, > 0 leans forward [rad]
  * @param[in]  dpsi psi' [rad/s]
  * @param[in]  dtheta_w theta_w' [rad/s]
  * @param[in]  ddpsi desired psi'' (q''* of (18)) [rad/s^2]
- * @param[out] tau_w wheel torque [N m]
- * @return WIP_OK, WIP_ERR_DOMAIN if !(fabs(psi) <= WIP_PSI_DOMAIN), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
+ * @param[out] tau_w motor torque on the wheel, > 0 drives it forward (body gets -tau_w) [N m]
+ * @return WIP_OK, WIP_ERR_DOMAIN if !(fabs(psi) <= WIP_PSI_DOMAIN), WIP_ERR_NUMERIC if an output would not be finite (NaN or inf)
  *         (outputs are then left unwritten)
  *
  * Total ops: 18
@@ -68,11 +72,11 @@ int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_
  * Paper: Kimura (19).
  * Same denominator alpha + beta cos(psi) as (21), same domain.
  *
- * @param[in]  psi body inclination [rad]
+ * @param[in]  psi body inclination from vertical, > 0 leans forward [rad]
  * @param[in]  dpsi psi' [rad/s]
  * @param[in]  ddpsi psi'' [rad/s^2]
  * @param[out] ddtheta_w theta_w'' [rad/s^2]
- * @return WIP_OK, WIP_ERR_DOMAIN if !(fabs(psi) <= WIP_PSI_DOMAIN), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
+ * @return WIP_OK, WIP_ERR_DOMAIN if !(fabs(psi) <= WIP_PSI_DOMAIN), WIP_ERR_NUMERIC if an output would not be finite (NaN or inf)
  *         (outputs are then left unwritten)
  *
  * Total ops: 12
@@ -83,12 +87,14 @@ int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t
  * State-space Jacobians A = df/dx, B = df/dtau_w of x' = f(x, tau_w) at a state.
  * Paper: Kimura (20) solved for q'' (as wip_forward_dynamics), differentiated.
  * Defined for every psi (M(q) is positive definite).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
- * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
+ * @param[in]  q[2] (psi, theta_w): body inclination from vertical (> 0 leans forward), absolute wheel angle (> 0 rolls forward, axle at x = r_w theta_w) [rad]
  * @param[in]  dq[2] (psi', theta_w') [rad/s]
- * @param[in]  tau_w motor torque on the wheel (body gets -tau_w) [N m]
- * @param[out] A[16] df/dx, row-major, x = (psi, theta_w, psi', theta_w') [1/s, 1/s^2]
- * @param[out] B[4] df/dtau_w [1/(kg m^2 s)]
+ * @param[in]  tau_w motor torque on the wheel, > 0 drives it forward (body gets -tau_w) [N m]
+ * @param[out] A[16] df/dx, row-major, x = (psi, theta_w, psi', theta_w'), f = x' [- upper right, 1/s^2 lower left, 1/s lower right; 0 upper left]
+ * @param[out] B[4] df/dtau_w (rows of psi', theta_w': 0) [1/(kg m^2): rad/s^2 per N m]
  *
  * Total ops: 59
  */
@@ -97,8 +103,10 @@ void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_
 /**
  * Generalized forces Q = M(q) q'' + P(q, q') (left side of (13)-(14)).
  * Paper: Kimura (15)/(20).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
- * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
+ * @param[in]  q[2] (psi, theta_w): body inclination from vertical (> 0 leans forward), absolute wheel angle (> 0 rolls forward, axle at x = r_w theta_w) [rad]
  * @param[in]  dq[2] (psi', theta_w') [rad/s]
  * @param[in]  ddq[2] (psi'', theta_w'') [rad/s^2]
  * @param[out] Q[2] (Q_psi, Q_theta_w) = (-tau_w, tau_w) [N m]
@@ -110,8 +118,10 @@ void wip_generalized_forces(const ipc_real_t q[2], const ipc_real_t dq[2], const
 /**
  * Mass matrix M(q), row-major [d11 d12; d21 d22].
  * Paper: Kimura (20).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
- * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
+ * @param[in]  q[2] (psi, theta_w): body inclination from vertical (> 0 leans forward), absolute wheel angle (> 0 rolls forward, axle at x = r_w theta_w) [rad]
  * @param[out] M[4] mass matrix, row-major [kg m^2]
  *
  * Total ops: 3
@@ -121,8 +131,10 @@ void wip_mass_matrix(const ipc_real_t q[2], ipc_real_t M[4]);
 /**
  * Total energy T + U = T_g + T_w + U_g.
  * Paper: Kimura (8)-(10).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
- * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
+ * @param[in]  q[2] (psi, theta_w): body inclination from vertical (> 0 leans forward), absolute wheel angle (> 0 rolls forward, axle at x = r_w theta_w) [rad]
  * @param[in]  dq[2] (psi', theta_w') [rad/s]
  * @param[out] energy kinetic plus potential energy [J]
  *

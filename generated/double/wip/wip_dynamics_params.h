@@ -86,8 +86,8 @@ typedef struct {
  *
  * @param[in]  mp physical parameters (Kimura Table 2) [SI]
  * @param[out] model derived constants for the _params kernels [SI]
- * @return WIP_OK, WIP_ERR_ARGUMENT if a field is out of range or not finite, WIP_ERR_ARGUMENT if an output is not finite (NaN or inf; outputs unwritten)
- *         (outputs are then left unwritten)
+ * @return WIP_OK, WIP_ERR_ARGUMENT if a field is out of range or not finite, WIP_ERR_ARGUMENT if an output would not be finite (NaN or inf)
+ *         (every field of *model is then NaN)
  *
  * Total ops: 651
  */
@@ -97,11 +97,13 @@ int wip_model_prepare(const wip_model_params_t *mp, wip_model_t *model);
  * Forward dynamics q'' = M(q)^-1 (Q - P(q, q')), Q = (-tau_w, tau_w).
  * Paper: Kimura (13)-(14) in the matrix form (20), solved for q''.
  * M(q) is positive definite for every psi: no domain limit.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  model constants of a parameter set, from wip_model_prepare [SI]
- * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
+ * @param[in]  q[2] (psi, theta_w): body inclination from vertical (> 0 leans forward), absolute wheel angle (> 0 rolls forward, axle at x = r_w theta_w) [rad]
  * @param[in]  dq[2] (psi', theta_w') [rad/s]
- * @param[in]  tau_w motor torque on the wheel (body gets -tau_w) [N m]
+ * @param[in]  tau_w motor torque on the wheel, > 0 drives it forward (body gets -tau_w) [N m]
  * @param[out] ddq[2] (psi'', theta_w'') [rad/s^2]
  *
  * Total ops: 23
@@ -116,12 +118,12 @@ void wip_forward_dynamics_params(const wip_model_t *model, const ipc_real_t q[2]
  * whatever the sign of l_g); the model comes from wip_model_prepare (once).
  *
  * @param[in]  model constants of a parameter set, from wip_model_prepare [SI]
- * @param[in]  psi body inclination [rad]
+ * @param[in]  psi body inclination from vertical, > 0 leans forward [rad]
  * @param[in]  dpsi psi' [rad/s]
  * @param[in]  dtheta_w theta_w' [rad/s]
  * @param[in]  ddpsi desired psi'' (q''* of (18)) [rad/s^2]
- * @param[out] tau_w wheel torque [N m]
- * @return WIP_OK, WIP_ERR_DOMAIN if !(model->I_wa + model->M_g*model->l_g*model->r_w*cos(psi) + model->M_g*(model->r_w*model->r_w) + model->m_w*(model->r_w*model->r_w) >= 0.05*model->I_wa + 0.05*model->M_g*(model->r_w*model->r_w) + 0.05*model->m_w*(model->r_w*model->r_w) + 0.05*fabs(model->M_g*model->l_g*model->r_w)), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
+ * @param[out] tau_w motor torque on the wheel, > 0 drives it forward (body gets -tau_w) [N m]
+ * @return WIP_OK, WIP_ERR_DOMAIN if !(I_wa + M_g*l_g*r_w*cos(psi) + M_g*(r_w*r_w) + m_w*(r_w*r_w) >= 0.05*I_wa + 0.05*M_g*(r_w*r_w) + 0.05*m_w*(r_w*r_w) + 0.05*fabs(M_g*l_g*r_w)), WIP_ERR_NUMERIC if an output would not be finite (NaN or inf)
  *         (outputs are then left unwritten)
  *
  * Total ops: 18
@@ -134,11 +136,11 @@ int wip_inverse_dynamics_params(const wip_model_t *model, const ipc_real_t psi, 
  * Same denominator alpha + beta cos(psi) as (21), same domain.
  *
  * @param[in]  model constants of a parameter set, from wip_model_prepare [SI]
- * @param[in]  psi body inclination [rad]
+ * @param[in]  psi body inclination from vertical, > 0 leans forward [rad]
  * @param[in]  dpsi psi' [rad/s]
  * @param[in]  ddpsi psi'' [rad/s^2]
  * @param[out] ddtheta_w theta_w'' [rad/s^2]
- * @return WIP_OK, WIP_ERR_DOMAIN if !(model->I_wa + model->M_g*model->l_g*model->r_w*cos(psi) + model->M_g*(model->r_w*model->r_w) + model->m_w*(model->r_w*model->r_w) >= 0.05*model->I_wa + 0.05*model->M_g*(model->r_w*model->r_w) + 0.05*model->m_w*(model->r_w*model->r_w) + 0.05*fabs(model->M_g*model->l_g*model->r_w)), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
+ * @return WIP_OK, WIP_ERR_DOMAIN if !(I_wa + M_g*l_g*r_w*cos(psi) + M_g*(r_w*r_w) + m_w*(r_w*r_w) >= 0.05*I_wa + 0.05*M_g*(r_w*r_w) + 0.05*m_w*(r_w*r_w) + 0.05*fabs(M_g*l_g*r_w)), WIP_ERR_NUMERIC if an output would not be finite (NaN or inf)
  *         (outputs are then left unwritten)
  *
  * Total ops: 12
@@ -149,13 +151,15 @@ int wip_constraint_params(const wip_model_t *model, const ipc_real_t psi, const 
  * State-space Jacobians A = df/dx, B = df/dtau_w of x' = f(x, tau_w) at a state.
  * Paper: Kimura (20) solved for q'' (as wip_forward_dynamics), differentiated.
  * Defined for every psi (M(q) is positive definite).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  model constants of a parameter set, from wip_model_prepare [SI]
- * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
+ * @param[in]  q[2] (psi, theta_w): body inclination from vertical (> 0 leans forward), absolute wheel angle (> 0 rolls forward, axle at x = r_w theta_w) [rad]
  * @param[in]  dq[2] (psi', theta_w') [rad/s]
- * @param[in]  tau_w motor torque on the wheel (body gets -tau_w) [N m]
- * @param[out] A[16] df/dx, row-major, x = (psi, theta_w, psi', theta_w') [1/s, 1/s^2]
- * @param[out] B[4] df/dtau_w [1/(kg m^2 s)]
+ * @param[in]  tau_w motor torque on the wheel, > 0 drives it forward (body gets -tau_w) [N m]
+ * @param[out] A[16] df/dx, row-major, x = (psi, theta_w, psi', theta_w'), f = x' [- upper right, 1/s^2 lower left, 1/s lower right; 0 upper left]
+ * @param[out] B[4] df/dtau_w (rows of psi', theta_w': 0) [1/(kg m^2): rad/s^2 per N m]
  *
  * Total ops: 60
  */
@@ -164,9 +168,11 @@ void wip_linearization_params(const wip_model_t *model, const ipc_real_t q[2], c
 /**
  * Generalized forces Q = M(q) q'' + P(q, q') (left side of (13)-(14)).
  * Paper: Kimura (15)/(20).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  model constants of a parameter set, from wip_model_prepare [SI]
- * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
+ * @param[in]  q[2] (psi, theta_w): body inclination from vertical (> 0 leans forward), absolute wheel angle (> 0 rolls forward, axle at x = r_w theta_w) [rad]
  * @param[in]  dq[2] (psi', theta_w') [rad/s]
  * @param[in]  ddq[2] (psi'', theta_w'') [rad/s^2]
  * @param[out] Q[2] (Q_psi, Q_theta_w) = (-tau_w, tau_w) [N m]
@@ -178,9 +184,11 @@ void wip_generalized_forces_params(const wip_model_t *model, const ipc_real_t q[
 /**
  * Mass matrix M(q), row-major [d11 d12; d21 d22].
  * Paper: Kimura (20).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  model constants of a parameter set, from wip_model_prepare [SI]
- * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
+ * @param[in]  q[2] (psi, theta_w): body inclination from vertical (> 0 leans forward), absolute wheel angle (> 0 rolls forward, axle at x = r_w theta_w) [rad]
  * @param[out] M[4] mass matrix, row-major [kg m^2]
  *
  * Total ops: 3
@@ -190,9 +198,11 @@ void wip_mass_matrix_params(const wip_model_t *model, const ipc_real_t q[2], ipc
 /**
  * Total energy T + U = T_g + T_w + U_g.
  * Paper: Kimura (8)-(10).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  model constants of a parameter set, from wip_model_prepare [SI]
- * @param[in]  q[2] (psi, theta_w): body inclination, wheel angle [rad]
+ * @param[in]  q[2] (psi, theta_w): body inclination from vertical (> 0 leans forward), absolute wheel angle (> 0 rolls forward, axle at x = r_w theta_w) [rad]
  * @param[in]  dq[2] (psi', theta_w') [rad/s]
  * @param[out] energy kinetic plus potential energy [J]
  *

@@ -11,19 +11,19 @@
 
 /* Parameters of params/wip.toml as constants, and status codes. */
 #define WIP_OK 0 /* success */
-#define WIP_ERR_DOMAIN 1 /* |psi| beyond WIP_PSI_DOMAIN: (19)/(21) not evaluated */
-#define WIP_ERR_ARGUMENT 2 /* bad argument (t_f <= 0, NaN time, unknown order) */
+#define WIP_ERR_DOMAIN 1 /* |psi| beyond WIP_PSI_DOMAIN (_params: alpha + beta cos psi below its floor): (19)/(21) not evaluated */
+#define WIP_ERR_ARGUMENT 2 /* bad argument (t_f <= 0, NaN time, unknown order; wip_model_prepare: a parameter set out of range, model NaN) */
 #define WIP_ERR_NUMERIC 3 /* non-finite result (outputs unwritten); the controller latches it, motors off */
-#define WIP_M_G 3.6 /* M_g, Kimura Table 2 (body.body.mass) */
-#define WIP_M_W 0.48 /* m_w, Kimura Table 2 (body.wheel.mass) */
-#define WIP_L_G 0.12 /* l_g, Kimura Table 2 (body.body.com[1]) */
-#define WIP_R_W 0.05 /* r_w, Kimura Table 2 (joint.rolling.radius) */
-#define WIP_I_YY 0.03 /* I_yy, Kimura Table 2 (body.body.inertia) */
-#define WIP_I_WA 0.0006 /* I_wa, Kimura Table 2 (body.wheel.inertia) */
-#define WIP_I_RA 4e-06 /* I_ra, Kimura Table 2 (joint.axle.rotor_inertia) */
-#define WIP_GAMMA 30.0 /* gamma, Kimura Table 2 (joint.axle.gear_ratio) */
-#define WIP_C_W 0.01 /* c_w, Kimura Table 2 (joint.axle.damping) */
-#define WIP_G 9.81 /* g, Kimura Table 2 (robot.gravity) */
+#define WIP_M_G 3.6 /* M_g [kg], Kimura Table 2 (body.body.mass) */
+#define WIP_M_W 0.48 /* m_w [kg], Kimura Table 2 (body.wheel.mass) */
+#define WIP_L_G 0.12 /* l_g [m], Kimura Table 2 (body.body.com[1]) */
+#define WIP_R_W 0.05 /* r_w [m], Kimura Table 2 (joint.rolling.radius) */
+#define WIP_I_YY 0.03 /* I_yy [kg m^2], Kimura Table 2 (body.body.inertia) */
+#define WIP_I_WA 0.0006 /* I_wa [kg m^2], Kimura Table 2 (body.wheel.inertia) */
+#define WIP_I_RA 4e-06 /* I_ra [kg m^2], Kimura Table 2 (joint.axle.rotor_inertia) */
+#define WIP_GAMMA 30.0 /* gamma [-], Kimura Table 2 (joint.axle.gear_ratio) */
+#define WIP_C_W 0.01 /* c_w [N m s/rad], Kimura Table 2 (joint.axle.damping) */
+#define WIP_G 9.81 /* g [m/s^2], Kimura Table 2 (robot.gravity) */
 #define WIP_K_P 400.0 /* control.K_p [1/s^2], Kimura (18) */
 #define WIP_K_V 40.0 /* control.K_v [1/s], Kimura (18) */
 #define WIP_PERIOD 0.001 /* control.period [s] */

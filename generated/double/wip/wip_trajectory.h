@@ -19,10 +19,10 @@
  * A t_f so small that psi'' overflows, or a non-finite psi_0, gives WIP_ERR_NUMERIC.
  *
  * @param[in]  t time since the start of the stand-up [s]
- * @param[in]  psi_0 seated angle measured at the start [rad]
+ * @param[in]  psi_0 seated angle measured at the start (< 0 leans back; Kimura: -0.349) [rad]
  * @param[in]  t_f stand-up time, > 0 [s]
  * @param[out] psi[3] (psi, psi', psi'') [rad, rad/s, rad/s^2]
- * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0) || isnan(t), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
+ * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0) || isnan(t), WIP_ERR_NUMERIC if an output would not be finite (NaN or inf)
  *         (outputs are then left unwritten)
  *
  * Total ops: 24
@@ -36,10 +36,10 @@ int wip_trajectory_order5(const ipc_real_t t, const ipc_real_t psi_0, const ipc_
  * A t_f so small that psi'' overflows, or a non-finite psi_0, gives WIP_ERR_NUMERIC.
  *
  * @param[in]  t time since the start of the stand-up [s]
- * @param[in]  psi_0 seated angle measured at the start [rad]
+ * @param[in]  psi_0 seated angle measured at the start (< 0 leans back; Kimura: -0.349) [rad]
  * @param[in]  t_f stand-up time, > 0 [s]
  * @param[out] psi[3] (psi, psi', psi'') [rad, rad/s, rad/s^2]
- * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0) || isnan(t), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
+ * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0) || isnan(t), WIP_ERR_NUMERIC if an output would not be finite (NaN or inf)
  *         (outputs are then left unwritten)
  *
  * Total ops: 30

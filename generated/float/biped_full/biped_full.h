@@ -24,6 +24,8 @@
 /**
  * Pose of every body frame.
  * Paper: planar forward kinematics.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] frames[21] (x, z, theta) of torso, thigh_0, shank_0, foot_0, thigh_1, shank_1, foot_1 [m, m, rad]
@@ -35,6 +37,8 @@ void biped_full_frames(const ipc_real_t q[9], ipc_real_t frames[21]);
 /**
  * CoM of every body.
  * Paper: planar forward kinematics.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] coms[14] (x, z) of torso, thigh_0, shank_0, foot_0, thigh_1, shank_1, foot_1 [m]
@@ -46,6 +50,8 @@ void biped_full_coms(const ipc_real_t q[9], ipc_real_t coms[14]);
 /**
  * Whole-body CoM.
  * Paper: sum m_b c_b / sum m_b.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] cog[2] (x_cog, z_cog) [m]
@@ -57,6 +63,8 @@ void biped_full_cog(const ipc_real_t q[9], ipc_real_t cog[2]);
 /**
  * Named points.
  * Paper: planar forward kinematics.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] points[20] (x, z) of thigh_0.distal, shank_0.distal, foot_0.sole, foot_0.heel, foot_0.toe, thigh_1.distal, shank_1.distal, foot_1.sole, foot_1.heel, foot_1.toe [m]
@@ -70,6 +78,8 @@ void biped_full_points(const ipc_real_t q[9], ipc_real_t points[20]);
  * Paper: Euler-Lagrange: d/dt dT/dq' = M q'' + ....
  * Symmetric positive-definite; rotors enter as Kimura (7).
  * Computed by composite rigid bodies (link by link).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] M[81] M, row-major [kg, kg m, kg m^2]
@@ -83,6 +93,8 @@ void biped_full_mass_matrix(const ipc_real_t q[9], ipc_real_t M[81]);
  * Paper: Euler-Lagrange with Rayleigh dissipation.
  * Equations of motion: M(q) q'' + h(q, q') = B u.
  * Computed by recursive Newton-Euler at q'' = 0.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[in]  dq[9] q' [m/s, rad/s]
@@ -96,6 +108,8 @@ void biped_full_bias(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t h
  * Generalized forces that produce q''.
  * Paper: M q'' + h.
  * Computed by recursive Newton-Euler (link by link).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[in]  dq[9] q' [m/s, rad/s]
@@ -109,6 +123,8 @@ void biped_full_inverse_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9], 
 /**
  * Kinetic and potential energy.
  * Paper: Lagrangian T, U.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[in]  dq[9] q' [m/s, rad/s]
@@ -121,6 +137,8 @@ void biped_full_energy(const ipc_real_t q[9], const ipc_real_t dq[9], ipc_real_t
 /**
  * Linear momentum and angular momentum about a fixed point P.
  * Paper: sum m v, sum m (r - P) x v + I theta'.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[in]  dq[9] q' [m/s, rad/s]
@@ -137,6 +155,8 @@ void biped_full_momentum(const ipc_real_t q[9], const ipc_real_t dq[9], const ip
  * Paper: F = sum m (c'' + g e_z), M_P = sum m (r - P) x (c'' + g e_z) + I theta''.
  * M_P pitch-forward positive: a force F at (x, z) gives (z - z_P) F_x - (x - x_P) F_z;
  * standing still M_P = -m g (x_cog - x_P) (Takenaka (3) sign of M_pend).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[in]  dq[9] q' [m/s, rad/s]
@@ -152,6 +172,8 @@ void biped_full_ground_reaction(const ipc_real_t q[9], const ipc_real_t dq[9], c
 /**
  * Generalized forces of the actuators.
  * Paper: B u.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  u[6] inputs (hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [N m or N]
  * @param[out] Q[9] B u [N, N m]
@@ -164,6 +186,8 @@ void biped_full_actuation(const ipc_real_t u[6], ipc_real_t Q[9]);
  * Jacobians of the inverse dynamics (for the linearization).
  * Paper: d(M q'' + h)/dq, dh/dq'.
  * Derivatives of the recursive Newton-Euler pass (link by link).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[9] generalized coordinates (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[in]  dq[9] q' [m/s, rad/s]

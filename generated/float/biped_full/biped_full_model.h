@@ -26,6 +26,8 @@
  * Paper: Takenaka Sec. 2.1 geometric mapping: analytic leg IK.
  * Thigh 0.3 m, shank 0.3 m.  Out of reach the leg is stretched
  * towards the foot (knee 0) and the foot pitch is still met.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  body[3] body pose (x_b, z_b, theta_b), torso frame at the hip axis [m, m, rad]
  * @param[in]  foot[3] foot pose (x_f, z_f, theta_f) of the ankle point [m, m, rad]
@@ -39,6 +41,8 @@ void biped_full_leg_ik_raw(const ipc_real_t body[3], const ipc_real_t foot[3], i
 /**
  * Foot poses of leg 0 and leg 1.
  * Paper: planar forward kinematics.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[9] q = (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] feet[6] (x_f, z_f, theta_f) of leg 0, then leg 1 [m, m, rad]
@@ -54,6 +58,8 @@ void biped_full_feet(const ipc_real_t q[9], ipc_real_t feet[6]);
  * of pose k: first order in dt against biped_full_ground_reaction.
  * M_P pitch-forward positive, M = (z - z_P) F_x - (x - x_P) F_z for a force at (x, z):
  * the sign of M_full in biped_comp.h and of M_pend in Takenaka (3).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q_km2[9] pose q(k-2) [m, rad]
  * @param[in]  q_km1[9] pose q(k-1) [m, rad]
@@ -72,6 +78,8 @@ void biped_full_ground_reaction_bd(const ipc_real_t q_km2[9], const ipc_real_t q
  * Paper: Takenaka Appendix A (23).
  * C_j = z_j - z_cog at the upright pose (biped_full_constants.h); the
  * integration constant C_st is the caller's (both sides equal when upright).
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  q[9] q = (x_b, z_b, theta_b, hip_0, knee_0, ankle_0, hip_1, knee_1, ankle_1) [m, rad]
  * @param[out] L_pseudo sum_j C_j m_j (x_j - x_cog) + sum_j I_j theta_j, C_j of BIPED_FULL_C_<link> [kg m^2 rad]

@@ -10,51 +10,51 @@
 #include "../ipc_real.h"   /* this precision's scalar type, whatever the include path */
 #include "wip_params.h"
 
-/* Balancing (issue 10): LQR gain and Kalman filter (with gyro bias) of the upright model, discretized for the control period; x = (psi, theta_w, psi', theta_w', b). */
+/* Balancing (issue 10): LQR gain and Kalman filter (with gyro bias) of the upright model, discretized for the control period; x = (psi, theta_w, psi', theta_w', b), b the gyro bias [rad/s]: x(k+1) = Ad x(k) + Bd tau_w(k) (WIP_BAL_Aij, WIP_BAL_Bi); Kalman gain WIP_BAL_Lij on the measurements y = (encoders theta_w - psi [rad], gyro psi' + b [rad/s]). */
 #define WIP_BAL_K_PSI -33.84614f /* LQR gain on psi [N m per SI unit], u = -K x */
 #define WIP_BAL_K_THETA_W -1.9476959f /* LQR gain on theta_w [N m per SI unit], u = -K x */
 #define WIP_BAL_K_DPSI -4.619053f /* LQR gain on dpsi [N m per SI unit], u = -K x */
 #define WIP_BAL_K_DTHETA_W -0.9905341f /* LQR gain on dtheta_w [N m per SI unit], u = -K x */
-#define WIP_BAL_A00 1.0000336f
-#define WIP_BAL_A01 0.0f
-#define WIP_BAL_A02 0.0009998325f
-#define WIP_BAL_A03 1.786534e-07f
-#define WIP_BAL_A04 0.0f
-#define WIP_BAL_B0 -1.7865339e-05f
-#define WIP_BAL_L00 0.23547658f
-#define WIP_BAL_L01 0.0013214671f
-#define WIP_BAL_A10 -4.2054366e-05f
-#define WIP_BAL_A11 1.0f
-#define WIP_BAL_A12 5.5634507e-07f
-#define WIP_BAL_A13 0.0009994296f
-#define WIP_BAL_A14 0.0f
-#define WIP_BAL_B1 5.7036556e-05f
-#define WIP_BAL_L10 0.7760704f
-#define WIP_BAL_L11 0.00034106747f
-#define WIP_BAL_A20 0.067306384f
-#define WIP_BAL_A21 0.0f
-#define WIP_BAL_A22 0.99967647f
-#define WIP_BAL_A23 0.00035721957f
-#define WIP_BAL_A24 0.0f
-#define WIP_BAL_B2 -0.035721958f
-#define WIP_BAL_L20 -53.666622f
-#define WIP_BAL_L21 0.61118644f
-#define WIP_BAL_A30 -0.084080406f
-#define WIP_BAL_A31 0.0f
-#define WIP_BAL_A32 0.0010983944f
-#define WIP_BAL_A33 0.9988595f
-#define WIP_BAL_A34 0.0f
-#define WIP_BAL_B3 0.114044875f
-#define WIP_BAL_L30 179.84735f
-#define WIP_BAL_L31 -1.9258213f
-#define WIP_BAL_A40 0.0f
-#define WIP_BAL_A41 0.0f
-#define WIP_BAL_A42 0.0f
-#define WIP_BAL_A43 0.0f
-#define WIP_BAL_A44 1.0f
-#define WIP_BAL_B4 0.0f
-#define WIP_BAL_L40 -0.15322122f
-#define WIP_BAL_L41 -0.00046133896f
+#define WIP_BAL_A00 1.0000336f /* Ad[0][0]: psi(k+1) per psi(k) [SI] */
+#define WIP_BAL_A01 0.0f /* Ad[0][1]: psi(k+1) per theta_w(k) [SI] */
+#define WIP_BAL_A02 0.0009998325f /* Ad[0][2]: psi(k+1) per psi'(k) [SI] */
+#define WIP_BAL_A03 1.786534e-07f /* Ad[0][3]: psi(k+1) per theta_w'(k) [SI] */
+#define WIP_BAL_A04 0.0f /* Ad[0][4]: psi(k+1) per b(k) [SI] */
+#define WIP_BAL_B0 -1.7865339e-05f /* Bd[0]: psi(k+1) per tau_w(k) [SI per N m], zero-order hold */
+#define WIP_BAL_L00 0.23547658f /* Kalman gain L[0][0]: psi per encoders theta_w - psi [rad] innovation */
+#define WIP_BAL_L01 0.0013214671f /* Kalman gain L[0][1]: psi per gyro psi' + b [rad/s] innovation */
+#define WIP_BAL_A10 -4.2054366e-05f /* Ad[1][0]: theta_w(k+1) per psi(k) [SI] */
+#define WIP_BAL_A11 1.0f /* Ad[1][1]: theta_w(k+1) per theta_w(k) [SI] */
+#define WIP_BAL_A12 5.5634507e-07f /* Ad[1][2]: theta_w(k+1) per psi'(k) [SI] */
+#define WIP_BAL_A13 0.0009994296f /* Ad[1][3]: theta_w(k+1) per theta_w'(k) [SI] */
+#define WIP_BAL_A14 0.0f /* Ad[1][4]: theta_w(k+1) per b(k) [SI] */
+#define WIP_BAL_B1 5.7036556e-05f /* Bd[1]: theta_w(k+1) per tau_w(k) [SI per N m], zero-order hold */
+#define WIP_BAL_L10 0.7760704f /* Kalman gain L[1][0]: theta_w per encoders theta_w - psi [rad] innovation */
+#define WIP_BAL_L11 0.00034106747f /* Kalman gain L[1][1]: theta_w per gyro psi' + b [rad/s] innovation */
+#define WIP_BAL_A20 0.067306384f /* Ad[2][0]: psi'(k+1) per psi(k) [SI] */
+#define WIP_BAL_A21 0.0f /* Ad[2][1]: psi'(k+1) per theta_w(k) [SI] */
+#define WIP_BAL_A22 0.99967647f /* Ad[2][2]: psi'(k+1) per psi'(k) [SI] */
+#define WIP_BAL_A23 0.00035721957f /* Ad[2][3]: psi'(k+1) per theta_w'(k) [SI] */
+#define WIP_BAL_A24 0.0f /* Ad[2][4]: psi'(k+1) per b(k) [SI] */
+#define WIP_BAL_B2 -0.035721958f /* Bd[2]: psi'(k+1) per tau_w(k) [SI per N m], zero-order hold */
+#define WIP_BAL_L20 -53.666622f /* Kalman gain L[2][0]: psi' per encoders theta_w - psi [rad] innovation */
+#define WIP_BAL_L21 0.61118644f /* Kalman gain L[2][1]: psi' per gyro psi' + b [rad/s] innovation */
+#define WIP_BAL_A30 -0.084080406f /* Ad[3][0]: theta_w'(k+1) per psi(k) [SI] */
+#define WIP_BAL_A31 0.0f /* Ad[3][1]: theta_w'(k+1) per theta_w(k) [SI] */
+#define WIP_BAL_A32 0.0010983944f /* Ad[3][2]: theta_w'(k+1) per psi'(k) [SI] */
+#define WIP_BAL_A33 0.9988595f /* Ad[3][3]: theta_w'(k+1) per theta_w'(k) [SI] */
+#define WIP_BAL_A34 0.0f /* Ad[3][4]: theta_w'(k+1) per b(k) [SI] */
+#define WIP_BAL_B3 0.114044875f /* Bd[3]: theta_w'(k+1) per tau_w(k) [SI per N m], zero-order hold */
+#define WIP_BAL_L30 179.84735f /* Kalman gain L[3][0]: theta_w' per encoders theta_w - psi [rad] innovation */
+#define WIP_BAL_L31 -1.9258213f /* Kalman gain L[3][1]: theta_w' per gyro psi' + b [rad/s] innovation */
+#define WIP_BAL_A40 0.0f /* Ad[4][0]: b(k+1) per psi(k) [SI] */
+#define WIP_BAL_A41 0.0f /* Ad[4][1]: b(k+1) per theta_w(k) [SI] */
+#define WIP_BAL_A42 0.0f /* Ad[4][2]: b(k+1) per psi'(k) [SI] */
+#define WIP_BAL_A43 0.0f /* Ad[4][3]: b(k+1) per theta_w'(k) [SI] */
+#define WIP_BAL_A44 1.0f /* Ad[4][4]: b(k+1) per b(k) [SI] */
+#define WIP_BAL_B4 0.0f /* Bd[4]: b(k+1) per tau_w(k) [SI per N m], zero-order hold */
+#define WIP_BAL_L40 -0.15322122f /* Kalman gain L[4][0]: b per encoders theta_w - psi [rad] innovation */
+#define WIP_BAL_L41 -0.00046133896f /* Kalman gain L[4][1]: b per gyro psi' + b [rad/s] innovation */
 #define WIP_BAL_RHO 0.9967903f /* max |eigenvalue| of Ad - Bd K (nominal closed loop, < 1) */
 #define WIP_BAL_RHO_OBSERVER 0.99900216f /* max |eigenvalue| of (I - L C) Aa (Kalman filter, < 1) */
 

@@ -24,11 +24,11 @@
  * A t_f so small that psi'' overflows, or a non-finite psi_0, gives WIP_ERR_NUMERIC.
  *
  * @param[in]  t time since the start of the stand-up [s]
- * @param[in]  psi_0 seated angle at the start [rad]
+ * @param[in]  psi_0 seated angle at the start (< 0 leans back; Kimura: -0.349) [rad]
  * @param[in]  t_f stand-up time, > 0 [s]
  * @param[in]  lam lambda: mean of psi / psi_0 over the stand-up (0: Kimura (27)) [-]
  * @param[out] psi[3] (psi, psi', psi'') [rad, rad/s, rad/s^2]
- * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0f) || isnan(t) || !isfinite(lam), WIP_ERR_NUMERIC if an output is not finite (NaN or inf; outputs unwritten)
+ * @return WIP_OK, WIP_ERR_ARGUMENT if !(t_f > 0.0f) || isnan(t) || !isfinite(lam), WIP_ERR_NUMERIC if an output would not be finite (NaN or inf)
  *         (outputs are then left unwritten)
  *
  * Total ops: 53
@@ -40,8 +40,10 @@ int wip_trajectory_exact(const ipc_real_t t, const ipc_real_t psi_0, const ipc_r
  * Paper: Kimura (19) minus its linearization (24), written in 1 - cos psi and sin psi - psi (no cancellation).
  * Called by wip_stop_residual (runtime_c/wip/wip_stop.c) for each node; valid for
  * |psi| <= 1 rad at the node (series of 1 - cos, sin - psi); no libm call.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
- * @param[in]  psi_0 seated angle at the start [rad]
+ * @param[in]  psi_0 seated angle at the start (< 0 leans back; Kimura: -0.349) [rad]
  * @param[in]  t_f stand-up time, > 0 [s]
  * @param[in]  lam lambda: mean of psi / psi_0 over the stand-up (0: Kimura (27)) [-]
  * @param[in]  node[6] p6, p6', p6'', b, b', b'' at the node (WIP_STOP_NODE_TABLE) [-]

@@ -24,7 +24,7 @@
  * @param[in]  tau_w motor torque on the wheel, > 0 drives it forward (body gets -tau_w) [N m]
  * @param[out] ddq[2] (psi'', theta_w'') [rad/s^2]
  *
- * Total ops: 23
+ * Total ops: 24
  */
 void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t ddq[2]);
 
@@ -44,7 +44,7 @@ void wip_forward_dynamics(const ipc_real_t q[2], const ipc_real_t dq[2], const i
  * @param[in]  ddpsi desired psi'' (q''* of (18)) [rad/s^2]
  * @param[out] tau_w motor torque on the wheel, > 0 drives it forward (body gets -tau_w) [N m]
  *
- * Total ops: 18
+ * Total ops: 17
  */
 void wip_inverse_dynamics_unchecked(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
 
@@ -63,7 +63,7 @@ void wip_inverse_dynamics_unchecked(const ipc_real_t psi, const ipc_real_t dpsi,
  * @return WIP_OK, WIP_ERR_DOMAIN if !(fabsf(psi) <= WIP_PSI_DOMAIN), WIP_ERR_NUMERIC if an output would not be finite (NaN or inf)
  *         (outputs are then left unwritten)
  *
- * Total ops: 18
+ * Total ops: 17
  */
 int wip_inverse_dynamics(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t dtheta_w, const ipc_real_t ddpsi, ipc_real_t *tau_w);
 
@@ -96,7 +96,7 @@ int wip_constraint(const ipc_real_t psi, const ipc_real_t dpsi, const ipc_real_t
  * @param[out] A[16] df/dx, row-major, x = (psi, theta_w, psi', theta_w'), f = x' [- upper right, 1/s^2 lower left, 1/s lower right; 0 upper left]
  * @param[out] B[4] df/dtau_w (rows of psi', theta_w': 0) [1/(kg m^2): rad/s^2 per N m]
  *
- * Total ops: 59
+ * Total ops: 60
  */
 void wip_linearization(const ipc_real_t q[2], const ipc_real_t dq[2], const ipc_real_t tau_w, ipc_real_t A[16], ipc_real_t B[4]);
 

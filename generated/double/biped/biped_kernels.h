@@ -37,6 +37,8 @@ void biped_zoh_series(const ipc_real_t w2, const ipc_real_t dt, const ipc_real_t
  * For |w2 dt^2| <= 0.001 (incl. w2 = 0, flight); terms to z^3, truncation < 2.5e-17 relative.
  * Domain: w2 finite, dt > 0 finite, |w2 dt^2| <= BIPED_Z_SERIES: finite.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
@@ -74,6 +76,8 @@ void biped_zoh_hyperbolic(const ipc_real_t w2, const ipc_real_t dt, const ipc_re
  * Half angle h = sinh(x/2): cosh x = 1 + 2h^2, sinh x = 2h sqrt(1 + h^2), no cancellation, one sinh.  Needs w2 > 0.
  * Domain: w2 > 0, dt > 0, w2 dt^2 <= 100: finite.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]
@@ -110,6 +114,8 @@ void biped_zoh_trigonometric(const ipc_real_t w2, const ipc_real_t dt, const ipc
  * Half angle: cos x = 1 - 2 sin^2(x/2), sin x = 2 sin(x/2) cos(x/2), no cancellation.  Needs w2 < 0.
  * Domain: w2 < 0, dt > 0: finite.
  * Outside: outputs unspecified (NaN, inf or finite); no other effect.
+ * Returns no status and checks no input (a NaN or inf is not detected): every
+ * output is always written.
  *
  * @param[in]  w2 (g + z_pend'')/h [1/s^2]
  * @param[in]  dt sampling period, > 0 [s]

@@ -224,10 +224,14 @@ int32_t biped_full_forward_dynamics(const ipc_real_t q[9], const ipc_real_t dq[9
  * @param[in]  q[9] generalized coordinates [m, rad]
  * @param[in]  dq[9] q' [m/s, rad/s]
  * @param[in]  u[6] actuator inputs [N m or N]
- * @param[out] A[324] df/dx, 18 x 18 row-major [1/s, 1/s^2]
- * @param[out] B[108] df/du, 18 x 6 row-major [1/(kg s) ...]
+ * @param[out] A[324] df/dx, 18 x 18 row-major, blocks [0, I; dq''/dq, dq''/dq']:
+ *             dq''_i/dq_j [1/s^2 if q_i and q_j have the same unit, else (unit of q_i)/(unit of q_j)/s^2],
+ *             dq''_i/dq'_j [1/s, likewise]
+ * @param[out] B[108] df/du, 18 x 6 row-major, blocks [0; dq''/du]: dq''_i/du_j
+ *             [(unit of q_i)/s^2 per unit of u_j: 1/kg (m, N), 1/(kg m^2) (rad, N m), 1/(kg m) (m, N m or rad, N)]
  * @return BIPED_FULL_OK (A, B finite); BIPED_FULL_ERR_SINGULAR as biped_full_forward_dynamics
- *         (A, B then all NaN); BIPED_FULL_ERR_NUMERIC if q'' or an entry of A, B *         would not be finite: A, B unwritten.  Never BIPED_FULL_OK with a non-finite output.
+ *         (A, B then all NaN); BIPED_FULL_ERR_NUMERIC if q'' or an entry of A, B would
+ *         not be finite: A, B unwritten.  Never BIPED_FULL_OK with a non-finite output.
  */
 int32_t biped_full_linearize(const ipc_real_t q[9], const ipc_real_t dq[9], const ipc_real_t u[6], ipc_real_t A[324], ipc_real_t B[108]);
 

@@ -205,10 +205,14 @@ int32_t dpcart_forward_dynamics(const ipc_real_t q[3], const ipc_real_t dq[3], c
  * @param[in]  q[3] generalized coordinates [m, rad]
  * @param[in]  dq[3] q' [m/s, rad/s]
  * @param[in]  u[2] actuator inputs [N m or N]
- * @param[out] A[36] df/dx, 6 x 6 row-major [1/s, 1/s^2]
- * @param[out] B[12] df/du, 6 x 2 row-major [1/(kg s) ...]
+ * @param[out] A[36] df/dx, 6 x 6 row-major, blocks [0, I; dq''/dq, dq''/dq']:
+ *             dq''_i/dq_j [1/s^2 if q_i and q_j have the same unit, else (unit of q_i)/(unit of q_j)/s^2],
+ *             dq''_i/dq'_j [1/s, likewise]
+ * @param[out] B[12] df/du, 6 x 2 row-major, blocks [0; dq''/du]: dq''_i/du_j
+ *             [(unit of q_i)/s^2 per unit of u_j: 1/kg (m, N), 1/(kg m^2) (rad, N m), 1/(kg m) (m, N m or rad, N)]
  * @return DPCART_OK (A, B finite); DPCART_ERR_SINGULAR as dpcart_forward_dynamics
- *         (A, B then all NaN); DPCART_ERR_NUMERIC if q'' or an entry of A, B *         would not be finite: A, B unwritten.  Never DPCART_OK with a non-finite output.
+ *         (A, B then all NaN); DPCART_ERR_NUMERIC if q'' or an entry of A, B would
+ *         not be finite: A, B unwritten.  Never DPCART_OK with a non-finite output.
  */
 int32_t dpcart_linearize(const ipc_real_t q[3], const ipc_real_t dq[3], const ipc_real_t u[2], ipc_real_t A[36], ipc_real_t B[12]);
 

@@ -39,6 +39,7 @@
 #define N_STEP ((int)((double)(BIPED_SCN_T_STANCE + BIPED_SCN_T_FLIGHT) / (double)BIPED_DT + 0.5))
 #define PI_R IPC_REAL(3.14159265358979323846)
 
+/* The CSV header; units and meaning of every column: docs/csv.md (a reader convention: do not rename). */
 static const char *const COLUMNS =
     "t,step,i,stance,ddz,F_z,x_zmp,x_body,theta_body,M_full,F_full,F_min,F_max,M_min,M_max,M_full_fb,F_full_fb,"
     "ff_x_pend,ff_v_pend,ff_theta_wheel,ff_x_target,ff_M_pend_stab,ff_M_wheel_stab,ff_M_pend,ff_M_wheel,"

@@ -47,6 +47,7 @@
 #include "wip_plant_model.h"
 #include "wip_standup.h"
 
+/* The CSV header; units and meaning of every column: docs/csv.md (a reader convention: do not rename). */
 static const char *const COLUMNS =
     "t,psi,dpsi,theta_w,dtheta_w,psi_est,dpsi_est,theta_w_est,dtheta_w_est,"
     "psi_ref,dpsi_ref,ddpsi_ref,theta_w_ref,dtheta_w_ref,tau_w,tau_w_unsat,"

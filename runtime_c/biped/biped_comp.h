@@ -198,16 +198,16 @@ typedef struct {
     ipc_real_t M_wheel_stab;      /**< flywheel stabilization (Sec. 4.3), N m */
     ipc_real_t M_pend_stab_ltd;   /**< (15), N m */
     ipc_real_t M_wheel_stab_ltd;  /**< Sec. 4.3, N m */
-    ipc_real_t F_total_unltd, M_total_unltd; /**< limiter input (14), (19) */
-    ipc_real_t F_total_ltd, M_total_ltd;     /**< limiter output, Sec. 4.4 */
+    ipc_real_t F_total_unltd, M_total_unltd; /**< limiter input (14), (19), N, N m */
+    ipc_real_t F_total_ltd, M_total_ltd;     /**< limiter output, Sec. 4.4, N, N m */
     ipc_real_t F_bias_pred;       /**< z^-1 F_bias used in (14), N */
     ipc_real_t x_target;          /**< x_pend^target, m (Fig. 18) */
-    ipc_real_t x_pend, v_pend;    /**< pendulum state at this cycle */
-    ipc_real_t theta_wheel, omega_wheel; /**< flywheel state at this cycle */
+    ipc_real_t x_pend, v_pend;    /**< pendulum state at this cycle, m, m/s */
+    ipc_real_t theta_wheel, omega_wheel; /**< flywheel state at this cycle, rad, rad/s */
     ipc_real_t K_x, K_v, alpha_still; /**< the plan's gains of this sample, (41), (44) (used unless cfg.stab_lqr) */
     ipc_real_t q_E;               /**< divergent-component prediction q_k^E (37) of this cycle's state */
     ipc_real_t q_E_next;          /**< q_{k+1}^E of the next state with the same gait's r(k+1) (38) */
-    ipc_real_t M_err;             /**< FB: M_full - M_mdfd (20); FF: 0 */
+    ipc_real_t M_err;             /**< FB: M_full - M_mdfd (20), N m; FF: 0 */
     ipc_real_t M_pert;            /**< FB with fb_model = 1: the perturbation models' moment on the poses of
                                        cycles k-1, k, k+1 (central differences, the next pose of biped_comp_pose_next):
                                        m_pend h x'' - m_pend (g + z_pend'') x_pend + I_wheel theta_wheel'', N m; else 0 */

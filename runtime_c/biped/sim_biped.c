@@ -23,7 +23,14 @@
  * a periodic part, a bias, a step and a pulse; the FB stage sees a synthetic
  * full model of the final gait (one-sample delay plus a nonlinear term).
  * One CSV row per cycle with named columns, written through a temporary file
- * renamed at the end.  Exit 0 on success; 1 when the run fails (no output file); 2 for a bad command line:
+ * renamed at the end.  Units (signs as biped_comp.h; forces forward / up +, moments about the target ZMP):
+ *   t [s], step, i [-] (cycle in the step), stance [-] (1 stance, 0 flight), ddz [m/s^2] (z_pend''), F_z [N],
+ *   x_zmp [m], x_body [m], theta_body [rad] (the approximate gait), M_full [N m], F_full [N] (its dynamics error
+ *   the FF stage sees), F_min, F_max [N], M_min, M_max [N m] (biped_allowed_ranges), M_full_fb [N m],
+ *   F_full_fb [N] (what the FB stage sees); per stage (ff_, fb_): x_pend [m], v_pend [m/s], theta_wheel [rad],
+ *   x_target [m], M_pend, M_wheel [N m] and (ff_) M_pend_stab, M_wheel_stab [N m], F_mdfd [N], M_mdfd [N m],
+ *   (ff_) F_total_ltd [N], limited [-] (1: the limiter acted), (ff_) q_E (the divergent-component prediction (37), biped_comp.h),
+ *   (fb_) M_err [N m] ((20)), x_body_mdfd [m], theta_body_mdfd [rad] (the modified gait).  Exit 0 on success; 1 when the run fails (no output file); 2 for a bad command line:
  * one line on stderr naming the option, the value and what is allowed (runtime_c/common/cli_parse.h).
  */
 #include <math.h>

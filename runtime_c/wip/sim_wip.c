@@ -32,7 +32,15 @@
  * --scale, --motor-lag, --gyro-*, --push, --mu and --voltage-limit (given at all) and --machine 1 run the
  * controller on a plant that is not its model (wip_plant_model.h).
  * Defaults: the paper's simulation case (psi_0 = -0.349 rad, t_f = 0.5 s, order 6, 1.5 s).  Writes one CSV row
- * per control instant (named columns).
+ * per control instant, named columns (signs and angles as Kimura's, wip_controller.h), units:
+ *   t [s] (from power-on with --machine 1); psi, theta_w [rad], dpsi, dtheta_w [rad/s]: the true plant;
+ *   psi_est, theta_w_est [rad], dpsi_est, dtheta_w_est [rad/s]: the controller's estimates (wip_controller_t);
+ *   psi_ref [rad], dpsi_ref [rad/s], ddpsi_ref [rad/s^2], theta_w_ref [rad], dtheta_w_ref [rad/s]: the reference;
+ *   tau_w, tau_w_unsat [N m]: wheel torque (both wheels) commanded after / before saturation;
+ *   v_left_a, v_left_b, v_right_a, v_right_b [V]: motor voltages; energy [J]: T + U of the plant;
+ *   status [-]: WIP_OK (0) or the WIP_ERR_* of the step; tau_act [N m]: the torque acting (after the motor lag);
+ *   state [-]: WIP_STATE_*; fault [-]: WIP_FAULT_* bits; slip [m]: x - r_w theta_w, how far the wheel slid
+ *   (0 on the nominal plant).
  * Exit 0 on success; 1 when the run fails (the status named; no output file); 2 for a bad command line: one
  * line on stderr naming the option, the value and what is allowed (runtime_c/common/cli_parse.h), nothing
  * written.

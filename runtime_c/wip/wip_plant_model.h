@@ -55,20 +55,21 @@ typedef struct {
  *  checked). */
 void wip_plant_model_init(wip_plant_model_t *m, const wip_model_params_t *params, ipc_real_t motor_lag);
 
-/** The robot rests on a seat at psi_0 until the motor torque lifts the body off it. */
+/** seat != 0: the robot rests on a seat at psi_0 until the motor torque lifts the body off it; 0: no seat. */
 void wip_plant_model_set_seat(wip_plant_model_t *m, int seat);
 
 /** Gyro bias [rad/s] and white noise [rad/s rms, >= 0; negative or NaN: none] with a seed (reproducible). */
 void wip_plant_model_set_gyro(wip_plant_model_t *m, ipc_real_t bias, ipc_real_t noise, uint32_t seed);
 
-/** A push at time t [s]: psi' jumps by dpsi [rad/s] (an impulse on the body about the axle). */
+/** A push at time t [s] since reset: psi' jumps by dpsi [rad/s] (an impulse on the body about the axle), once;
+ *  t < 0 or NaN: no push (the default after init). */
 void wip_plant_model_set_push(wip_plant_model_t *m, ipc_real_t t, ipc_real_t dpsi);
 
 /** Floor friction mu (> 0: the wheel slips beyond mu F_n; 0, negative or NaN: off) and the motors' voltage
  *  limit (0/1). */
 void wip_plant_model_set_floor(wip_plant_model_t *m, ipc_real_t mu, int voltage_limit);
 
-/** The plant interface of wip_standup_run_with() for this model. */
+/** The plant interface of wip_standup_run_with() for this model; m must outlive the run. */
 wip_plant_ops_t wip_plant_model_ops(wip_plant_model_t *m);
 
 #endif /* WIP_PLANT_MODEL_H */

@@ -110,10 +110,14 @@ def main(argv=None) -> int:
         x.set_ylabel("runs")
         x.legend()
     fig.tight_layout()
-    fig.savefig(a.out / "montecarlo.png", dpi=110)
+    # Every output is written to a temporary file and renamed: an interrupted run leaves no half-written file.
+    png_tmp = a.out / ".montecarlo.png.tmp"
+    fig.savefig(png_tmp, dpi=110, format="png")
+    png_tmp.replace(a.out / "montecarlo.png")
     for c, d in data.items():
-        np.savetxt(a.out / f"montecarlo_{c}.csv", d, delimiter=",", fmt="%s",
-                   header=",".join(d.dtype.names), comments="")
+        csv_tmp = a.out / f".montecarlo_{c}.csv.tmp"
+        np.savetxt(csv_tmp, d, delimiter=",", fmt="%s", header=",".join(d.dtype.names), comments="")
+        csv_tmp.replace(a.out / f"montecarlo_{c}.csv")
     lines += ["", "![Monte Carlo histograms](montecarlo.png)", ""]
     tmp = a.out / ".montecarlo.md.tmp"
     tmp.write_text("\n".join(lines))

@@ -204,9 +204,11 @@ typedef struct {
     ipc_real_t x_target;          /**< x_pend^target, m (Fig. 18) */
     ipc_real_t x_pend, v_pend;    /**< pendulum state at this cycle, m, m/s */
     ipc_real_t theta_wheel, omega_wheel; /**< flywheel state at this cycle, rad, rad/s */
-    ipc_real_t K_x, K_v, alpha_still; /**< the plan's gains of this sample, (41), (44) (used unless cfg.stab_lqr) */
-    ipc_real_t q_E;               /**< divergent-component prediction q_k^E (37) of this cycle's state */
-    ipc_real_t q_E_next;          /**< q_{k+1}^E of the next state with the same gait's r(k+1) (38) */
+    ipc_real_t K_x, K_v, alpha_still; /**< the plan's gains of this sample, (41), (44) (used unless cfg.stab_lqr):
+                                           K_x [N m/m], K_v [N m s/m], alpha_still [-] */
+    ipc_real_t q_E;               /**< divergent-component prediction q_k^E (37) of this cycle's state, m
+                                       (q = x_pend + gamma_q x_pend' at k_E, biped_cyc_eigen) */
+    ipc_real_t q_E_next;          /**< q_{k+1}^E of the next state with the same gait's r(k+1) (38), m */
     ipc_real_t M_err;             /**< FB: M_full - M_mdfd (20), N m; FF: 0 */
     ipc_real_t M_pert;            /**< FB with fb_model = 1: the perturbation models' moment on the poses of
                                        cycles k-1, k, k+1 (central differences, the next pose of biped_comp_pose_next):

@@ -29,7 +29,7 @@
  *   the FF stage sees), F_min, F_max [N], M_min, M_max [N m] (biped_allowed_ranges), M_full_fb [N m],
  *   F_full_fb [N] (what the FB stage sees); per stage (ff_, fb_): x_pend [m], v_pend [m/s], theta_wheel [rad],
  *   x_target [m], M_pend, M_wheel [N m] and (ff_) M_pend_stab, M_wheel_stab [N m], F_mdfd [N], M_mdfd [N m],
- *   (ff_) F_total_ltd [N], limited [-] (1: the limiter acted), (ff_) q_E (the divergent-component prediction (37), biped_comp.h),
+ *   (ff_) F_total_ltd [N], limited [-] (1: the limiter acted), (ff_) q_E [m] (the divergent-component prediction (37), biped_comp.h),
  *   (fb_) M_err [N m] ((20)), x_body_mdfd [m], theta_body_mdfd [rad] (the modified gait).  Exit 0 on success; 1 when the run fails (no output file); 2 for a bad command line:
  * one line on stderr naming the option, the value and what is allowed (runtime_c/common/cli_parse.h).
  */
